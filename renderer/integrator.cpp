@@ -1,6 +1,7 @@
 #include "integrator.h"
 
 #include "bump.h"
+#include "microfacet_normals.h"
 #include "progress.h"
 #include "tangents.h"
 #include "terminator.h"
@@ -117,7 +118,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
   float cone_width = 0, cone_spread = pixel_spread;
   vec3 radiance(0), throughput(1);
   vec3 origin = camera_ray.origin, direction = camera_ray.direction;
-  float previous_pdf = 0;      // solid-angle pdf of the BSDF sample that made this ray
+  float previous_pdf = 0;      // solid-angle pdf of the BSDF sample that made this ray (inf: no MIS)
   vec3 previous_normal(0, 0, 1);
   float eta_scale = 1;  // radiance scaling by refraction (1/eta^2), undone for Russian roulette
   float crossed = 0;    // distance travelled through cut-outs since the last scattering vertex
@@ -161,11 +162,14 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     bsdf_params bsdf = eval_bsdf_params(material, rs.textures, at);
     // Two-sided shading: turn both normals to the side the ray arrives from. A transmitting
     // surface keeps its outward normal instead, so the BSDF knows inside from outside.
-    vec3 ng = sp.geometric_normal, ns = detailed_shading_normal(rs, sp, at);
+    vec3 ng = sp.geometric_normal, ns = detailed_shading_normal(rs, sp, at), n_base = sp.shading_normal;
     bool perturbed = ns != sp.shading_normal;
     bool transmits = bsdf_transmits(bsdf);
-    if (!transmits && glm::dot(ng, wo) < 0) ng = -ng, ns = -ns;
-    if (glm::dot(ns, wo) * glm::dot(ng, wo) <= 0) ns = ng;  // a shading normal on the wrong side would leak light
+    if (!transmits && glm::dot(ng, wo) < 0) ng = -ng, ns = -ns, n_base = -n_base;
+    // Microfacet normal mapping shades the detail normal as a facet of a microsurface over the
+    // unperturbed one; it needs no hemisphere fix-up of its own, only a base normal facing the viewer.
+    bool microfacet = material.microfacet_normals && perturbed && !transmits && glm::dot(n_base, wo) > 0;
+    if (!microfacet && glm::dot(ns, wo) * glm::dot(ng, wo) <= 0) ns = ng;  // a shading normal on the wrong side would leak light
 
     if (is_emissive(material)) {
       vec3 emitted = eval_emission(material, rs.textures, at);
@@ -183,13 +187,21 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     }
     if (depth > max_bounces) break;
 
-    frame shading = make_frame(ns);
+    frame shading = make_frame(microfacet ? n_base : ns);
     vec3 wo_local = shading.to_local(wo);
+    vec3 wp = microfacet ? shading.to_local(ns) : vec3(0, 0, 1);  // the detail normal, in that frame
+    auto eval_f = [&](vec3 wi_local) {
+      return microfacet ? eval_microfacet_normals(bsdf, wp, wo_local, wi_local) : eval_bsdf(bsdf, wo_local, wi_local);
+    };
+    auto pdf_f = [&](vec3 wi_local) {
+      return microfacet ? pdf_microfacet_normals(bsdf, wp, wo_local, wi_local) : pdf_bsdf(bsdf, wo_local, wi_local);
+    };
+    bool conty = perturbed && options.bump_shadowing && !microfacet;  // the microsurface shadows itself
 
     // Next-event estimation.
     float u_select = sampler.next_1d();
     glm::vec2 u_light = sampler.next_2d();
-    vec3 facing = glm::dot(ns, wo) >= 0 ? ns : -ns;  // cosine-sampled skies sample around this
+    vec3 facing = microfacet ? n_base : glm::dot(ns, wo) >= 0 ? ns : -ns;  // cosine-sampled skies sample around this
     light_sample ls = sample_light(rs, sp.position, facing, u_select, u_light);
     if (ls.pdf > 0 && glm::any(glm::greaterThan(ls.radiance, vec3(0)))) {
       vec3 wi_local = shading.to_local(ls.wi);
@@ -200,8 +212,8 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       bool lift = lifts_rays(rs, sp, transmits, options);
       bool consistent = transmits ? glm::dot(ls.wi, ng) * wi_local.z > 0
                                   : wi_local.z > 0 && (lift || glm::dot(ls.wi, ng) > 0);
-      vec3 f = consistent ? eval_bsdf(bsdf, wo_local, wi_local) : vec3(0);
-      if (perturbed && options.bump_shadowing && wi_local.z > 0) f *= conty_shadowing(facing_ng(ng, wo), facing, ls.wi);
+      vec3 f = consistent ? eval_f(wi_local) : vec3(0);
+      if (conty && wi_local.z > 0) f *= conty_shadowing(facing_ng(ng, wo), facing, ls.wi);
       if (glm::any(glm::greaterThan(f, vec3(0)))) {
         vec3 shadow_origin = ray_origin(rs, sp, ng, wo, ls.wi, lift);
         vec3 shadow_direction = ls.wi;
@@ -218,7 +230,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
         }
         float visible = tmax > 0 ? shadow_transmittance(rs, shadow_origin, shadow_direction, tmax, rays) : 1.0f;
         if (visible > 0) {
-          float weight = ls.is_delta ? 1 : power_heuristic(ls.pdf, pdf_bsdf(bsdf, wo_local, wi_local));
+          float weight = ls.is_delta ? 1 : power_heuristic(ls.pdf, pdf_f(wi_local));
           radiance += throughput * f * (std::abs(wi_local.z) * visible) * ls.radiance * (weight / ls.pdf);
         }
       }
@@ -227,13 +239,19 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     // Continue the path by sampling the BSDF.
     float u_lobe = sampler.next_1d();
     glm::vec2 u_bsdf = sampler.next_2d();
-    bsdf_sample bs = sample_bsdf(bsdf, wo_local, u_lobe, u_bsdf);
+    bsdf_sample bs;
+    if (microfacet) {
+      random_stream walk{sampler.next_bits()};
+      bs = sample_microfacet_normals(bsdf, wp, wo_local, walk);  // pdf = inf: not covered by light sampling
+    } else {
+      bs = sample_bsdf(bsdf, wo_local, u_lobe, u_bsdf);
+    }
     if (!(bs.pdf > 0)) break;
     vec3 wi = shading.to_world(bs.wi);
     bool lift = lifts_rays(rs, sp, transmits, options);
     if (glm::dot(wi, ng) * bs.wi.z <= 0 && !(lift && bs.wi.z > 0)) break;  // frame and surface disagree
     throughput *= bs.weight;
-    if (perturbed && options.bump_shadowing && bs.wi.z > 0) throughput *= conty_shadowing(facing_ng(ng, wo), facing, wi);
+    if (conty && bs.wi.z > 0) throughput *= conty_shadowing(facing_ng(ng, wo), facing, wi);
     eta_scale *= bs.eta * bs.eta;
     cone_width = width;
     cone_spread += bs.spread;

@@ -24,6 +24,7 @@ class pixel_sampler {
     uint64_t bits = mix64(stream_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_));
     return float(bits >> 40) * 0x1p-24f;  // 24 random bits: uniform in [0, 1)
   }
+  uint64_t next_bits() { return mix64(stream_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
   glm::vec2 next_2d() {
     float a = next_1d();
     return {a, next_1d()};

@@ -204,7 +204,7 @@ material_data read_material(const material_context& m, const std::string& name, 
   std::string path = "materials." + name;
   r.check_keys(j, path, {"type", "base_color", "metallic", "roughness", "emission", "height", "detail",
                          "normal_map", "vector_displacement", "transmission", "ior", "opacity", "alpha_mode",
-                         "alpha_cutoff"});
+                         "alpha_cutoff", "microfacet_normals"});
   material_data mat;
   mat.name = name;
   if (j.contains("type")) mat.type = r.enumeration<material_type>(j["type"], path + ".type");
@@ -219,6 +219,7 @@ material_data read_material(const material_context& m, const std::string& name, 
     mat.alpha = alpha_mode::blend;
   }
   if (j.contains("alpha_mode")) mat.alpha = r.enumeration<alpha_mode>(j["alpha_mode"], path + ".alpha_mode");
+  if (j.contains("microfacet_normals")) mat.microfacet_normals = r.boolean(j["microfacet_normals"], path + ".microfacet_normals");
   if (j.contains("alpha_cutoff")) mat.alpha_cutoff = r.number_in(j["alpha_cutoff"], path + ".alpha_cutoff", 0, 1);
   if (j.contains("height")) {
     const json& h = j["height"];

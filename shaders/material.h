@@ -64,6 +64,9 @@ struct material_data {
   // Extension: how displaced normals are made, `analytic` (from the displaced surface's
   // derivatives) or `smooth` (recomputed from the displaced triangles).
   bool smooth_displaced_normals = false;
+  // Extension: bump- and normal-mapped normals shade through Schüssler et al.'s two-facet microsurface
+  // (microfacet_normals.h) instead of as a bare perturbed normal. Reflecting materials only.
+  bool microfacet_normals = false;
   // KHR_materials_transmission and KHR_materials_ior: the dielectric base transmits instead of
   // scattering diffusely; glass is transmission 1, metallic 0.
   float_param transmission = {0, -1, 0};

@@ -5,6 +5,7 @@
 #include <glm/glm.hpp>
 
 #include <cmath>
+#include <cstdint>
 
 namespace relief {
 
@@ -49,6 +50,18 @@ inline float uniform_cone_pdf_sin2(float sin2_max) {
   float one_minus_cos = sin2_max / (1 + std::sqrt(std::fmax(0.0f, 1 - sin2_max)));
   return 1 / (2 * pi * one_minus_cos);
 }
+
+// A stream of uniform numbers for samplers that need an unbounded count (random walks), seeded from
+// the path tracer's deterministic sampler so images stay independent of threads.
+struct random_stream {
+  uint64_t state;
+  float next() {
+    uint64_t z = (state += 0x9e3779b97f4a7c15ULL);  // SplitMix64
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return float((z ^ (z >> 31)) >> 40) * 0x1p-24f;
+  }
+};
 
 inline float luminance(glm::vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 

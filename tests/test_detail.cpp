@@ -186,6 +186,49 @@ TEST(Detail, BakedNormalMapMatchesBump) {
   EXPECT_LT(d, 0.05 * reference);
 }
 
+TEST(Detail, MicrofacetNormalsKeepTheFurnaceWhite) {
+  // A white plane with steep bumps (slopes up to 62 degrees) under a uniform white sky: the plane
+  // should vanish, as it does without bumps. The bare perturbed normal loses the light its facets
+  // would get from below the horizon (and the Conty term darkens it further); Schüssler's microsurface
+  // keeps it.
+  auto furnace = [](bool microfacet, bool shadowing) {
+    scene_data s = sine_scene(0.6f, detail_mode::bump);
+    s.lights.clear();
+    s.environment.color = vec3(1);
+    s.materials[0].base_color.factor = vec3(1);
+    s.materials[0].microfacet_normals = microfacet;
+    auto rs = prepare_render_scene(s, 48, 48);
+    render_options options;
+    options.spp = 16;
+    options.max_bounces = 4;
+    options.quiet = true;
+    options.bump_shadowing = shadowing;
+    render_stats stats;
+    film f = render_image(*rs, options, stats);
+    // The mean, and the darkest 6x6-pixel block (one bump period is ~20 pixels wide).
+    double sum = 0, darkest = 1;
+    for (const vec3& c : f.color) sum += c.y;
+    for (int by = 0; by < 48; by += 6)
+      for (int bx = 0; bx < 48; bx += 6) {
+        double block = 0;
+        for (int y = by; y < by + 6; ++y)
+          for (int x = bx; x < bx + 6; ++x) block += f.color[size_t(y) * 48 + x].y;
+        darkest = std::min(darkest, block / 36);
+      }
+    return std::make_pair(sum / f.color.size(), darkest);
+  };
+  auto [microfacet, microfacet_darkest] = furnace(true, true);
+  auto [plain, plain_darkest] = furnace(false, false);
+  auto [conty, conty_darkest] = furnace(false, true);
+  std::printf("furnace mean (darkest block): microfacet %.4f (%.3f), perturbed normal %.4f (%.3f), with Conty term %.4f (%.3f)\n",
+              microfacet, microfacet_darkest, plain, plain_darkest, conty, conty_darkest);
+  EXPECT_NEAR(microfacet, 1, 0.005);
+  EXPECT_GT(microfacet_darkest, 0.95);
+  EXPECT_LT(plain_darkest, 0.8);
+  EXPECT_LT(plain, 0.97);
+  EXPECT_LT(conty, plain);
+}
+
 TEST(Detail, DirectxConventionWithAFlippedMapMatchesOpengl) {
   auto map = std::make_shared<texture_image>();
   map->width = map->height = 64;
