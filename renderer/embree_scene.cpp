@@ -2,6 +2,8 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include <cmath>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -24,7 +26,17 @@ embree_scene::embree_scene() {
   scene_ = rtcNewScene(device_);
 }
 
+struct embree_scene::subdivision_record {
+  RTCGeometry geometry = nullptr;
+  bool has_uv = false;
+  subdivision_displacement displace;
+  std::mutex error_mutex;
+  std::string error;  // the first exception a displacement callback caught
+};
+
 embree_scene::~embree_scene() {
+  for (auto& record : subdivisions_)
+    if (record) rtcReleaseGeometry(record->geometry);
   for (RTCScene s : object_scenes_) rtcReleaseScene(s);
   if (scene_) rtcReleaseScene(scene_);
   if (device_) rtcReleaseDevice(device_);
@@ -49,7 +61,11 @@ void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_
     rtcReleaseGeometry(geometry);
   }
   rtcCommitScene(object_scene);
+  subdivisions_.push_back(nullptr);
+  add_instance(object_scene, world_from_object);
+}
 
+void embree_scene::add_instance(RTCScene object_scene, const mat4& world_from_object) {
   RTCGeometry instance = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
   rtcSetGeometryInstancedScene(instance, object_scene);
   rtcSetGeometryTransform(instance, 0, RTC_FORMAT_FLOAT4X4_COLUMN_MAJOR, glm::value_ptr(world_from_object));
@@ -59,9 +75,137 @@ void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_
   check_device(device_);
 }
 
+template <typename T>
+static T* new_buffer(RTCGeometry geometry, RTCBufferType type, unsigned slot, RTCFormat format, size_t stride, size_t count) {
+  return static_cast<T*>(rtcSetNewGeometryBuffer(geometry, type, slot, format, stride, count));
+}
+
+static subdivision_point interpolate(RTCGeometry geometry, bool has_uv, unsigned face, float u, float v) {
+  // rtcInterpolate reads and writes 16 bytes at a time: 4-float outputs.
+  float p[4], du[4], dv[4], duu[4], dvv[4], duv[4];
+  RTCInterpolateArguments args = {};
+  args.geometry = geometry;
+  args.primID = face;
+  args.u = u;
+  args.v = v;
+  args.bufferType = RTC_BUFFER_TYPE_VERTEX;
+  args.bufferSlot = 0;
+  args.P = p, args.dPdu = du, args.dPdv = dv, args.ddPdudu = duu, args.ddPdvdv = dvv, args.ddPdudv = duv;
+  args.valueCount = 3;
+  rtcInterpolate(&args);
+  subdivision_point q;
+  q.p = {p[0], p[1], p[2]};
+  q.dpdu = {du[0], du[1], du[2]};
+  q.dpdv = {dv[0], dv[1], dv[2]};
+  q.dpduu = {duu[0], duu[1], duu[2]};
+  q.dpdvv = {dvv[0], dvv[1], dvv[2]};
+  q.dpduv = {duv[0], duv[1], duv[2]};
+  if (has_uv) {
+    float t[4], tu[4], tv[4];
+    RTCInterpolateArguments uv_args = {};
+    uv_args.geometry = geometry;
+    uv_args.primID = face;
+    uv_args.u = u;
+    uv_args.v = v;
+    uv_args.bufferType = RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE;
+    uv_args.bufferSlot = 0;
+    uv_args.P = t, uv_args.dPdu = tu, uv_args.dPdv = tv;
+    uv_args.valueCount = 2;
+    rtcInterpolate(&uv_args);
+    q.uv = {t[0], t[1]};
+    q.duv_du = {tu[0], tu[1]};
+    q.duv_dv = {tv[0], tv[1]};
+    q.has_uv = true;
+  }
+  return q;
+}
+
+void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, const mat4& world_from_object,
+                                          subdivision_displacement displace) {
+  auto record = std::make_unique<subdivision_record>();
+  RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_SUBDIVISION);
+  record->geometry = geometry;
+  record->has_uv = !cage.uv_indices.empty();
+  record->displace = std::move(displace);
+  const size_t corners = cage.indices.size();
+  auto* faces = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_FACE, 0, RTC_FORMAT_UINT, 4, cage.face_sizes.size());
+  std::copy(cage.face_sizes.begin(), cage.face_sizes.end(), faces);
+  auto* indices = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, 4, corners);
+  std::copy(cage.indices.begin(), cage.indices.end(), indices);
+  // 16-byte strides: Embree's SSE loads of the last item stay inside the buffer.
+  auto* vertices = new_buffer<float>(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 16, cage.positions.size());
+  for (size_t i = 0; i < cage.positions.size(); ++i)
+    for (int k = 0; k < 4; ++k) vertices[4 * i + k] = k < 3 ? cage.positions[i][k] : 0.0f;
+  auto* levels = new_buffer<float>(geometry, RTC_BUFFER_TYPE_LEVEL, 0, RTC_FORMAT_FLOAT, 4, corners);
+  std::copy(cage.levels.begin(), cage.levels.end(), levels);
+  if (!cage.crease_edges.empty()) {
+    auto* edges = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_EDGE_CREASE_INDEX, 0, RTC_FORMAT_UINT2, 8, cage.crease_edges.size());
+    for (size_t i = 0; i < cage.crease_edges.size(); ++i) edges[2 * i] = cage.crease_edges[i].x, edges[2 * i + 1] = cage.crease_edges[i].y;
+    auto* weights = new_buffer<float>(geometry, RTC_BUFFER_TYPE_EDGE_CREASE_WEIGHT, 0, RTC_FORMAT_FLOAT, 4, cage.crease_weights.size());
+    std::copy(cage.crease_weights.begin(), cage.crease_weights.end(), weights);
+  }
+  if (!cage.crease_vertices.empty()) {
+    auto* vs = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_VERTEX_CREASE_INDEX, 0, RTC_FORMAT_UINT, 4, cage.crease_vertices.size());
+    std::copy(cage.crease_vertices.begin(), cage.crease_vertices.end(), vs);
+    auto* weights = new_buffer<float>(geometry, RTC_BUFFER_TYPE_VERTEX_CREASE_WEIGHT, 0, RTC_FORMAT_FLOAT, 4, cage.vertex_weights.size());
+    std::copy(cage.vertex_weights.begin(), cage.vertex_weights.end(), weights);
+  }
+  if (!cage.holes.empty()) {
+    auto* holes = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_HOLE, 0, RTC_FORMAT_UINT, 4, cage.holes.size());
+    std::copy(cage.holes.begin(), cage.holes.end(), holes);
+  }
+  rtcSetGeometrySubdivisionMode(geometry, 0, cage.boundary);
+  if (record->has_uv) {
+    rtcSetGeometryTopologyCount(geometry, 2);
+    auto* uv_indices = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_INDEX, 1, RTC_FORMAT_UINT, 4, corners);
+    std::copy(cage.uv_indices.begin(), cage.uv_indices.end(), uv_indices);
+    rtcSetGeometryVertexAttributeCount(geometry, 1);
+    auto* uvs = new_buffer<float>(geometry, RTC_BUFFER_TYPE_VERTEX_ATTRIBUTE, 0, RTC_FORMAT_FLOAT2, 16, cage.uvs.size());
+    for (size_t i = 0; i < cage.uvs.size(); ++i) uvs[4 * i] = cage.uvs[i].x, uvs[4 * i + 1] = cage.uvs[i].y, uvs[4 * i + 2] = uvs[4 * i + 3] = 0;
+    rtcSetGeometryVertexAttributeTopology(geometry, 0, 1);
+    rtcSetGeometrySubdivisionMode(geometry, 1, cage.uv_boundary);
+  }
+  if (record->displace) {
+    rtcSetGeometryUserData(geometry, record.get());
+    rtcSetGeometryDisplacementFunction(geometry, [](const RTCDisplacementFunctionNArguments* args) {
+      auto* r = static_cast<subdivision_record*>(args->geometryUserPtr);
+      try {
+        for (unsigned i = 0; i < args->N; ++i) {
+          subdivision_point q = interpolate(r->geometry, r->has_uv, args->primID, args->u[i], args->v[i]);
+          vec3 p = r->displace(args->primID, q);
+          args->P_x[i] = p.x, args->P_y[i] = p.y, args->P_z[i] = p.z;
+        }
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(r->error_mutex);
+        if (r->error.empty()) r->error = e.what();
+      }
+    });
+  }
+  rtcCommitGeometry(geometry);
+  check_device(device_);
+
+  RTCScene object_scene = rtcNewScene(device_);
+  object_scenes_.push_back(object_scene);
+  rtcAttachGeometryByID(object_scene, geometry, 0);
+  rtcRetainGeometry(geometry);  // the record keeps it for rtcInterpolate at hits
+  rtcReleaseGeometry(geometry);
+  subdivisions_.push_back(std::move(record));
+  add_instance(object_scene, world_from_object);
+}
+
+subdivision_point embree_scene::evaluate_subdivision(int object, unsigned face, float u, float v) const {
+  const subdivision_record& r = *subdivisions_[size_t(object)];
+  return interpolate(r.geometry, r.has_uv, face, u, v);
+}
+
 void embree_scene::commit() {
+  // Object scenes first: their commit runs the displacement callbacks (and builds the grids).
+  for (size_t i = 0; i < object_scenes_.size(); ++i)
+    if (subdivisions_[i]) rtcCommitScene(object_scenes_[i]);
   rtcCommitScene(scene_);
   check_device(device_);
+  for (const auto& record : subdivisions_)
+    if (record && !record->error.empty()) throw std::runtime_error("displacement failed: " + record->error);
 }
 
 static RTCRay make_ray(vec3 origin, vec3 direction, float tmin, float tmax) {
@@ -92,6 +236,7 @@ ray_hit embree_scene::intersect(vec3 origin, vec3 direction, float tmin, float t
   hit.triangle = int(query.hit.primID);
   hit.b1 = query.hit.u;
   hit.b2 = query.hit.v;
+  hit.ng = {query.hit.Ng_x, query.hit.Ng_y, query.hit.Ng_z};
   return hit;
 }
 

@@ -7,6 +7,8 @@
 
 #include <embree3/rtcore.h>
 
+#include <functional>
+#include <memory>
 #include <vector>
 
 namespace relief {
@@ -15,8 +17,34 @@ struct ray_hit {
   float t = 0;
   int object = -1;  // index into the render objects; -1: no hit
   int triangle = -1;
-  float b1 = 0, b2 = 0;  // barycentrics of vertices 1 and 2
+  float b1 = 0, b2 = 0;  // barycentrics of vertices 1 and 2; Embree's face (u, v) on subdivision objects
+  vec3 ng = {0, 0, 0};   // Embree's geometric normal, object space, unnormalised
 };
+
+// A Catmull-Clark cage for Embree's own subdivision geometry (RTC_GEOMETRY_TYPE_SUBDIVISION).
+struct embree_subdivision_cage {
+  std::vector<uint32_t> face_sizes, indices;  // topology 0: the cage (faces of 3 to 15 vertices)
+  std::vector<vec3> positions;
+  std::vector<uint32_t> uv_indices;  // topology 1, for face-varying UVs; empty: no UVs
+  std::vector<vec2> uvs;
+  std::vector<float> levels;  // one per face corner: the edge to the next corner (Embree's level buffer)
+  std::vector<glm::uvec2> crease_edges;
+  std::vector<float> crease_weights;  // infinity: infinitely sharp
+  std::vector<uint32_t> crease_vertices;
+  std::vector<float> vertex_weights;
+  std::vector<uint32_t> holes;
+  RTCSubdivisionMode boundary = RTC_SUBDIVISION_MODE_PIN_CORNERS, uv_boundary = RTC_SUBDIVISION_MODE_PIN_CORNERS;
+};
+
+// The undisplaced limit surface of a subdivision object at Embree's (face, u, v), with derivatives.
+struct subdivision_point {
+  vec3 p, dpdu, dpdv, dpduu, dpduv, dpdvv;
+  vec2 uv = {0, 0}, duv_du = {0, 0}, duv_dv = {0, 0};
+  bool has_uv = false;
+};
+// Displacement for Embree to apply at commit: the displaced position of a limit point. Called on
+// Embree's threads; it must not throw (errors are reported after the commit).
+using subdivision_displacement = std::function<vec3(unsigned face, const subdivision_point&)>;
 
 class embree_scene {
  public:
@@ -27,7 +55,13 @@ class embree_scene {
 
   // Adds an object; its index is the order of calls. `mesh` must outlive this scene.
   void add_object(const triangle_mesh& mesh, const mat4& world_from_object);
+  // Adds an object rendered by Embree's subdivision geometry, optionally displaced.
+  void add_subdivision_object(const embree_subdivision_cage& cage, const mat4& world_from_object,
+                              subdivision_displacement displace = {});
   void commit();
+
+  // Object `object` must have been added by add_subdivision_object.
+  subdivision_point evaluate_subdivision(int object, unsigned face, float u, float v) const;
 
   ray_hit intersect(vec3 origin, vec3 direction, float tmin, float tmax) const;
   bool occluded(vec3 origin, vec3 direction, float tmin, float tmax) const;
@@ -36,6 +70,9 @@ class embree_scene {
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   std::vector<RTCScene> object_scenes_;
+  struct subdivision_record;
+  std::vector<std::unique_ptr<subdivision_record>> subdivisions_;  // per object; null for triangle meshes
+  void add_instance(RTCScene object_scene, const mat4& world_from_object);
 };
 
 }  // namespace relief

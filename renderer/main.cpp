@@ -38,6 +38,7 @@ struct scene_options {
   int max_level = -1;     // -1: each object's
   int threads = 0;        // 0: all cores; applies to tessellation and rendering
   std::string detail;     // empty: the scene's render.detail
+  std::string subdivision;  // empty: the scene's render.subdivision
 
   void add_to(CLI::App* app) {
     app->add_option("scene", scene, "Scene file (.json, .gltf, .glb, .obj)")->required();
@@ -52,6 +53,10 @@ struct scene_options {
     app->add_option("--detail", detail, "Realise every material's detail as " + enum_choices<detail_mode>() +
                                             " (overrides render.detail)")
         ->check(CLI::IsMember({"scene", "none", "bump", "normal", "displacement"}));
+    app->add_option("--subdivision", subdivision, "Subdivision back end, " + enum_choices<subdivision_backend>() +
+                                                      ": OpenSubdiv tessellation or Embree's subdivision geometry"
+                                                      " (overrides render.subdivision)")
+        ->check(CLI::IsMember({"osd", "embree"}));
   }
   scene_data load() const {
     scene_data s = load_scene(scene);
@@ -59,6 +64,7 @@ struct scene_options {
     if (height > 0) s.film.height = height;
     if (dicing_rate > 0) s.render.dicing_rate = dicing_rate;
     if (!detail.empty()) s.render.detail = *enum_from_name<detail_mode>(detail);
+    if (!subdivision.empty()) s.render.subdivision = *enum_from_name<subdivision_backend>(subdivision);
     return s;
   }
   std::unique_ptr<render_scene> prepare(const scene_data& s) const {
@@ -66,6 +72,7 @@ struct scene_options {
     options.dicing = scene_dicing_settings(s);
     options.dicing.max_level_override = max_level;
     options.detail = s.render.detail;
+    options.backend = s.render.subdivision;
     return prepare_render_scene(s, s.film.width, s.film.height, options);
   }
 };

@@ -4,7 +4,10 @@
 #include "tangents.h"
 #include "texture_loader.h"
 
+#include <chrono>
 #include <cmath>
+#include <limits>
+#include <map>
 
 namespace relief {
 
@@ -16,10 +19,64 @@ static material_data default_material() {
   return m;
 }
 
-// Until the Embree back end exists, say ONCE what is rendered instead.
-static void warn_unimplemented(const scene_data& scene) {
-  if (scene.render.subdivision == subdivision_backend::embree)
-    log_warning("the Embree native subdivision back end is not implemented yet; using OpenSubdiv tessellation");
+// Embree's subdivision modes for Relief's boundary and UV rules. Embree has no "corners plus one/two"
+// (OpenSubdiv's rules that also pin the UV boundary where islands meet): those pin corners only.
+static RTCSubdivisionMode embree_boundary_mode(boundary_interpolation b) {
+  switch (b) {
+    case boundary_interpolation::none: return RTC_SUBDIVISION_MODE_NO_BOUNDARY;
+    case boundary_interpolation::edge_only: return RTC_SUBDIVISION_MODE_SMOOTH_BOUNDARY;
+    case boundary_interpolation::edge_and_corner: break;
+  }
+  return RTC_SUBDIVISION_MODE_PIN_CORNERS;
+}
+
+static RTCSubdivisionMode embree_uv_mode(uv_interpolation u) {
+  switch (u) {
+    case uv_interpolation::none: return RTC_SUBDIVISION_MODE_SMOOTH_BOUNDARY;
+    case uv_interpolation::boundaries: return RTC_SUBDIVISION_MODE_PIN_BOUNDARY;
+    case uv_interpolation::all: return RTC_SUBDIVISION_MODE_PIN_ALL;
+    default: return RTC_SUBDIVISION_MODE_PIN_CORNERS;
+  }
+}
+
+constexpr int embree_max_face_size = 15;
+
+// Why an object cannot go to Embree's subdivision geometry, or empty when it can.
+static std::string embree_refusal(const polygon_mesh& cage, const subdivision_settings& s, const material_data& m) {
+  if (s.scheme != subdivision_scheme::catmull_clark)
+    return std::string("Embree's subdivision geometry is Catmull-Clark only, this object is ") + enum_to_name(s.scheme);
+  if (s.method == subdivision_method::lecture) return "the lecture's method is its own tessellation";
+  if (is_emissive(m)) return "emissive surfaces are sampled as triangles";
+  for (int size : cage.face_sizes)
+    if (size > embree_max_face_size) return "Embree takes faces of at most 15 vertices, it has one of " + std::to_string(size);
+  return {};
+}
+
+// The cage as Embree's buffers: the same data the OpenSubdiv path reads, and its edge rates.
+static embree_subdivision_cage make_embree_cage(const polygon_mesh& cage, const subdivision_settings& s, const std::vector<int>& rates) {
+  embree_subdivision_cage e;
+  e.face_sizes.assign(cage.face_sizes.begin(), cage.face_sizes.end());
+  e.indices.assign(cage.face_vertices.begin(), cage.face_vertices.end());
+  e.positions = cage.positions;
+  if (!cage.face_uvs.empty()) {
+    e.uv_indices.assign(cage.face_uvs.begin(), cage.face_uvs.end());
+    e.uvs = cage.uvs;
+  }
+  e.levels.assign(rates.begin(), rates.end());
+  // Sharpness 10 is OpenSubdiv's "infinitely sharp"; an edge given twice keeps its last sharpness.
+  auto weight = [](float sharpness) { return sharpness >= 10 ? std::numeric_limits<float>::infinity() : sharpness; };
+  std::map<std::pair<int, int>, float> creases;
+  for (const crease_data& c : s.creases) creases[{std::min(c.v0, c.v1), std::max(c.v0, c.v1)}] = c.sharpness;
+  for (const auto& [edge, sharpness] : creases)
+    if (sharpness > 0) e.crease_edges.push_back({uint32_t(edge.first), uint32_t(edge.second)}), e.crease_weights.push_back(weight(sharpness));
+  std::map<int, float> corners;
+  for (const corner_data& c : s.corners) corners[c.vertex] = c.sharpness;
+  for (const auto& [vertex, sharpness] : corners)
+    if (sharpness > 0) e.crease_vertices.push_back(uint32_t(vertex)), e.vertex_weights.push_back(weight(sharpness));
+  e.holes.assign(s.holes.begin(), s.holes.end());
+  e.boundary = embree_boundary_mode(s.boundary);
+  e.uv_boundary = embree_uv_mode(s.uv_interp);
+  return e;
 }
 
 dicing_settings scene_dicing_settings(const scene_data& scene) {
@@ -37,6 +94,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   prepare_options options;
   options.dicing = dicing;
   options.detail = scene.render.detail;
+  options.backend = scene.render.subdivision;
   return prepare_render_scene(scene, width, height, options);
 }
 
@@ -44,11 +102,15 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
 static float uv_metric(const render_scene& rs, int material) {
   double area = 0, uv_area = 0;
   for (const render_object& o : rs.objects) {
-    if (o.material != material || o.mesh.uvs.empty()) continue;
-    for (const glm::uvec3& t : o.mesh.triangles) {
-      vec3 a = vec3(o.world_from_object * vec4(o.mesh.positions[t[1]] - o.mesh.positions[t[0]], 0));
-      vec3 b = vec3(o.world_from_object * vec4(o.mesh.positions[t[2]] - o.mesh.positions[t[0]], 0));
-      vec2 c = o.mesh.uvs[t[1]] - o.mesh.uvs[t[0]], d = o.mesh.uvs[t[2]] - o.mesh.uvs[t[0]];
+    // Embree's objects have no triangles of their own: their cage stands in.
+    triangle_mesh cage_triangles;
+    if (o.embree_subdivision && o.material == material) cage_triangles = triangulate_polygons(*o.cage, {});
+    const triangle_mesh& mesh = o.embree_subdivision ? cage_triangles : o.mesh;
+    if (o.material != material || mesh.uvs.empty()) continue;
+    for (const glm::uvec3& t : mesh.triangles) {
+      vec3 a = vec3(o.world_from_object * vec4(mesh.positions[t[1]] - mesh.positions[t[0]], 0));
+      vec3 b = vec3(o.world_from_object * vec4(mesh.positions[t[2]] - mesh.positions[t[0]], 0));
+      vec2 c = mesh.uvs[t[1]] - mesh.uvs[t[0]], d = mesh.uvs[t[2]] - mesh.uvs[t[0]];
       area += 0.5 * glm::length(glm::cross(a, b));
       uv_area += 0.5 * std::abs(c.x * d.y - c.y * d.x);
     }
@@ -105,8 +167,6 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     b.transform = t.transform;
     rs->textures.push_back(b);
   }
-  warn_unimplemented(scene);
-
   rs->embree = std::make_unique<embree_scene>();
   rs->objects.reserve(scene.objects.size());
   for (const auto& object : scene.objects) {
@@ -129,7 +189,33 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       if (subdivision.scheme == subdivision_scheme::none) subdivision.scheme = subdivision_scheme::bilinear;
     }
     ro.subdivided = subdivision.scheme != subdivision_scheme::none;
-    if (ro.subdivided && subdivision.method == subdivision_method::lecture)
+    ro.cage = &cage;
+    bool wants_embree = ro.subdivided && object.subdivision.scheme != subdivision_scheme::none &&
+                        options.backend == subdivision_backend::embree;
+    if (wants_embree) {
+      std::string refusal = embree_refusal(cage, subdivision, material);
+      if (refusal.empty()) ro.embree_subdivision = true;
+      else log_warning("object '" + object.name + "': " + refusal + "; it is tessellated by OpenSubdiv instead");
+    }
+    if (ro.embree_subdivision) {
+      // The same view-dependent edge rates as the OpenSubdiv path, handed to Embree's level buffer.
+      auto start = std::chrono::steady_clock::now();
+      std::vector<float> corner_px;
+      std::vector<int> rates = subdivision_edge_rates(cage, subdivision, options.dicing, {&rs->camera, object.world_from_object},
+                                                      object.name, displacement, &corner_px);
+      ro.embree_cage = make_embree_cage(cage, subdivision, rates);
+      ro.displace = displacement.displace;
+      size_t corner = 0;
+      for (int size : cage.face_sizes) {
+        float mean_rate = 0, dicing_px = 0;
+        for (int k = 0; k < size; ++k) mean_rate += float(rates[corner + k]) / size, dicing_px += corner_px[corner + k] / rates[corner + k] / size;
+        ro.face_micro_step.push_back(1 / std::max(mean_rate, 1.0f));
+        ro.face_dicing_px.push_back(dicing_px);
+        corner += size;
+      }
+      ro.tessellation.faces = cage.face_sizes.size();
+      ro.tessellation.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(cage, subdivision, object.name);
     else if (ro.subdivided)
       ro.mesh = tessellate_subdivision(cage, subdivision, options.dicing, {&rs->camera, object.world_from_object},
@@ -163,15 +249,84 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     material.normal_map = {int(rs->textures.size()) - 1, 1, normal_map_convention::opengl};
   }
 
-  for (const auto& ro : rs->objects) rs->embree->add_object(ro.mesh, ro.world_from_object);
+  for (size_t i = 0; i < rs->objects.size(); ++i) {
+    const render_object& ro = rs->objects[i];
+    if (!ro.embree_subdivision) {
+      rs->embree->add_object(ro.mesh, ro.world_from_object);
+      continue;
+    }
+    subdivision_displacement displace;
+    if (ro.displace)
+      displace = [&ro](unsigned face, const subdivision_point& q) {
+        return ro.displace(embree_displacement_input(ro, face, q)).p;
+      };
+    rs->embree->add_subdivision_object(ro.embree_cage, ro.world_from_object, displace);
+  }
   rs->embree->commit();
   for (const auto& ro : rs->objects) rs->has_cutouts = rs->has_cutouts || has_cutout(rs->materials[ro.material]);
   rs->lights = build_light_table(*rs);
   return rs;
 }
 
+static vec3 unit_normal(vec3 dpdu, vec3 dpdv, vec3 fallback) {
+  vec3 n = glm::cross(dpdu, dpdv);
+  float length = glm::length(n);
+  return length > 0 && std::isfinite(length) ? n / length : fallback;
+}
+
+displacement_input embree_displacement_input(const render_object& object, unsigned face, const subdivision_point& q) {
+  vec3 n = unit_normal(q.dpdu, q.dpdv, vec3(0, 0, 1));
+  float step = face < object.face_micro_step.size() ? object.face_micro_step[face] : 0.0f;
+  return limit_displacement_input(q.p, n, q.dpdu, q.dpdv, q.dpduu, q.dpduv, q.dpdvv, q.uv,
+                                  q.has_uv ? q.duv_du : vec2(1, 0), q.has_uv ? q.duv_dv : vec2(0, 1), step);
+}
+
+// A hit on an Embree subdivision object: everything from the limit surface at Embree's (face, u, v).
+// rtcInterpolate knows nothing of displacement, so displaced objects run the displacement shader again
+// for the displaced surface's derivatives, and shade with its analytic normal.
+static surface_point embree_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
+  const render_object& object = rs.objects[hit.object];
+  surface_point sp;
+  sp.object = hit.object;
+  sp.triangle = hit.triangle;
+  sp.material = object.material;
+  sp.position = origin + direction * hit.t;
+  subdivision_point q = rs.embree->evaluate_subdivision(hit.object, unsigned(hit.triangle), hit.b1, hit.b2);
+  displacement_input in = embree_displacement_input(object, unsigned(hit.triangle), q);
+  vec3 n = in.n, dpdu = q.dpdu, dpdv = q.dpdv;
+  if (object.displace) {
+    displacement_output moved = object.displace(in);
+    vec3 displaced = unit_normal(moved.dpdu, moved.dpdv, n);
+    n = glm::dot(displaced, n) >= 0 ? displaced : -displaced;
+    dpdu = moved.dpdu, dpdv = moved.dpdv;
+    sp.displacement = moved.amount;
+  }
+  const glm::mat3 linear(object.world_from_object);
+  vec3 n_world = glm::normalize(object.normal_world_from_object * n);
+  // Embree's normal of the micro-triangle hit, turned to the limit surface's side.
+  vec3 ng = object.normal_world_from_object * hit.ng;
+  float ng_length = glm::length(ng);
+  ng = ng_length > 0 && std::isfinite(ng_length) ? ng / ng_length : n_world;
+  sp.geometric_normal = glm::dot(ng, n_world) >= 0 ? ng : -ng;
+  sp.shading_normal = n_world;
+  vec3 dpdu_world = linear * dpdu, dpdv_world = linear * dpdv;
+  if (q.has_uv) {
+    sp.uv = q.uv;
+    vec3 dp_ds, dp_dt;
+    if (uv_derivatives(dpdu_world, dpdv_world, q.duv_du, q.duv_dv, dp_ds, dp_dt)) sp.dp_du = dp_ds, sp.dp_dv = dp_dt;
+    vec3 dn_ds, dn_dt;
+    if (uv_derivatives(object.normal_world_from_object * in.dndu, object.normal_world_from_object * in.dndv, q.duv_du,
+                       q.duv_dv, dn_ds, dn_dt))
+      sp.dn_du = dn_ds, sp.dn_dv = dn_dt;
+    sp.tangent = uv_aligned_tangent(n_world, dpdu_world, dpdv_world, q.duv_du, q.duv_dv);
+  }
+  sp.barycentric = {1 - hit.b1 - hit.b2, hit.b1, hit.b2};
+  return sp;
+}
+
 surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
   const render_object& object = rs.objects[hit.object];
+  if (object.embree_subdivision) return embree_surface_point(rs, hit, origin, direction);
   const triangle_mesh& mesh = object.mesh;
   const glm::uvec3& tri = mesh.triangles[hit.triangle];
   float b0 = 1 - hit.b1 - hit.b2;
@@ -250,6 +405,7 @@ texture_footprint footprint_at(const surface_point& sp, vec3 direction, float wi
 
 float triangle_dicing_px(const render_scene& rs, const ray_hit& hit) {
   const render_object& object = rs.objects[hit.object];
+  if (object.embree_subdivision) return object.face_dicing_px[size_t(hit.triangle)];
   const glm::uvec3& tri = object.mesh.triangles[hit.triangle];
   vec3 world[4];
   for (int k = 0; k < 3; ++k) world[k] = vec3(object.world_from_object * vec4(object.mesh.positions[tri[k]], 1));

@@ -24,6 +24,14 @@ struct render_object {
   detail_mode detail = detail_mode::none;  // how its material's detail is realised
   bool subdivided = false;
   tessellation_stats tessellation;  // subdivided objects only
+  // Rendered by Embree's own subdivision geometry (render.subdivision "embree"): `mesh` stays empty and
+  // hits are evaluated on the limit surface at Embree's (face, u, v).
+  bool embree_subdivision = false;
+  const polygon_mesh* cage = nullptr;
+  embree_subdivision_cage embree_cage;     // Embree objects: the buffers handed to Embree
+  displacement_function displace;   // Embree objects that displace: the shader, at commit and at hits
+  std::vector<float> face_micro_step;  // Embree objects: a micro-quad's size on each face's patch
+  std::vector<float> face_dicing_px;   // Embree objects: mean micro-quad edge on screen, per face
 };
 
 // Where a ray hit, with everything shading needs, in world space.
@@ -68,10 +76,14 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
 struct prepare_options {
   dicing_settings dicing;
   detail_mode detail = detail_mode::scene;  // overrides every material unless `scene` (--detail)
+  subdivision_backend backend = subdivision_backend::osd;  // render.subdivision / --subdivision
 };
 std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
                                                    const prepare_options& options);
 dicing_settings scene_dicing_settings(const scene_data& scene);
+
+// The displacement shader's input at a point of an Embree subdivision object.
+displacement_input embree_displacement_input(const render_object& object, unsigned face, const subdivision_point& q);
 
 surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction);
 

@@ -4,6 +4,7 @@
 #include "log.h"
 #include "scene_error.h"
 #include "subdivision.h"
+#include "tangents.h"
 
 #include <opensubdiv/bfr/refinerSurfaceFactory.h>
 #include <opensubdiv/bfr/surface.h>
@@ -112,19 +113,6 @@ struct limit_sample {
   glm::vec4 tangent = {0, 0, 0, 0};  // UV-aligned (dP/ds), w = sign of the bitangent; 0 without UVs
 };
 
-// The tangent for normal maps: dP/ds = [dP/du dP/dv] J^-1 with J = d(s,t)/d(u,v) from the UV surface,
-// orthogonalised against N; w says whether dP/dt lies along N x T (+1) or against it (-1).
-glm::vec4 uv_tangent(vec3 n, vec3 dpdu, vec3 dpdv, vec2 duv_du, vec2 duv_dv) {
-  float det = duv_du.x * duv_dv.y - duv_dv.x * duv_du.y;
-  if (!(std::abs(det) > 1e-20f)) return glm::vec4(0);
-  vec3 dp_ds = (dpdu * duv_dv.y - dpdv * duv_du.y) / det;
-  vec3 dp_dt = (dpdv * duv_du.x - dpdu * duv_dv.x) / det;
-  vec3 t = dp_ds - n * glm::dot(n, dp_ds);
-  if (!(glm::length(t) > 0)) return glm::vec4(0);
-  t = glm::normalize(t);
-  return glm::vec4(t, glm::dot(glm::cross(n, t), dp_dt) >= 0 ? 1.0f : -1.0f);
-}
-
 limit_sample evaluate_limit(const face_scratch& s, bool uv_ok, const float coord[2], const displacement_settings& d,
                             float micro_step) {
   limit_sample out;
@@ -142,27 +130,12 @@ limit_sample evaluate_limit(const face_scratch& s, bool uv_ok, const float coord
     out.uv = {st[0], st[1]};
     duv_du = {sdu[0], sdu[1]};
     duv_dv = {sdv[0], sdv[1]};
-    out.tangent = uv_tangent(out.n, out.dpdu, out.dpdv, duv_du, duv_dv);
+    out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, duv_du, duv_dv);
   }
   if (!d.displace) return out;
-  // dN/du from the second derivatives: N = c / |c| with c = dP/du x dP/dv.
-  vec3 c = glm::cross(out.dpdu, out.dpdv);
-  float length = glm::length(c);
-  displacement_input in;
-  if (length > 0) {
-    vec3 dc_du = glm::cross(vec3(duu[0], duu[1], duu[2]), out.dpdv) + glm::cross(out.dpdu, vec3(duv[0], duv[1], duv[2]));
-    vec3 dc_dv = glm::cross(vec3(duv[0], duv[1], duv[2]), out.dpdv) + glm::cross(out.dpdu, vec3(dvv[0], dvv[1], dvv[2]));
-    in.dndu = (dc_du - out.n * glm::dot(out.n, dc_du)) / length;
-    in.dndv = (dc_dv - out.n * glm::dot(out.n, dc_dv)) / length;
-  }
-  in.p = out.p;
-  in.n = out.n;
-  in.dpdu = out.dpdu;
-  in.dpdv = out.dpdv;
-  in.uv = out.uv;
-  in.duv_du = duv_du;
-  in.duv_dv = duv_dv;
-  in.footprint = {duv_du * micro_step, duv_dv * micro_step};  // the micro-triangle filters the height
+  displacement_input in = limit_displacement_input(out.p, out.n, out.dpdu, out.dpdv, vec3(duu[0], duu[1], duu[2]),
+                                                   vec3(duv[0], duv[1], duv[2]), vec3(dvv[0], dvv[1], dvv[2]), out.uv,
+                                                   duv_du, duv_dv, micro_step);  // the micro-triangle filters the height
   displacement_output moved = d.displace(in);
   out.p = moved.p;
   out.displacement = moved.amount;
@@ -173,82 +146,100 @@ limit_sample evaluate_limit(const face_scratch& s, bool uv_ok, const float coord
   }
   out.dpdu = moved.dpdu;
   out.dpdv = moved.dpdv;
-  if (uv_ok) out.tangent = uv_tangent(out.n, out.dpdu, out.dpdv, duv_du, duv_dv);
+  if (uv_ok) out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, duv_du, duv_dv);
   return out;
 }
 
 }  // namespace
 
-triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
-                                     const dicing_settings& dicing, const dicing_view& view,
-                                     const std::string& object_name, tessellation_stats* stats,
-                                     const displacement_settings& displacement) {
-  auto start = std::chrono::steady_clock::now();
-  auto refiner = build_topology_refiner(cage, settings, object_name);
-  const Far::TopologyLevel& base = refiner->GetLevel(0);
-  const int face_count = base.GetNumFaces(), edge_count = base.GetNumEdges(), vertex_count = base.GetNumVertices();
-  const bool has_uv = refiner->GetNumFVarChannels() > 0;
+namespace {
+
+// What every use of an object's limit surface starts from: its refiner, the Bfr factories (with the
+// bilinear fallback), and the cage's points and UVs as flat arrays.
+struct surface_setup {
+  std::unique_ptr<Far::TopologyRefiner> refiner, bilinear_refiner;
+  std::unique_ptr<surface_factory> smooth_factory, bilinear_factory;
+  std::vector<char> bilinear_face;
+  std::vector<float> cage_points, cage_uvs;
+  std::vector<int> face_offset;  // first face corner of each face
+  bool has_uv = false;
+  const surface_factory& factory_for(int f) const { return bilinear_face[f] ? *bilinear_factory : *smooth_factory; }
+};
+
+surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_settings& settings, const std::string& object_name) {
+  surface_setup setup;
+  setup.refiner = build_topology_refiner(cage, settings, object_name);
+  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
+  const int face_count = base.GetNumFaces(), vertex_count = base.GetNumVertices();
+  setup.has_uv = setup.refiner->GetNumFVarChannels() > 0;
 
   surface_factory::Options factory_options;
   factory_options.SetDefaultFVarID(0);
   // Measured: approximation level 2 (the default) leaves points near extraordinary vertices 2.7e-3
   // (relative) off the limit surface; level 4 is within 1e-7.
   factory_options.SetApproxLevelSmooth(4);
-  surface_factory smooth_factory(*refiner, factory_options);
+  setup.smooth_factory = std::make_unique<surface_factory>(*setup.refiner, factory_options);
 
   // OpenSubdiv 3.5.0's Bfr can crash, or write out of bounds, building the surface of a face with a
   // valence-2 interior vertex (fixed upstream: PR #1301 in 3.5.1, #1353 later). Such faces get a
   // bilinear surface instead, from a bilinear refiner of the same cage; the mesh stays watertight.
-  std::vector<char> bilinear_face(face_count, 0);
+  setup.bilinear_face.assign(face_count, 0);
   size_t bilinear_count = 0;
-  if (refiner->GetSchemeType() != Sdc::SCHEME_BILINEAR)
+  if (setup.refiner->GetSchemeType() != Sdc::SCHEME_BILINEAR)
     for (int v = 0; v < vertex_count; ++v)
       if (!base.IsVertexBoundary(v) && base.GetVertexEdges(v).size() == 2)
-        for (Far::Index f : base.GetVertexFaces(v)) bilinear_count += !bilinear_face[f], bilinear_face[f] = 1;
-  std::unique_ptr<Far::TopologyRefiner> bilinear_refiner;
-  std::unique_ptr<surface_factory> bilinear_factory;
+        for (Far::Index f : base.GetVertexFaces(v)) bilinear_count += !setup.bilinear_face[f], setup.bilinear_face[f] = 1;
   if (bilinear_count > 0) {
     subdivision_settings bilinear_settings = settings;
     bilinear_settings.scheme = subdivision_scheme::bilinear;
-    bilinear_refiner = build_topology_refiner(cage, bilinear_settings, object_name);
-    bilinear_factory = std::make_unique<surface_factory>(*bilinear_refiner, factory_options);
+    setup.bilinear_refiner = build_topology_refiner(cage, bilinear_settings, object_name);
+    setup.bilinear_factory = std::make_unique<surface_factory>(*setup.bilinear_refiner, factory_options);
     log_warning(cage.source + ": object '" + object_name + "': " + std::to_string(bilinear_count) +
                 " faces around valence-2 interior vertices are tessellated bilinearly (OpenSubdiv 3.5.0 bug)");
   }
-  auto factory_for = [&](int f) -> const surface_factory& {
-    return bilinear_face[f] ? *bilinear_factory : smooth_factory;
-  };
 
+  setup.cage_points.resize(3 * cage.positions.size());
+  for (size_t i = 0; i < cage.positions.size(); ++i)
+    for (int k = 0; k < 3; ++k) setup.cage_points[3 * i + k] = cage.positions[i][k];
+  setup.cage_uvs.resize(2 * cage.uvs.size());
+  for (size_t i = 0; i < cage.uvs.size(); ++i) setup.cage_uvs[2 * i] = cage.uvs[i].x, setup.cage_uvs[2 * i + 1] = cage.uvs[i].y;
+  setup.face_offset.assign(face_count + 1, 0);
+  for (int f = 0; f < face_count; ++f) setup.face_offset[f + 1] = setup.face_offset[f] + base.GetFaceVertices(f).size();
+  return setup;
+}
+
+// Which faces have a surface, and one integer rate per cage edge with the face that owns it.
+struct edge_rate_plan {
+  std::vector<char> has_surface;
+  std::vector<int> edge_owner, vertex_owner, edge_rate;
+  std::vector<float> edge_px;  // adaptive: the owner's measured length of each edge on screen, in pixels
+};
+
+edge_rate_plan plan_edge_rates(const surface_setup& setup, const subdivision_settings& settings, const dicing_settings& dicing,
+                               const dicing_view& view, const displacement_settings& displacement,
+                               tbb::enumerable_thread_specific<face_scratch>& scratch) {
+  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
+  const int face_count = base.GetNumFaces(), edge_count = base.GetNumEdges(), vertex_count = base.GetNumVertices();
   const int max_level = dicing.max_level_override >= 0 ? dicing.max_level_override : settings.max_level;
   const int max_rate = 1 << max_level;
   const bool adaptive = settings.adaptive && view.camera;
   const int uniform_rate = 1 << std::min(settings.level, max_level);
 
-  std::vector<float> cage_points(3 * cage.positions.size());
-  for (size_t i = 0; i < cage.positions.size(); ++i)
-    for (int k = 0; k < 3; ++k) cage_points[3 * i + k] = cage.positions[i][k];
-  std::vector<float> cage_uvs(2 * cage.uvs.size());
-  for (size_t i = 0; i < cage.uvs.size(); ++i) cage_uvs[2 * i] = cage.uvs[i].x, cage_uvs[2 * i + 1] = cage.uvs[i].y;
-
-  std::vector<int> face_offset(face_count + 1, 0);
-  for (int f = 0; f < face_count; ++f) face_offset[f + 1] = face_offset[f] + base.GetFaceVertices(f).size();
-
-  tbb::enumerable_thread_specific<face_scratch> scratch;
-
   // Pass 1: which faces have a limit surface, and (adaptive) each face's view of its edges' lengths.
-  std::vector<char> has_surface(face_count, 0);
-  std::vector<float> face_edge_px(face_offset.back(), 0);
+  edge_rate_plan plan;
+  plan.has_surface.assign(face_count, 0);
+  std::vector<float> face_edge_px(setup.face_offset.back(), 0);
   tbb::parallel_for(0, face_count, [&](int f) {
     face_scratch& s = scratch.local();
-    if (!factory_for(f).InitVertexSurface(f, &s.position_surface)) return;
-    has_surface[f] = 1;
+    if (!setup.factory_for(f).InitVertexSurface(f, &s.position_surface)) return;
+    plan.has_surface[f] = 1;
     if (!adaptive) return;
     s.patch_points.resize(size_t(s.position_surface.GetNumPatchPoints()) * 3);
-    s.position_surface.PreparePatchPoints(cage_points.data(), 3, s.patch_points.data(), 3);
-    bool uv_ok = displacement.displace && has_uv && factory_for(f).InitFaceVaryingSurface(f, &s.uv_surface);
+    s.position_surface.PreparePatchPoints(setup.cage_points.data(), 3, s.patch_points.data(), 3);
+    bool uv_ok = displacement.displace && setup.has_uv && setup.factory_for(f).InitFaceVaryingSurface(f, &s.uv_surface);
     if (uv_ok) {
       s.uv_patch_points.resize(size_t(s.uv_surface.GetNumPatchPoints()) * 2);
-      s.uv_surface.PreparePatchPoints(cage_uvs.data(), 2, s.uv_patch_points.data(), 2);
+      s.uv_surface.PreparePatchPoints(setup.cage_uvs.data(), 2, s.uv_patch_points.data(), 2);
     }
     Bfr::Parameterization param = s.position_surface.GetParameterization();
     int n = param.GetFaceSize();
@@ -267,31 +258,81 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
         }();
         world[k] = vec3(view.world_from_object * vec4(p, 1));
       }
-      face_edge_px[face_offset[f] + i] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
+      face_edge_px[setup.face_offset[f] + i] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
     }
   });
 
   // Pass 2: one owner per edge and per vertex, the lowest-numbered face with a surface; the edge's
   // rate is its owner's measurement, so both faces of an edge use the same integer rate.
-  std::vector<int> edge_owner(edge_count, no_face), vertex_owner(vertex_count, no_face), edge_rate(edge_count, 1);
+  plan.edge_owner.assign(edge_count, no_face);
+  plan.vertex_owner.assign(vertex_count, no_face);
+  plan.edge_rate.assign(edge_count, 1);
+  plan.edge_px.assign(edge_count, 0);
   for (int e = 0; e < edge_count; ++e) {
     Far::ConstIndexArray faces = base.GetEdgeFaces(e);
     Far::ConstLocalIndexArray local = base.GetEdgeFaceLocalIndices(e);
     for (int i = 0; i < faces.size(); ++i)
-      if (has_surface[faces[i]] && faces[i] < edge_owner[e]) {
-        edge_owner[e] = faces[i];
+      if (plan.has_surface[faces[i]] && faces[i] < plan.edge_owner[e]) {
+        plan.edge_owner[e] = faces[i];
         if (adaptive) {
-          float px = face_edge_px[face_offset[faces[i]] + local[i]];
+          float px = face_edge_px[setup.face_offset[faces[i]] + local[i]];
+          plan.edge_px[e] = px;
           float rate = std::ceil(px / dicing.dicing_rate);
-          edge_rate[e] = std::isfinite(rate) ? int(std::clamp(rate, 1.0f, float(max_rate))) : 1;
+          plan.edge_rate[e] = std::isfinite(rate) ? int(std::clamp(rate, 1.0f, float(max_rate))) : 1;
         } else {
-          edge_rate[e] = uniform_rate;
+          plan.edge_rate[e] = uniform_rate;
         }
       }
   }
   for (int v = 0; v < vertex_count; ++v)
     for (Far::Index f : base.GetVertexFaces(v))
-      if (has_surface[f]) vertex_owner[v] = std::min(vertex_owner[v], int(f));
+      if (plan.has_surface[f]) plan.vertex_owner[v] = std::min(plan.vertex_owner[v], int(f));
+  return plan;
+}
+
+}  // namespace
+
+std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivision_settings& settings,
+                                        const dicing_settings& dicing, const dicing_view& view,
+                                        const std::string& object_name, const displacement_settings& displacement,
+                                        std::vector<float>* corner_px) {
+  surface_setup setup = make_surface_setup(cage, settings, object_name);
+  tbb::enumerable_thread_specific<face_scratch> scratch;
+  edge_rate_plan plan = plan_edge_rates(setup, settings, dicing, view, displacement, scratch);
+  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
+  std::vector<int> rates(setup.face_offset.back(), 1);
+  if (corner_px) corner_px->assign(rates.size(), 0);
+  for (int f = 0; f < base.GetNumFaces(); ++f) {
+    Far::ConstIndexArray edges = base.GetFaceEdges(f);
+    for (int i = 0; i < edges.size(); ++i) {
+      rates[setup.face_offset[f] + i] = plan.edge_rate[edges[i]];
+      if (corner_px) (*corner_px)[setup.face_offset[f] + i] = plan.edge_px[edges[i]];
+    }
+  }
+  return rates;
+}
+
+triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
+                                     const dicing_settings& dicing, const dicing_view& view,
+                                     const std::string& object_name, tessellation_stats* stats,
+                                     const displacement_settings& displacement) {
+  auto start = std::chrono::steady_clock::now();
+  surface_setup setup = make_surface_setup(cage, settings, object_name);
+  const Far::TopologyRefiner* refiner = setup.refiner.get();
+  const Far::TopologyLevel& base = refiner->GetLevel(0);
+  const int face_count = base.GetNumFaces(), edge_count = base.GetNumEdges(), vertex_count = base.GetNumVertices();
+  const bool has_uv = setup.has_uv;
+  const std::vector<char>& bilinear_face = setup.bilinear_face;
+  auto factory_for = [&](int f) -> const surface_factory& { return setup.factory_for(f); };
+  const std::vector<float>& cage_points = setup.cage_points;
+  const std::vector<float>& cage_uvs = setup.cage_uvs;
+
+  tbb::enumerable_thread_specific<face_scratch> scratch;
+  edge_rate_plan plan = plan_edge_rates(setup, settings, dicing, view, displacement, scratch);
+  const std::vector<char>& has_surface = plan.has_surface;
+  const std::vector<int>& edge_owner = plan.edge_owner;
+  const std::vector<int>& vertex_owner = plan.vertex_owner;
+  const std::vector<int>& edge_rate = plan.edge_rate;
 
   // Pass 3: sizes of every face's tessellation, then prefix sums give each face and edge its ranges.
   Bfr::Tessellation::Options tess_options;

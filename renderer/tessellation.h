@@ -51,6 +51,15 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
                                      const std::string& object_name, tessellation_stats* stats = nullptr,
                                      const displacement_settings& displacement = {});
 
+// The per-edge rates tessellate_subdivision dices with, one per face corner (the edge from a face's
+// k-th vertex to its next, in cage order), as Embree's level buffer wants them: both faces of an edge
+// get the same integer. One function, two back ends. Faces without a surface (holes) get 1.
+// `corner_px`, when given, receives each edge's measured length on screen (adaptive only, else 0).
+std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivision_settings& settings,
+                                        const dicing_settings& dicing, const dicing_view& view,
+                                        const std::string& object_name, const displacement_settings& displacement = {},
+                                        std::vector<float>* corner_px = nullptr);
+
 // The lecture's factored Catmull-Clark (lecture_subdivision.h), `settings.level` uniform steps on a
 // cage of triangles and quads: control points, flat per face with smooth vertex normals; UVs are
 // refined with their boundaries locked. Creases, corners and holes do not apply (a warning says so).

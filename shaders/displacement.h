@@ -24,6 +24,12 @@ struct displacement_output {
   float amount = 0; // signed distance moved along the normal (the `displacement` AOV)
 };
 
+// The input at a point of a limit surface from its patch derivatives, first and second (dN/du from
+// d(dP/du x dP/dv)/du); `micro_step` is the micro-triangle's size on the patch, which filters the
+// height lookup. One construction for both subdivision back ends.
+displacement_input limit_displacement_input(vec3 p, vec3 n, vec3 dpdu, vec3 dpdv, vec3 dpduu, vec3 dpduv, vec3 dpdvv,
+                                            vec2 uv, vec2 duv_du, vec2 duv_dv, float micro_step);
+
 // Whether the material displaces geometry at all.
 bool displaces(const material_data& material);
 

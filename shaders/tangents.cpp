@@ -141,4 +141,21 @@ glm::vec3 apply_normal_map(const tangent_frame& frame, glm::vec3 texel, float st
   return len > 0 && std::isfinite(len) ? n / len : frame.n;
 }
 
+bool uv_derivatives(glm::vec3 dpdu, glm::vec3 dpdv, glm::vec2 duv_du, glm::vec2 duv_dv, glm::vec3& dp_ds, glm::vec3& dp_dt) {
+  float det = duv_du.x * duv_dv.y - duv_dv.x * duv_du.y;
+  if (!(std::abs(det) > 1e-20f)) return false;
+  dp_ds = (dpdu * duv_dv.y - dpdv * duv_du.y) / det;
+  dp_dt = (dpdv * duv_du.x - dpdu * duv_dv.x) / det;
+  return true;
+}
+
+glm::vec4 uv_aligned_tangent(glm::vec3 n, glm::vec3 dpdu, glm::vec3 dpdv, glm::vec2 duv_du, glm::vec2 duv_dv) {
+  glm::vec3 dp_ds, dp_dt;
+  if (!uv_derivatives(dpdu, dpdv, duv_du, duv_dv, dp_ds, dp_dt)) return glm::vec4(0);
+  glm::vec3 t = dp_ds - n * glm::dot(n, dp_ds);
+  if (!(glm::length(t) > 0)) return glm::vec4(0);
+  t = glm::normalize(t);
+  return glm::vec4(t, glm::dot(glm::cross(n, t), dp_dt) >= 0 ? 1.0f : -1.0f);
+}
+
 }  // namespace relief

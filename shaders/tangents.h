@@ -21,6 +21,14 @@ namespace relief {
 std::vector<glm::vec4> generate_tangents(const std::vector<glm::vec3>& positions, const std::vector<glm::vec3>& normals,
                                          const std::vector<glm::vec2>& uvs, const std::vector<glm::uvec3>& triangles);
 
+// Derivatives with respect to the texture coordinates (s, t) from those with respect to a patch's
+// (u, v): [dP/ds dP/dt] = [dP/du dP/dv] J^-1, J = d(s,t)/d(u,v). False when J is singular.
+bool uv_derivatives(glm::vec3 dpdu, glm::vec3 dpdv, glm::vec2 duv_du, glm::vec2 duv_dv, glm::vec3& dp_ds, glm::vec3& dp_dt);
+
+// The UV-aligned tangent of a parametric surface point: dP/ds made orthogonal to the unit normal n, w
+// = +1 when dP/dt lies along n x T, else -1. Zero when the UVs are degenerate.
+glm::vec4 uv_aligned_tangent(glm::vec3 n, glm::vec3 dpdu, glm::vec3 dpdv, glm::vec2 duv_du, glm::vec2 duv_dv);
+
 // The shading frame for normal mapping at a point, from the barycentrically interpolated (unnormalised)
 // vertex normal and tangent: bitangent = sign(w) * cross(N, T), as glTF and MikkTSpace decode it.
 // Returned orthonormalised: n = normalize(N), t = T made orthogonal to n and normalised, b = sign
