@@ -3,6 +3,7 @@
 #include <glm/gtc/type_ptr.hpp>
 
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -26,10 +27,98 @@ embree_scene::embree_scene() {
   scene_ = rtcNewScene(device_);
 }
 
+static subdivision_point interpolate(RTCGeometry geometry, bool has_uv, unsigned face, float u, float v);
+
+// Displacement must move a point shared by several faces to one place, or the surface cracks: a UV
+// seam gives each face its own texture coordinates there. So each point on a quad's edge or corner
+// is evaluated from one owner face (the lowest-numbered quad around it, as in the OpenSubdiv path),
+// mapped into that face's (u, v). Points on other faces' edges keep their own evaluation.
+struct shared_point_owners {
+  std::vector<uint32_t> face_first, face_size;
+  std::vector<int> edge_face, edge_local;  // per face corner: the owner of the edge to the next corner
+  std::vector<char> edge_reversed;         // whether the owner walks that edge the other way
+  std::vector<int> vertex_face, vertex_local;  // per vertex: the owner quad and the vertex's corner in it
+
+  void build(const embree_subdivision_cage& cage) {
+    size_t faces = cage.face_sizes.size();
+    std::vector<char> hole(faces, 0);
+    for (uint32_t h : cage.holes)
+      if (h < faces) hole[h] = 1;
+    face_first.resize(faces);
+    face_size.assign(cage.face_sizes.begin(), cage.face_sizes.end());
+    uint32_t corner = 0;
+    for (size_t f = 0; f < faces; ++f) face_first[f] = corner, corner += face_size[f];
+    edge_face.assign(corner, -1), edge_local.assign(corner, 0), edge_reversed.assign(corner, 0);
+    vertex_face.assign(cage.positions.size(), -1), vertex_local.assign(cage.positions.size(), 0);
+    std::map<std::pair<uint32_t, uint32_t>, std::pair<int, int>> owner;  // unordered edge -> (face, local edge)
+    for (size_t f = 0; f < faces; ++f) {
+      if (face_size[f] != 4 || hole[f]) continue;
+      for (int k = 0; k < 4; ++k) {
+        uint32_t a = cage.indices[face_first[f] + k], b = cage.indices[face_first[f] + (k + 1) % 4];
+        owner.emplace(std::make_pair(std::min(a, b), std::max(a, b)), std::make_pair(int(f), k));  // first = lowest
+        if (vertex_face[a] < 0) vertex_face[a] = int(f), vertex_local[a] = k;
+      }
+    }
+    for (size_t f = 0; f < faces; ++f)
+      for (uint32_t k = 0; k < face_size[f]; ++k) {
+        uint32_t a = cage.indices[face_first[f] + k], b = cage.indices[face_first[f] + (k + 1) % face_size[f]];
+        auto it = owner.find({std::min(a, b), std::max(a, b)});
+        if (it == owner.end()) continue;
+        auto [g, j] = it->second;
+        edge_face[face_first[f] + k] = g, edge_local[face_first[f] + k] = j;
+        edge_reversed[face_first[f] + k] = cage.indices[face_first[size_t(g)] + j] != a;
+      }
+  }
+
+  // A quad's (u, v) at parameter t along its edge k (from corner k to corner k + 1).
+  static void edge_point(int k, float t, float& u, float& v) {
+    switch (k) {
+      case 0: u = t, v = 0; break;
+      case 1: u = 1, v = t; break;
+      case 2: u = 1 - t, v = 1; break;
+      default: u = 0, v = 1 - t; break;
+    }
+  }
+
+  // Moves (face, u, v) to the owner's evaluation of the same point.
+  void remap(unsigned& face, float& u, float& v, const std::vector<uint32_t>& indices) const {
+    if (face >= face_size.size() || face_size[face] != 4) return;
+    const float eps = 1e-6f;
+    bool u0 = u <= eps, u1 = u >= 1 - eps, v0 = v <= eps, v1 = v >= 1 - eps;
+    if ((u0 || u1) && (v0 || v1)) {
+      int corner = u0 ? (v0 ? 0 : 3) : (v0 ? 1 : 2);
+      uint32_t vertex = indices[face_first[face] + corner];
+      if (vertex_face[vertex] < 0) return;
+      face = unsigned(vertex_face[vertex]);
+      const float corner_u[4] = {0, 1, 1, 0}, corner_v[4] = {0, 0, 1, 1};
+      u = corner_u[vertex_local[vertex]], v = corner_v[vertex_local[vertex]];
+      return;
+    }
+    int k;
+    float t;
+    if (v0) k = 0, t = u;
+    else if (u1) k = 1, t = v;
+    else if (v1) k = 2, t = 1 - u;
+    else if (u0) k = 3, t = 1 - v;
+    else return;
+    uint32_t c = face_first[face] + uint32_t(k);
+    if (edge_face[c] < 0) return;
+    face = unsigned(edge_face[c]);
+    edge_point(edge_local[c], edge_reversed[c] ? 1 - t : t, u, v);
+  }
+};
+
 struct embree_scene::subdivision_record {
   RTCGeometry geometry = nullptr;
   bool has_uv = false;
   subdivision_displacement displace;
+  shared_point_owners owners;
+  std::vector<uint32_t> indices;
+
+  vec3 displaced_point(unsigned face, float u, float v) const {
+    owners.remap(face, u, v, indices);
+    return displace(face, interpolate(geometry, has_uv, face, u, v));
+  }
   std::mutex error_mutex;
   std::string error;  // the first exception a displacement callback caught
 };
@@ -127,6 +216,7 @@ void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, c
   record->geometry = geometry;
   record->has_uv = !cage.uv_indices.empty();
   record->displace = std::move(displace);
+  if (record->displace) record->owners.build(cage), record->indices = cage.indices;
   const size_t corners = cage.indices.size();
   auto* faces = new_buffer<uint32_t>(geometry, RTC_BUFFER_TYPE_FACE, 0, RTC_FORMAT_UINT, 4, cage.face_sizes.size());
   std::copy(cage.face_sizes.begin(), cage.face_sizes.end(), faces);
@@ -171,8 +261,7 @@ void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, c
       auto* r = static_cast<subdivision_record*>(args->geometryUserPtr);
       try {
         for (unsigned i = 0; i < args->N; ++i) {
-          subdivision_point q = interpolate(r->geometry, r->has_uv, args->primID, args->u[i], args->v[i]);
-          vec3 p = r->displace(args->primID, q);
+          vec3 p = r->displaced_point(args->primID, args->u[i], args->v[i]);
           args->P_x[i] = p.x, args->P_y[i] = p.y, args->P_z[i] = p.z;
         }
       } catch (const std::exception& e) {
@@ -191,6 +280,10 @@ void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, c
   rtcReleaseGeometry(geometry);
   subdivisions_.push_back(std::move(record));
   add_instance(object_scene, world_from_object);
+}
+
+vec3 embree_scene::displaced_point(int object, unsigned face, float u, float v) const {
+  return subdivisions_[size_t(object)]->displaced_point(face, u, v);
 }
 
 subdivision_point embree_scene::evaluate_subdivision(int object, unsigned face, float u, float v) const {

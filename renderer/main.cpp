@@ -133,10 +133,14 @@ int run_render(const render_command& cmd) {
     int threads = cmd.scene.threads > 0 ? cmd.scene.threads : tbb::this_task_arena::max_concurrency();
     std::fprintf(stderr,
                  "relief: rendered %s: %dx%d, %d spp, %d max bounces, %d threads, %.2f s, %.2f Mrays/s "
-                 "(%.1f M rays), %zu triangles (tessellated and built in %.2f s), peak memory %.0f MiB\n",
+                 "(%.1f M rays), %zu triangles%s (tessellated and built in %.2f s), peak memory %.0f MiB\n",
                  cmd.scene.scene.c_str(), image.width, image.height, options.spp, options.max_bounces, threads,
                  stats.seconds, stats.rays / std::max(stats.seconds, 1e-9) * 1e-6, stats.rays * 1e-6,
-                 rs->triangle_count, prepare_seconds, peak_memory_mib());
+                 rs->triangle_count,
+                 rs->embree_grid_triangles > 0
+                     ? (" + ~" + std::to_string(rs->embree_grid_triangles) + " in Embree subdivision grids").c_str()
+                     : "",
+                 prepare_seconds, peak_memory_mib());
     std::fprintf(stderr, "relief: wrote %s%s%s\n", cmd.output.c_str(), cmd.png.empty() ? "" : " and ",
                  cmd.png.c_str());
   }

@@ -4,6 +4,7 @@
 #include "tangents.h"
 #include "texture_loader.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -206,14 +207,24 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       ro.embree_cage = make_embree_cage(cage, subdivision, rates);
       ro.displace = displacement.displace;
       size_t corner = 0;
+      double grid_triangles = 0;
       for (int size : cage.face_sizes) {
         float mean_rate = 0, dicing_px = 0;
         for (int k = 0; k < size; ++k) mean_rate += float(rates[corner + k]) / size, dicing_px += corner_px[corner + k] / rates[corner + k] / size;
         ro.face_micro_step.push_back(1 / std::max(mean_rate, 1.0f));
         ro.face_dicing_px.push_back(dicing_px);
+        // Embree dices a quad into a grid of about rate x rate quads, another face into `size` quads
+        // of half the rate.
+        grid_triangles += size == 4 ? 2.0 * mean_rate * mean_rate : size * 2.0 * std::max(1.0f, mean_rate / 2) * std::max(1.0f, mean_rate / 2);
         corner += size;
       }
+      std::vector<int> sorted(rates.begin(), rates.end());
+      std::sort(sorted.begin(), sorted.end());
       ro.tessellation.faces = cage.face_sizes.size();
+      ro.tessellation.triangles = size_t(grid_triangles);
+      if (!sorted.empty())
+        ro.tessellation.min_rate = sorted.front(), ro.tessellation.median_rate = sorted[sorted.size() / 2], ro.tessellation.max_rate = sorted.back();
+      rs->embree_grid_triangles += ro.tessellation.triangles;
       ro.tessellation.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(cage, subdivision, object.name);

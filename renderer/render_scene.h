@@ -62,7 +62,8 @@ struct render_scene {
   std::vector<std::shared_ptr<texture_image>> baked_images;  // normal maps Relief baked from heights
   light_table lights;
   std::unique_ptr<embree_scene> embree;
-  size_t triangle_count = 0;
+  size_t triangle_count = 0;          // triangle meshes (tessellations included)
+  size_t embree_grid_triangles = 0;   // estimated triangles in Embree's subdivision grids
   bool has_cutouts = false;  // some material is MASK or BLEND: shadow rays look through them
 };
 

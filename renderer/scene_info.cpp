@@ -57,8 +57,9 @@ static nlohmann::json object_json(const scene_data& scene, const render_object& 
                 {"boundary_edges", c.boundary_edges}, {"nonmanifold_edges", c.nonmanifold_edges},
                 {"extraordinary_vertices", c.extraordinary_vertices}, {"creases", c.creases},
                 {"corners", c.corners}, {"holes", c.holes}}},
+      {"backend", ro.embree_subdivision ? "embree" : "osd"},
       {"vertices", ro.mesh.positions.size()},
-      {"triangles", ro.mesh.triangles.size()},
+      {"triangles", ro.embree_subdivision ? ro.tessellation.triangles : ro.mesh.triangles.size()},
       {"memory_bytes", mesh_bytes(ro.mesh)}};
   if (ro.subdivided) {
     const tessellation_stats& t = ro.tessellation;
@@ -100,8 +101,11 @@ std::string scene_info_text(const scene_data& scene, const render_scene& rs, dou
     for (const auto& [arity, count] : c["faces_by_arity"].items()) out << " " << count << "x" << arity;
     out << ", " << c["extraordinary_vertices"] << " extraordinary, " << c["boundary_edges"] << " boundary edges, "
         << c["creases"] << " creases, " << c["corners"] << " corners, " << c["holes"] << " holes\n";
-    out << "    mesh: " << o["vertices"] << " vertices, " << o["triangles"] << " triangles, "
-        << o["memory_bytes"].get<size_t>() / 1024 << " KiB";
+    if (o["backend"] == "embree")
+      out << "    Embree subdivision geometry: ~" << o["triangles"] << " triangles in its grids (estimated)";
+    else
+      out << "    mesh: " << o["vertices"] << " vertices, " << o["triangles"] << " triangles, "
+          << o["memory_bytes"].get<size_t>() / 1024 << " KiB";
     if (o.contains("tessellation")) {
       const auto& t = o["tessellation"];
       char line[160];

@@ -87,4 +87,8 @@ relief_cli_test(diff_passes 0 "verdict: PASS"
                 diff reference_images/subdiv_creases.exr reference_images/subdiv_creases.exr --fail 0)
 
 # The benchmark is not a timed test: this only checks that it runs and reports.
+relief_cli_test(embree_backend 0 "Embree subdivision grids"
+                render scenes/tests/subdiv_schemes.json --subdivision embree --spp 1 --width 64 --height 32 -o ${out}/embree_backend_render.exr)
+relief_cli_test(embree_fallback_warning 0 "warning: object '[^']+': Embree's subdivision geometry is Catmull-Clark only, this object is loop"
+                render scenes/tests/subdiv_schemes.json --subdivision embree --spp 1 --width 64 --height 32 -o ${out}/embree_fallback_render.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)

@@ -270,3 +270,49 @@ TEST(EmbreeSubdivision, LoopAndBilinearFallBackToOpenSubdivWithAWarning) {
   EXPECT_NE(warnings[0].find("loop"), std::string::npos);
   EXPECT_NE(warnings[1].find("'box'"), std::string::npos);
 }
+
+TEST(EmbreeSubdivision, DisplacedSeamsMoveSharedPointsOnce) {
+  // The cube's six faces each have their own UV chart: every edge is a UV seam, where the two faces
+  // read the height at different texture coordinates. Every point on an edge, evaluated from either
+  // face, must land on the same displaced position, bit for bit.
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/displaced_seams.json");
+  prepare_options options;
+  options.dicing = scene_dicing_settings(s);
+  options.detail = s.render.detail;
+  options.backend = subdivision_backend::embree;
+  auto rs = prepare_render_scene(s, 64, 64, options);
+  ASSERT_TRUE(rs->objects[0].embree_subdivision);
+  const polygon_mesh& cage = s.meshes[0];
+  auto quad_uv = [](int k, float t) {
+    switch (k) {
+      case 0: return vec2(t, 0);
+      case 1: return vec2(1, t);
+      case 2: return vec2(1 - t, 1);
+      default: return vec2(0, 1 - t);
+    }
+  };
+  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> edge_sides;  // edge -> (face, local edge)
+  for (int f = 0; f < 6; ++f)
+    for (int k = 0; k < 4; ++k) {
+      int a = cage.face_vertices[4 * f + k], b = cage.face_vertices[4 * f + (k + 1) % 4];
+      edge_sides[{std::min(a, b), std::max(a, b)}].push_back({f, k});
+    }
+  size_t compared = 0;
+  double moved = 0;
+  for (const auto& [edge, sides] : edge_sides) {
+    ASSERT_EQ(sides.size(), 2u);
+    auto [f, k] = sides[0];
+    auto [g, j] = sides[1];
+    for (float t : {0.0f, 0.125f, 0.25f, 0.5f, 0.75f, 1.0f}) {
+      vec2 a = quad_uv(k, t), b = quad_uv(j, 1 - t);  // the faces walk a shared edge in opposite directions
+      vec3 pa = rs->embree->displaced_point(0, unsigned(f), a.x, a.y);
+      vec3 pb = rs->embree->displaced_point(0, unsigned(g), b.x, b.y);
+      EXPECT_EQ(pa, pb) << "edge " << edge.first << "-" << edge.second << " t " << t;
+      vec3 limit = rs->embree->evaluate_subdivision(0, unsigned(f), a.x, a.y).p;
+      moved = std::max(moved, double(glm::length(pa - limit)));
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 72u);
+  EXPECT_GT(moved, 0.01);  // the points really are displaced
+}
