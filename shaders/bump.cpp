@@ -19,8 +19,10 @@ vec3 bump_normal(const material_data& m, const std::vector<texture_binding>& tex
   float d0 = d(in.uv);
   float dd_du = (d(in.uv + vec2(du, 0)) - d(in.uv - vec2(du, 0))) / (2 * du);
   float dd_dv = (d(in.uv + vec2(0, dv)) - d(in.uv - vec2(0, dv))) / (2 * dv);
-  vec3 dpdu = in.dpdu + dd_du * in.n + d0 * in.dndu;
-  vec3 dpdv = in.dpdv + dd_dv * in.n + d0 * in.dndv;
+  // The derivatives in the shading normal's tangent plane (pbrt-v4's shading dpdu, dpdv): on a
+  // triangle with smooth vertex normals the facet's own dP/du would bring the facet back.
+  vec3 dpdu = in.dpdu - in.n * glm::dot(in.n, in.dpdu) + dd_du * in.n + d0 * in.dndu;
+  vec3 dpdv = in.dpdv - in.n * glm::dot(in.n, in.dpdv) + dd_dv * in.n + d0 * in.dndv;
   vec3 n = glm::cross(dpdu, dpdv);
   float length = glm::length(n);
   if (!(length > 0) || !std::isfinite(length)) return in.n;
