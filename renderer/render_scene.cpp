@@ -103,10 +103,15 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
 static float uv_metric(const render_scene& rs, int material) {
   double area = 0, uv_area = 0;
   for (const render_object& o : rs.objects) {
-    // Embree's objects have no triangles of their own: their cage stands in.
-    triangle_mesh cage_triangles;
-    if (o.embree_subdivision && o.material == material) cage_triangles = triangulate_polygons(*o.cage, {});
-    const triangle_mesh& mesh = o.embree_subdivision ? cage_triangles : o.mesh;
+    // Embree's objects have no triangles of their own: a coarse uniform tessellation stands in.
+    triangle_mesh proxy;
+    if (o.embree_subdivision && o.material == material) {
+      subdivision_settings uniform = o.subdivision;
+      uniform.adaptive = false;
+      uniform.level = 3;
+      proxy = tessellate_subdivision(*o.cage, uniform, dicing_settings{}, {}, o.name);
+    }
+    const triangle_mesh& mesh = o.embree_subdivision ? proxy : o.mesh;
     if (o.material != material || mesh.uvs.empty()) continue;
     for (const glm::uvec3& t : mesh.triangles) {
       vec3 a = vec3(o.world_from_object * vec4(mesh.positions[t[1]] - mesh.positions[t[0]], 0));
@@ -191,6 +196,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     }
     ro.subdivided = subdivision.scheme != subdivision_scheme::none;
     ro.cage = &cage;
+    ro.subdivision = subdivision;
     bool wants_embree = ro.subdivided && object.subdivision.scheme != subdivision_scheme::none &&
                         options.backend == subdivision_backend::embree;
     if (wants_embree) {

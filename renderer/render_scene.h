@@ -28,6 +28,7 @@ struct render_object {
   // hits are evaluated on the limit surface at Embree's (face, u, v).
   bool embree_subdivision = false;
   const polygon_mesh* cage = nullptr;
+  subdivision_settings subdivision;  // as tessellated (the scene's, resolved)
   embree_subdivision_cage embree_cage;     // Embree objects: the buffers handed to Embree
   displacement_function displace;   // Embree objects that displace: the shader, at commit and at hits
   std::vector<float> face_micro_step;  // Embree objects: a micro-quad's size on each face's patch

@@ -152,7 +152,18 @@ double block_rmse(const film& a, const film& b, int width, int height) {
 
 struct agreement {
   double difference, noise, depth_agreeing;
+  double normal_difference;  // mean |N_osd - N_embree| of the shading-normal AOV over covered pixels
 };
+
+double mean_normal_difference(const film& a, const film& b) {
+  double sum = 0;
+  size_t covered = 0;
+  for (size_t i = 0; i < a.depth.size(); ++i) {
+    if (a.depth[i] >= background_depth || b.depth[i] >= background_depth) continue;
+    sum += glm::length(a.normal[i] - b.normal[i]), ++covered;
+  }
+  return covered ? sum / covered : 0;
+}
 
 // Embree against OpenSubdiv (different seeds) versus OpenSubdiv against itself (different seeds): the
 // back ends agree when their difference is no larger than the noise. Depths compare with the same
@@ -169,7 +180,7 @@ agreement compare_backends(const scene_data& s, int width, int height, int spp) 
     close += std::abs(z1 - z0) <= 0.005f * z0;
   }
   return {block_rmse(osd_a, embree_b, width, height), block_rmse(osd_a, osd_b, width, height),
-          covered ? double(close) / covered : 0};
+          covered ? double(close) / covered : 0, mean_normal_difference(osd_b, embree_b)};
 }
 
 scene_data shape_scene(const std::string& obj) {
@@ -185,12 +196,13 @@ scene_data shape_scene(const std::string& obj) {
   return s;
 }
 
-void expect_agreement(const char* name, const scene_data& s, int width, int height, int spp) {
+agreement expect_agreement(const char* name, const scene_data& s, int width, int height, int spp) {
   agreement a = compare_backends(s, width, height, spp);
-  std::printf("%-34s embree vs osd %.5f, osd vs osd %.5f (noise), depth within 0.5%%: %.2f%% of covered pixels\n", name,
-              a.difference, a.noise, 100 * a.depth_agreeing);
+  std::printf("%-34s embree vs osd %.5f, osd vs osd %.5f (noise), depth within 0.5%%: %.2f%% of covered pixels, "
+              "normals differ by %.4f\n", name, a.difference, a.noise, 100 * a.depth_agreeing, a.normal_difference);
   EXPECT_LT(a.difference, 1.5 * a.noise) << name;
   EXPECT_GE(a.depth_agreeing, 0.99) << name;
+  return a;
 }
 
 }  // namespace
@@ -209,6 +221,35 @@ TEST(EmbreeSubdivision, RendersAgreeWithOpenSubdiv) {
   for (material_data& m : spot.materials)
     if (m.name == "spot") m.height.scale = 0.06f;
   expect_agreement("displaced Spot (scratches 0.06 deep)", spot, 160, 120, 8);
+  // Bump and normal mapping shade from the limit surface's derivatives and UV-aligned tangents. The
+  // image noise hides the bumps (bump vs none: 0.004 against a noise of 0.023), and the two back ends'
+  // smooth normals differ a little anyway (interpolated over triangles vs exact), so what is compared
+  // is what the detail does to the shading-normal AOV, which has almost no noise: per pixel,
+  // N(detail) - N(none) from Embree against the same from OpenSubdiv, same seed.
+  // Finer dicing than elsewhere: the OpenSubdiv path interpolates UVs and tangents linearly over its
+  // triangles, and a 1-pixel triangle shifts a 1K map's texels enough to decorrelate the detail
+  // (measured, normal mode: 31% at 1 px, 4% at 0.3 px, 1% at 0.1 px of the detail's effect).
+  spot.render.dicing_rate = 0.3f;
+  for (detail_mode mode : {detail_mode::bump, detail_mode::normal}) {
+    spot.render.detail = mode;
+    expect_agreement(mode == detail_mode::bump ? "bump-mapped Spot" : "normal-mapped Spot (baked map)", spot, 160, 120, 8);
+    film with[2], without[2];
+    for (int b = 0; b < 2; ++b) {
+      subdivision_backend backend = b ? subdivision_backend::embree : subdivision_backend::osd;
+      spot.render.detail = mode;
+      with[b] = render_with(spot, backend, 2, 8, 160, 120);
+      spot.render.detail = detail_mode::none;
+      without[b] = render_with(spot, backend, 2, 8, 160, 120);
+    }
+    double effect = 0, mismatch = 0;
+    for (size_t i = 0; i < with[0].normal.size(); ++i) {
+      if (with[0].depth[i] >= background_depth || with[1].depth[i] >= background_depth) continue;
+      vec3 osd = with[0].normal[i] - without[0].normal[i], embree = with[1].normal[i] - without[1].normal[i];
+      effect += glm::length(osd), mismatch += glm::length(embree - osd);
+    }
+    std::printf("    what the detail does to the normals: Embree differs from OpenSubdiv by %.0f%% of it\n", 100 * mismatch / effect);
+    EXPECT_LT(mismatch, 0.3 * effect);
+  }
 }
 
 TEST(EmbreeSubdivision, LevelBufferHoldsTheSharedEdgeRates) {
@@ -315,4 +356,49 @@ TEST(EmbreeSubdivision, DisplacedSeamsMoveSharedPointsOnce) {
   }
   EXPECT_EQ(compared, 72u);
   EXPECT_GT(moved, 0.01);  // the points really are displaced
+}
+
+TEST(EmbreeSubdivision, HitAttributesMatchOpenSubdivs) {
+  // The same camera rays through both back ends, finely diced (0.1 px) so that the OpenSubdiv
+  // triangles are close to the limit surface Embree evaluates exactly: normal, UV, derivatives and
+  // the bumped normal at each hit agree. (At 1 px the worst normal differs by 0.07, the UV by 0.0045.)
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  s.render.detail = detail_mode::bump;
+  s.render.dicing_rate = 0.1f;
+  prepare_options options;
+  options.dicing = scene_dicing_settings(s);
+  options.detail = s.render.detail;
+  auto osd = prepare_render_scene(s, 160, 120, options);
+  options.backend = subdivision_backend::embree;
+  auto embree = prepare_render_scene(s, 160, 120, options);
+  double worst_n = 0, worst_uv = 0, sum_dpdu = 0, sum_dndu = 0, sum_bump = 0, sum_bump_effect = 0, sum_fp = 0;
+  int n = 0;
+  for (int y = 10; y < 120; y += 7)
+    for (int x = 10; x < 160; x += 7) {
+      ray_data ray = generate_camera_ray(osd->camera, {x + 0.5f, y + 0.5f}, {0.5f, 0.5f});
+      ray_hit a = osd->embree->intersect(ray.origin, ray.direction, 0, 1e30f);
+      ray_hit b = embree->embree->intersect(ray.origin, ray.direction, 0, 1e30f);
+      if (a.object != 0 || b.object != 0) continue;
+      surface_point pa = make_surface_point(*osd, a, ray.origin, ray.direction);
+      surface_point pb = make_surface_point(*embree, b, ray.origin, ray.direction);
+      float width = 0.01f * a.t;
+      shading_uv ua{pa.uv, footprint_at(pa, ray.direction, width), pa.color}, ub{pb.uv, footprint_at(pb, ray.direction, width), pb.color};
+      vec3 na = detailed_shading_normal(*osd, pa, ua), nb = detailed_shading_normal(*embree, pb, ub);
+      worst_n = std::max(worst_n, double(glm::length(pa.shading_normal - pb.shading_normal)));
+      worst_uv = std::max(worst_uv, double(glm::length(pa.uv - pb.uv)));
+      sum_dpdu += glm::length(pa.dp_du - pb.dp_du) / glm::length(pa.dp_du);
+      sum_dndu += glm::length(pa.dn_du - pb.dn_du) / std::max(glm::length(pa.dn_du), 1e-3f);
+      sum_fp += glm::length(ua.footprint.duv_dx - ub.footprint.duv_dx) / glm::length(ua.footprint.duv_dx);
+      sum_bump += glm::length(na - nb);
+      sum_bump_effect += glm::length(na - pa.shading_normal);
+      ++n;
+    }
+  std::printf("%d hits: worst normal %.4f, worst uv %.5f; mean relative dP/du %.4f, dN/du %.4f, footprint %.4f; bump normals differ %.4f (bump effect %.4f)\n",
+              n, worst_n, worst_uv, sum_dpdu / n, sum_dndu / n, sum_fp / n, sum_bump / n, sum_bump_effect / n);
+  EXPECT_GT(n, 40);
+  EXPECT_LT(worst_n, 0.005);
+  EXPECT_LT(worst_uv, 0.001);
+  EXPECT_LT(sum_dpdu / n, 0.02);
+  EXPECT_LT(sum_dndu / n, 0.05);
+  EXPECT_LT(sum_bump, 0.3 * sum_bump_effect);
 }
