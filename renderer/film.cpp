@@ -56,7 +56,7 @@ void write_exr(const film& f, const std::string& path, const film_metadata& meta
   });
 }
 
-static float linear_to_srgb(float c) {
+float linear_to_srgb(float c) {
   c = std::clamp(c, 0.0f, 1.0f);
   return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
 }

@@ -39,6 +39,9 @@ using film_metadata = std::map<std::string, std::string>;
 void write_exr(const film& f, const std::string& path, const film_metadata& metadata);
 void write_png_preview(const film& f, const std::string& path);
 
+// The sRGB transfer function of a linear value, clamped to [0, 1].
+float linear_to_srgb(float c);
+
 // Fails early, before a long render, when the output folder is missing or not writable.
 void check_output_path(const std::string& path);
 

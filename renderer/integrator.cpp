@@ -96,7 +96,8 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
   vec3 n = sp.shading_normal;
   if (object.detail == detail_mode::bump)
     return bump_normal(m, rs.textures, {n, sp.dp_du, sp.dp_dv, sp.dn_du, sp.dn_dv, sp.uv, at.footprint});
-  if (object.detail == detail_mode::normal && m.normal_map.texture >= 0) {
+  const normal_map_data& normal_map = object.baked_normal_map.texture >= 0 ? object.baked_normal_map : m.normal_map;
+  if (object.detail == detail_mode::normal && normal_map.texture >= 0) {
     // The vertex tangents when there are any (glTF's, or generated), else the triangle's dP/du.
     glm::vec4 tangent = sp.tangent;
     if (tangent.w == 0) {
@@ -104,9 +105,9 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
       float sign = glm::dot(glm::cross(n, sp.dp_du), sp.dp_dv) >= 0 ? 1.0f : -1.0f;
       tangent = glm::vec4(sp.dp_du, sign);
     }
-    vec3 texel = vec3(lookup_texture(rs.textures[m.normal_map.texture], sp.uv, at.footprint));
-    vec3 mapped = apply_normal_map(make_tangent_frame(n, tangent), texel, m.normal_map.strength,
-                                   m.normal_map.convention == normal_map_convention::directx);
+    vec3 texel = vec3(lookup_texture(rs.textures[normal_map.texture], sp.uv, at.footprint));
+    vec3 mapped = apply_normal_map(make_tangent_frame(n, tangent), texel, normal_map.strength,
+                                   normal_map.convention == normal_map_convention::directx);
     return glm::dot(mapped, n) > 0 ? mapped : n;  // a mapped normal through the surface is not kept
   }
   return n;

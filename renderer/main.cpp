@@ -3,10 +3,12 @@
 // Errors from loading, rendering or writing become one message on stderr and a non-zero exit here,
 // and nowhere else.
 #include "bench.h"
+#include "compare.h"
 #include "film.h"
 #include "image_diff.h"
 #include "integrator.h"
 #include "log.h"
+#include "normal_bake.h"
 #include "obj_writer.h"
 #include "scene_info.h"
 #include "render_scene.h"
@@ -21,6 +23,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 #ifndef RELIEF_VERSION
 #define RELIEF_VERSION "0.0.0"
@@ -123,7 +126,12 @@ int run_render(const render_command& cmd) {
                             {"spp", std::to_string(options.spp)},
                             {"seed", std::to_string(options.seed)},
                             {"max_bounces", std::to_string(options.max_bounces)},
-                            {"render_time_seconds", std::to_string(stats.seconds)}};
+                            {"render_time_seconds", std::to_string(stats.seconds)},
+                            {"prepare_seconds", std::to_string(prepare_seconds)},
+                            {"detail", enum_to_name(scene.render.detail)},
+                            {"subdivision", enum_to_name(scene.render.subdivision)},
+                            {"triangles", std::to_string(rs->triangle_count + rs->embree_grid_triangles)},
+                            {"peak_memory_mib", std::to_string(peak_memory_mib())}};
   write_exr(image, cmd.output, metadata);
   if (!cmd.png.empty()) write_png_preview(image, cmd.png);
   if (stats.nonfinite_samples > 0)
@@ -178,6 +186,88 @@ int run_tessellate(const tessellate_command& cmd) {
   if (!cmd.quiet)
     std::fprintf(stderr, "relief: wrote %s: %zu objects, %zu triangles\n", cmd.output.c_str(), rs->objects.size(),
                  rs->triangle_count);
+  return 0;
+}
+
+struct compare_command {
+  std::string scene, output = "compare";
+  std::string modes = "none,bump,normal,displacement";
+  int spp = 0, width = 0, height = 0, threads = 0, max_level = -1;
+  long long seed = -1;
+  float dicing_rate = 0;
+  std::string subdivision;
+  bool quiet = false;
+};
+
+int run_compare_command(const compare_command& cmd) {
+  compare_options options;
+  options.scene = cmd.scene;
+  options.output_dir = cmd.output;
+  options.quiet = cmd.quiet;
+  options.modes.clear();
+  std::stringstream list(cmd.modes);
+  for (std::string name; std::getline(list, name, ',');) {
+    auto mode = enum_from_name<detail_mode>(name);
+    if (!mode || *mode == detail_mode::scene)
+      throw std::runtime_error("--modes: unknown mode '" + name + "' (expected none|bump|normal|displacement)");
+    options.modes.push_back(*mode);
+  }
+  auto pass = [&](const char* flag, const std::string& value) {
+    options.render_args.push_back(flag);
+    options.render_args.push_back(value);
+  };
+  if (cmd.spp > 0) pass("--spp", std::to_string(cmd.spp));
+  if (cmd.width > 0) pass("--width", std::to_string(cmd.width));
+  if (cmd.height > 0) pass("--height", std::to_string(cmd.height));
+  if (cmd.threads > 0) pass("--threads", std::to_string(cmd.threads));
+  if (cmd.max_level >= 0) pass("--max-level", std::to_string(cmd.max_level));
+  if (cmd.seed >= 0) pass("--seed", std::to_string(cmd.seed));
+  if (cmd.dicing_rate > 0) pass("--dicing-rate", std::to_string(cmd.dicing_rate));
+  if (!cmd.subdivision.empty()) pass("--subdivision", cmd.subdivision);
+  scene_data scene = load_scene(cmd.scene);  // a broken scene fails here, once, not in every render
+  options.noise_seed = (cmd.seed >= 0 ? cmd.seed : scene.render.seed) + 1;
+  compare_report report = run_compare(options);
+  if (!cmd.quiet)
+    std::fprintf(stderr, "relief: wrote %s/{%s}.exr, sheet.png, report.json, report.md\n", cmd.output.c_str(), cmd.modes.c_str());
+  (void)report;
+  return 0;
+}
+
+struct bake_command {
+  std::string scene, output, object, convention = "opengl";
+  int resolution = 1024;
+  bool quiet = false;
+};
+
+int run_bake(const bake_command& cmd) {
+  set_quiet(cmd.quiet);
+  check_output_path(cmd.output);
+  scene_data scene = load_scene(cmd.scene);
+  prepare_options options;
+  options.detail = detail_mode::none;  // only the texture bindings are needed from the render scene
+  auto rs = prepare_render_scene(scene, scene.film.width, scene.film.height, options);
+  int index = -1;
+  for (size_t i = 0; i < scene.objects.size() && index < 0; ++i) {
+    const object_data& o = scene.objects[i];
+    bool named = cmd.object.empty() ? o.material >= 0 && displaces(scene.materials[size_t(o.material)]) : o.name == cmd.object;
+    if (named) index = int(i);
+  }
+  if (index < 0)
+    throw std::runtime_error(cmd.scene + ": " + (cmd.object.empty() ? std::string("no object has a displacing material")
+                                                                    : "no object named '" + cmd.object + "'"));
+  const object_data& object = scene.objects[size_t(index)];
+  if (object.material < 0) throw std::runtime_error(cmd.scene + ": object '" + object.name + "' has no material to bake");
+  normal_bake_settings settings;
+  settings.resolution = cmd.resolution;
+  settings.convention = *enum_from_name<normal_map_convention>(cmd.convention);
+  auto start = std::chrono::steady_clock::now();
+  auto image = bake_normal_map(scene.meshes[size_t(object.mesh)], rs->objects[size_t(index)].subdivision,
+                               rs->materials[size_t(object.material)], rs->textures, settings, object.name);
+  write_normal_map(*image, cmd.output);
+  if (!cmd.quiet)
+    std::fprintf(stderr, "relief: baked object '%s' to %s: %dx%d, %s, %.2f s\n", object.name.c_str(), cmd.output.c_str(),
+                 image->width, image->height, cmd.convention.c_str(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return 0;
 }
 
@@ -277,6 +367,38 @@ int main(int argc, char** argv) {
   bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
   bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
 
+  compare_command compare;
+  CLI::App* compare_app = app.add_subcommand(
+      "compare", "Render the scene once per detail mode and compare them with the displacement render: "
+                 "DIR/<mode>.exr, sheet.png, report.json, report.md");
+  compare_app->add_option("scene", compare.scene, "Scene file")->required();
+  compare_app->add_option("-o,--output", compare.output, "Output folder")->capture_default_str();
+  compare_app->add_option("--modes", compare.modes, "Comma-separated detail modes")->capture_default_str();
+  compare_app->add_option("--spp", compare.spp, "Samples per pixel (overrides render.spp)")->check(CLI::Range(1, 1 << 24));
+  compare_app->add_option("--width", compare.width, "Image width")->check(CLI::Range(1, 1 << 15));
+  compare_app->add_option("--height", compare.height, "Image height")->check(CLI::Range(1, 1 << 15));
+  compare_app->add_option("--threads", compare.threads, "Worker threads per render")->check(CLI::Range(1, 4096));
+  compare_app->add_option("--seed", compare.seed, "Random seed")->check(CLI::Range(0LL, 0x7fffffffLL));
+  compare_app->add_option("--dicing-rate", compare.dicing_rate, "Target tessellated edge length in pixels")
+      ->check(CLI::Range(1e-3, 1e4));
+  compare_app->add_option("--max-level", compare.max_level, "Cap on every object's refinement level")->check(CLI::Range(0, 12));
+  compare_app->add_option("--subdivision", compare.subdivision, "Subdivision back end, osd|embree")
+      ->check(CLI::IsMember({"osd", "embree"}));
+  compare_app->add_flag("--quiet", compare.quiet, "No progress lines");
+
+  bake_command bake;
+  CLI::App* bake_app = app.add_subcommand(
+      "bake-normal", "Bake a tangent-space normal map of an object's displaced surface onto its undisplaced one, "
+                     "in the frames `normal` mode decodes with");
+  bake_app->add_option("scene", bake.scene, "Scene file")->required();
+  bake_app->add_option("-o,--output", bake.output, "Output normal map: .exr (float) or .png (16-bit)")->required();
+  bake_app->add_option("--object", bake.object, "Object name (default: the first with a displacing material)");
+  bake_app->add_option("--resolution", bake.resolution, "Width and height in texels")->capture_default_str()->check(CLI::Range(16, 16384));
+  bake_app->add_option("--convention", bake.convention, "Green channel: opengl (+Y) or directx (-Y)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"opengl", "directx"}));
+  bake_app->add_flag("--quiet", bake.quiet, "No summary on stderr");
+
   diff_command diff;
   CLI::App* diff_app = app.add_subcommand(
       "diff",
@@ -316,6 +438,8 @@ int main(int argc, char** argv) {
     if (*info_app) return run_info(info);
     if (*tessellate_app) return run_tessellate(tessellate);
     if (*bench_app) return run_bench_command(bench);
+    if (*compare_app) return run_compare_command(compare);
+    if (*bake_app) return run_bake(bake);
   } catch (const scene_error& e) {
     std::fprintf(stderr, "relief: error: %s\n", e.what());
     return 1;

@@ -1,11 +1,13 @@
 #include "render_scene.h"
 
 #include "log.h"
+#include "normal_bake.h"
 #include "tangents.h"
 #include "texture_loader.h"
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -99,56 +101,43 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   return prepare_render_scene(scene, width, height, options);
 }
 
-// World length per unit of texture coordinate on the objects using `material`: sqrt(area / UV area).
-static float uv_metric(const render_scene& rs, int material) {
-  double area = 0, uv_area = 0;
-  for (const render_object& o : rs.objects) {
-    // Embree's objects have no triangles of their own: a coarse uniform tessellation stands in.
-    triangle_mesh proxy;
-    if (o.embree_subdivision && o.material == material) {
-      subdivision_settings uniform = o.subdivision;
-      uniform.adaptive = false;
-      uniform.level = 3;
-      proxy = tessellate_subdivision(*o.cage, uniform, dicing_settings{}, {}, o.name);
-    }
-    const triangle_mesh& mesh = o.embree_subdivision ? proxy : o.mesh;
-    if (o.material != material || mesh.uvs.empty()) continue;
-    for (const glm::uvec3& t : mesh.triangles) {
-      vec3 a = vec3(o.world_from_object * vec4(mesh.positions[t[1]] - mesh.positions[t[0]], 0));
-      vec3 b = vec3(o.world_from_object * vec4(mesh.positions[t[2]] - mesh.positions[t[0]], 0));
-      vec2 c = mesh.uvs[t[1]] - mesh.uvs[t[0]], d = mesh.uvs[t[2]] - mesh.uvs[t[0]];
-      area += 0.5 * glm::length(glm::cross(a, b));
-      uv_area += 0.5 * std::abs(c.x * d.y - c.y * d.x);
-    }
+// `normal` detail without a normal map: a bake of the object's own displaced surface (normal_bake.h),
+// as large as the height texture's detail across the UVs (at most 2048 texels), cached by its inputs
+// beside the MIP-mapped textures so later runs skip the bake.
+static normal_map_data baked_normal_map(render_scene& rs, const render_object& ro, const material_data& material) {
+  normal_bake_settings settings;
+  int detail_texels = 256;
+  std::vector<std::string> identities;
+  for (int t : {material.height.texture, material.vector_displacement.texture}) {
+    if (t < 0) continue;
+    const texture_binding& b = rs.textures[size_t(t)];
+    float repeats = std::max(std::abs(b.transform.scale.x), std::abs(b.transform.scale.y));
+    detail_texels = std::max(detail_texels, int(std::max(b.width, b.height) * std::max(repeats, 1.0f)));
+    const texture_data& source = rs.scene->textures[size_t(t)];
+    std::string identity = !source.mipmap_file.empty() ? source.mipmap_file
+                           : source.image ? stable_hash(source.image->texels.data(), source.image->texels.size() * sizeof(glm::vec4))
+                                          : source.file;
+    identities.push_back(identity + "@" + std::to_string(b.transform.offset.x) + "," +
+                         std::to_string(b.transform.offset.y) + "," + std::to_string(b.transform.scale.x) + "," +
+                         std::to_string(b.transform.scale.y) + "," + std::to_string(b.transform.rotation) + "," +
+                         std::to_string(int(b.wrap_u)) + std::to_string(int(b.wrap_v)));
   }
-  return uv_area > 0 ? float(std::sqrt(area / uv_area)) : 1.0f;
-}
-
-// `normal` detail without a normal map: Relief bakes one from the height field, for a surface of
-// `metric` world units per unit UV, so that it matches bump mapping on that surface.
-static std::shared_ptr<texture_image> bake_normal_map(const material_data& m, texture_binding height, float metric) {
-  // Baked over the texture's own (s, t) grid; the bake is looked up through the same UV transform,
-  // so slopes are taken per unit uv: d/duv = J^T d/dst with J the transform's linear part.
-  uv_transform transform = height.transform;
-  height.transform = uv_transform{};
-  vec2 ju = apply_uv_transform(transform, vec2(1, 0)) - apply_uv_transform(transform, vec2(0));
-  vec2 jv = apply_uv_transform(transform, vec2(0, 1)) - apply_uv_transform(transform, vec2(0));
-  int w = std::max(height.width, 1), h = std::max(height.height, 1);
-  auto image = std::make_shared<texture_image>();
-  image->width = w;
-  image->height = h;
-  image->texels.resize(size_t(w) * h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      vec2 uv((x + 0.5f) / w, 1 - (y + 0.5f) / h);
-      vec2 du(1.0f / w, 0), dv(0, 1.0f / h);
-      auto d = [&](vec2 p) { return m.height.scale * (lookup_texture(height, p).x - m.height.midlevel); };
-      vec2 g_st = {(d(uv + du) - d(uv - du)) / (2 * du.x), (d(uv + dv) - d(uv - dv)) / (2 * dv.y)};
-      float gu = glm::dot(g_st, ju) / metric, gv = glm::dot(g_st, jv) / metric;  // slopes along the surface
-      vec3 n = glm::normalize(vec3(-gu, -gv, 1));
-      image->texels[size_t(y) * w + x] = glm::vec4(n * 0.5f + 0.5f, 1);
-    }
-  return image;
+  settings.resolution = 256;
+  while (settings.resolution < std::min(detail_texels, 2048)) settings.resolution *= 2;
+  std::string key = normal_bake_key(*ro.cage, ro.subdivision, material, identities, settings);
+  std::filesystem::path cached = std::filesystem::path(texture_cache_folder()) / (key + ".tx");
+  std::string file = cached.string();
+  if (!std::filesystem::exists(cached)) {
+    log_note("object '" + ro.name + "': baking a " + std::to_string(settings.resolution) + "^2 normal map from its displacement");
+    auto image = bake_normal_map(*ro.cage, ro.subdivision, material, rs.textures, settings, ro.name);
+    file = make_mipmap(*image, key, ro.cage->source);
+  }
+  texture_binding b;
+  b.system = shared_texture_system();
+  b.handle = b.system->get_texture_handle(OIIO::ustring(file));
+  b.width = b.height = settings.resolution;
+  rs.textures.push_back(b);
+  return {int(rs.textures.size()) - 1, 1, normal_map_convention::opengl};
 }
 
 std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
@@ -248,22 +237,11 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     rs->objects.push_back(std::move(ro));
   }
 
-  // Normal mode without a normal map: bake one from the height field, once per material.
-  for (size_t m = 0; m < rs->materials.size(); ++m) {
-    material_data& material = rs->materials[m];
-    bool used = false;
-    for (const render_object& o : rs->objects) used = used || (o.material == int(m) && o.detail == detail_mode::normal);
-    if (!used || material.normal_map.texture >= 0 || material.height.texture < 0) continue;
-    auto image = bake_normal_map(material, rs->textures[material.height.texture], uv_metric(*rs, int(m)));
-    rs->baked_images.push_back(image);
-    texture_binding b = rs->textures[material.height.texture];
-    b.system = nullptr;
-    b.handle = nullptr;
-    b.image = image.get();
-    b.width = image->width;
-    b.height = image->height;
-    rs->textures.push_back(b);
-    material.normal_map = {int(rs->textures.size()) - 1, 1, normal_map_convention::opengl};
+  // Normal mode without a normal map: each object gets a bake of its own displaced surface.
+  for (render_object& ro : rs->objects) {
+    const material_data& material = rs->materials[size_t(ro.material)];
+    if (ro.detail == detail_mode::normal && material.normal_map.texture < 0 && displaces(material) && !ro.cage->face_uvs.empty())
+      ro.baked_normal_map = baked_normal_map(*rs, ro, material);
   }
 
   for (size_t i = 0; i < rs->objects.size(); ++i) {

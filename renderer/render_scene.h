@@ -33,6 +33,8 @@ struct render_object {
   displacement_function displace;   // Embree objects that displace: the shader, at commit and at hits
   std::vector<float> face_micro_step;  // Embree objects: a micro-quad's size on each face's patch
   std::vector<float> face_dicing_px;   // Embree objects: mean micro-quad edge on screen, per face
+  // `normal` detail without a normal map: the bake of this object's displaced surface (texture -1: none).
+  normal_map_data baked_normal_map = {-1, 1, normal_map_convention::opengl};
 };
 
 // Where a ray hit, with everything shading needs, in world space.
@@ -60,7 +62,6 @@ struct render_scene {
   std::vector<render_object> objects;
   std::vector<material_data> materials;  // the scene's, plus the default material last
   std::vector<texture_binding> textures;
-  std::vector<std::shared_ptr<texture_image>> baked_images;  // normal maps Relief baked from heights
   light_table lights;
   std::unique_ptr<embree_scene> embree;
   size_t triangle_count = 0;          // triangle meshes (tessellations included)

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake pkg-config
   libembree-dev libosd-dev libopenimageio-dev openimageio-tools libopenexr-dev
   libtinygltf-dev nlohmann-json3-dev libtinyobjloader-dev libglm-dev libtbb-dev
-  libcli11-dev libgtest-dev
+  libcli11-dev libgtest-dev fonts-dejavu-core
 )
 
 missing=()

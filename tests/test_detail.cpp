@@ -186,6 +186,75 @@ TEST(Detail, BakedNormalMapMatchesBump) {
   EXPECT_LT(d, 0.05 * reference);
 }
 
+TEST(Detail, BakedNormalMapMatchesBumpOnASubdivisionSurface) {
+  // Spot (Catmull-Clark, a UV atlas with seams) with a low-frequency sine height: `normal` mode with no
+  // normal map bakes the displaced limit surface's normals into Spot's own UV layout, and must render
+  // as bump does, within noise, away from silhouettes. Seeds differ, so "within noise" is measured:
+  // bump against bump with another seed.
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  texture_data sine;
+  sine.name = "sine";
+  sine.image = sine_height(256);
+  sine.width = sine.height = 256;
+  s.textures.push_back(sine);
+  for (material_data& m : s.materials)
+    if (m.name == "spot") m.height = {int(s.textures.size()) - 1, 0.03f, 0.5f};
+  auto render = [&](detail_mode mode, uint32_t seed) {
+    prepare_options options;
+    options.dicing = scene_dicing_settings(s);
+    options.detail = mode;
+    auto rs = prepare_render_scene(s, 160, 120, options);
+    render_options r;
+    r.spp = 16;
+    r.seed = seed;
+    r.max_bounces = 2;
+    r.quiet = true;
+    render_stats stats;
+    return render_image(*rs, r, stats);
+  };
+  film bump1 = render(detail_mode::bump, 1), bump2 = render(detail_mode::bump, 2);
+  film normal2 = render(detail_mode::normal, 2);
+  // Spot's pixels whose 5x5 neighbourhood is all Spot (whiter than the ground): away from silhouettes.
+  std::vector<char> inside(size_t(160) * 120, 0);
+  for (int y = 2; y < 118; ++y)
+    for (int x = 2; x < 158; ++x) {
+      bool all = true;
+      for (int dy = -2; dy <= 2 && all; ++dy)
+        for (int dx = -2; dx <= 2 && all; ++dx) all = bump1.albedo[size_t(y + dy) * 160 + x + dx].x > 0.5f;
+      inside[size_t(y) * 160 + x] = all;
+    }
+  // The image, over 4x4 blocks of interior pixels; and the shading-normal AOV, which has almost no noise.
+  auto block_rmse = [&](const film& a, const film& b) {
+    double sum = 0;
+    size_t count = 0;
+    for (int by = 0; by + 4 <= 120; by += 4)
+      for (int bx = 0; bx + 4 <= 160; bx += 4) {
+        vec3 d(0);
+        bool all = true;
+        for (int y = by; y < by + 4; ++y)
+          for (int x = bx; x < bx + 4; ++x) all = all && inside[size_t(y) * 160 + x], d += a.color[size_t(y) * 160 + x] - b.color[size_t(y) * 160 + x];
+        if (!all) continue;
+        d /= 16.0f;
+        sum += glm::dot(d, d) / 3, ++count;
+      }
+    return std::sqrt(sum / std::max<size_t>(count, 1));
+  };
+  auto normal_difference = [&](const film& a, const film& b) {
+    double sum = 0;
+    size_t count = 0;
+    for (size_t i = 0; i < inside.size(); ++i)
+      if (inside[i]) sum += glm::length(a.normal[i] - b.normal[i]), ++count;
+    return sum / std::max<size_t>(count, 1);
+  };
+  double baked = block_rmse(normal2, bump1), noise = block_rmse(bump2, bump1);
+  film normal1 = render(detail_mode::normal, 1), none1 = render(detail_mode::none, 1);
+  double normals_baked = normal_difference(normal1, bump1), normals_detail = normal_difference(none1, bump1);
+  std::printf("Spot, away from silhouettes: image (4x4 blocks) baked normal map vs bump %.4f, bump vs bump with another seed %.4f; "
+              "shading normals baked vs bump %.4f, none vs bump %.4f\n", baked, noise, normals_baked, normals_detail);
+  EXPECT_LT(baked, 1.2 * noise);
+  EXPECT_LT(normals_baked, 0.15 * normals_detail);
+}
+
 TEST(Detail, MicrofacetNormalsKeepTheFurnaceWhite) {
   // A white plane with steep bumps (slopes up to 62 degrees) under a uniform white sky: the plane
   // should vanish, as it does without bumps. The bare perturbed normal loses the light its facets

@@ -1,0 +1,359 @@
+#include "compare.h"
+
+#include "atomic_write.h"
+#include "film.h"
+#include "log.h"
+#include "scene.h"
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+extern char** environ;
+
+namespace relief {
+
+namespace fs = std::filesystem;
+
+float relative_error(float a, float b) { return std::abs(a - b) / (std::abs(b) + 0.01f); }
+
+namespace {
+
+constexpr float error_scale_max = 0.5f;  // the false-colour scale runs from 0 to this relative error
+
+struct rendered {
+  int width = 0, height = 0;
+  std::vector<float> rgba;  // R, G, B and Z (depth: the background's is huge) per pixel
+  OIIO::ImageSpec spec;
+};
+
+rendered read_render(const std::string& path) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the render: " + OIIO::geterror());
+  rendered r;
+  r.spec = in->spec();
+  r.width = r.spec.width, r.height = r.spec.height;
+  int channels[4] = {r.spec.channelindex("R"), r.spec.channelindex("G"), r.spec.channelindex("B"), r.spec.channelindex("Z")};
+  for (int c : channels)
+    if (c < 0) throw std::runtime_error(path + ": missing R, G, B or Z");
+  std::vector<float> all(size_t(r.width) * r.height * r.spec.nchannels);
+  if (!in->read_image(0, 0, 0, r.spec.nchannels, OIIO::TypeDesc::FLOAT, all.data()))
+    throw std::runtime_error(path + ": " + in->geterror());
+  r.rgba.resize(size_t(r.width) * r.height * 4);
+  for (size_t i = 0; i < size_t(r.width) * r.height; ++i)
+    for (int k = 0; k < 4; ++k) r.rgba[4 * i + k] = all[i * r.spec.nchannels + channels[k]];
+  return r;
+}
+
+double metadata_number(const OIIO::ImageSpec& spec, const std::string& key) {
+  std::string value = spec.get_string_attribute("relief:" + key);
+  return value.empty() ? 0.0 : std::atof(value.c_str());
+}
+
+float luminance_at(const rendered& r, size_t i) {
+  return 0.2126f * r.rgba[4 * i] + 0.7152f * r.rgba[4 * i + 1] + 0.0722f * r.rgba[4 * i + 2];
+}
+
+// Runs `relief render` for one mode and waits for it.
+void render_mode(const compare_options& options, const std::string& mode, const std::string& exr, long long seed = -1) {
+  std::string binary = options.relief_binary.empty() ? fs::read_symlink("/proc/self/exe").string() : options.relief_binary;
+  std::vector<std::string> args = {binary, "render", options.scene, "--detail", mode, "-o", exr, "--quiet"};
+  args.insert(args.end(), options.render_args.begin(), options.render_args.end());
+  if (seed >= 0) args.push_back("--seed"), args.push_back(std::to_string(seed));  // the last --seed wins
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid;
+  if (posix_spawn(&pid, binary.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error("cannot run " + binary);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("the " + mode + " render failed (see above)");
+}
+
+std::string format_count(double n) {
+  char text[32];
+  if (n >= 1e6) std::snprintf(text, sizeof text, "%.2f M", n * 1e-6);
+  else if (n >= 1e3) std::snprintf(text, sizeof text, "%.0f k", n * 1e-3);
+  else std::snprintf(text, sizeof text, "%.0f", n);
+  return text;
+}
+
+std::string font_path() {
+  for (const char* candidate : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+                                "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf"})
+    if (fs::exists(candidate)) return candidate;
+  return {};
+}
+
+// Text on the sheet; without a font (fonts-dejavu-core) the sheet has no labels, and says so once.
+void draw_text(OIIO::ImageBuf& sheet, int x, int y, const std::string& text, int size, const std::string& font) {
+  static bool warned = false;
+  if (font.empty() || !OIIO::ImageBufAlgo::render_text(sheet, x, y, text, size, font, {0.92f, 0.92f, 0.92f})) {
+    if (!warned) log_warning("compare: no font to label the sheet (install fonts-dejavu-core); the numbers are in report.md");
+    warned = true;
+  }
+}
+
+void write_sheet(const std::string& path, const std::vector<rendered>& images, const compare_report& report, size_t reference) {
+  const int w = images[0].width, h = images[0].height;
+  const int scale_down = std::max(1, (w + 399) / 400);  // columns at most 400 pixels wide
+  const int cw = w / scale_down, ch = h / scale_down;
+  const int pad = 8, label = 64, caption = 44, bar = 40;
+  const int columns = int(images.size());
+  const int sheet_w = columns * cw + (columns + 1) * pad, sheet_h = pad + label + ch + pad + ch + caption + bar;
+  OIIO::ImageBuf sheet(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::FLOAT));
+  OIIO::ImageBufAlgo::fill(sheet, {0.09f, 0.09f, 0.1f});
+  std::string font = font_path();
+  // The false-colour scale: viridis-like ramp (OIIO's "inferno") over [0, error_scale_max].
+  auto false_colour = [](float e) {
+    float t = std::clamp(e / error_scale_max, 0.0f, 1.0f);
+    // A compact inferno approximation: black -> purple -> orange -> yellow.
+    glm::vec3 stops[5] = {{0.0f, 0.0f, 0.015f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f}, {0.99f, 1.0f, 0.64f}};
+    float x = t * 4;
+    int i = std::min(int(x), 3);
+    return glm::mix(stops[i], stops[i + 1], x - i);
+  };
+  for (int c = 0; c < columns; ++c) {
+    const rendered& img = images[size_t(c)];
+    const compare_mode_result& m = report.modes[size_t(c)];
+    int x0 = pad + c * (cw + pad), y_render = pad + label, y_error = y_render + ch + pad;
+    for (int y = 0; y < ch; ++y)
+      for (int x = 0; x < cw; ++x) {
+        // Box-filter the scale_down x scale_down block.
+        glm::vec3 colour(0);
+        float error = 0;
+        for (int sy = 0; sy < scale_down; ++sy)
+          for (int sx = 0; sx < scale_down; ++sx) {
+            size_t i = size_t(y * scale_down + sy) * w + size_t(x * scale_down + sx);
+            colour += glm::vec3(img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]);
+            error += relative_error(luminance_at(img, i), luminance_at(images[reference], i));
+          }
+        float n = float(scale_down * scale_down);
+        colour /= n, error /= n;
+        float srgb[3] = {linear_to_srgb(colour.x), linear_to_srgb(colour.y), linear_to_srgb(colour.z)};
+        sheet.setpixel(x0 + x, y_render + y, srgb);
+        glm::vec3 fc = size_t(c) == reference ? glm::vec3(0.09f, 0.09f, 0.1f) : false_colour(error);
+        float f[3] = {fc.x, fc.y, fc.z};
+        sheet.setpixel(x0 + x, y_error + y, f);
+      }
+    char line[160];
+    draw_text(sheet, x0, pad + 18, m.mode, 18, font);
+    std::snprintf(line, sizeof line, "render %.2f s, tessellation %.2f s", m.render_seconds, m.prepare_seconds);
+    draw_text(sheet, x0, pad + 38, line, 13, font);
+    std::snprintf(line, sizeof line, "%s triangles, %.0f MiB peak", format_count(m.triangles).c_str(), m.peak_memory_mib);
+    draw_text(sheet, x0, pad + 56, line, 13, font);
+    if (m.reference) {
+      draw_text(sheet, x0 + 8, y_error + ch / 2, "the reference (true geometry)", 13, font);
+      if (report.has_noise_floor) {
+        std::snprintf(line, sizeof line, "another seed: %.4f, RMSE %.4f (8x8: %.4f)", report.noise_relative_error, report.noise_rmse,
+                      report.noise_block_rmse);
+        draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
+      }
+    } else {
+      std::snprintf(line, sizeof line, "mean rel. error %.4f, RMSE %.4f (8x8: %.4f)", m.mean_relative_error, m.rmse, m.block_rmse);
+      draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
+      std::snprintf(line, sizeof line, "coverage changed on %.2f%% of pixels", 100 * m.coverage_changed);
+      draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
+    }
+  }
+  // The colour scale.
+  int bar_y = sheet_h - bar + 4, bar_x = pad, bar_w = std::min(sheet_w - 2 * pad, 360);
+  for (int x = 0; x < bar_w; ++x) {
+    glm::vec3 fc = false_colour(error_scale_max * x / float(bar_w - 1));
+    float f[3] = {fc.x, fc.y, fc.z};
+    for (int y = 0; y < 12; ++y) sheet.setpixel(bar_x + x, bar_y + y, f);
+  }
+  char scale_label[160];
+  std::snprintf(scale_label, sizeof scale_label, "relative error |Y - Y_ref| / (Y_ref + 0.01) against %s: 0 to %.1f and above",
+                report.reference.c_str(), error_scale_max);
+  draw_text(sheet, bar_x, bar_y + 28, scale_label, 13, font);
+
+  OIIO::ImageBuf out(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::UINT8));
+  OIIO::ImageBufAlgo::copy(out, sheet, OIIO::TypeDesc::UINT8);
+  write_atomically(path, [&](const std::string& temporary) {
+    if (!out.write(temporary)) throw std::runtime_error(path + ": " + out.geterror());
+  });
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  write_atomically(path, [&](const std::string& temporary) {
+    std::ofstream file(temporary);
+    file << text;
+    if (!file) throw std::runtime_error(path + ": write failed");
+  });
+}
+
+std::string report_json(const compare_report& report) {
+  nlohmann::json modes = nlohmann::json::array();
+  for (const compare_mode_result& m : report.modes)
+    modes.push_back({{"mode", m.mode},
+                     {"exr", m.exr},
+                     {"reference", m.reference},
+                     {"tessellation_seconds", m.prepare_seconds},
+                     {"render_seconds", m.render_seconds},
+                     {"triangles", m.triangles},
+                     {"peak_memory_mib", m.peak_memory_mib},
+                     {"rmse", m.rmse},
+                     {"rmse_8x8_blocks", m.block_rmse},
+                     {"mean_relative_error", m.mean_relative_error},
+                     {"coverage_changed", m.coverage_changed}});
+  nlohmann::json j = {{"scene", report.scene},
+                      {"width", report.width},
+                      {"height", report.height},
+                      {"reference", report.reference},
+                      {"error_metric", "|Y - Y_ref| / (Y_ref + 0.01) of the beauty's luminance, averaged over pixels"},
+                      {"coverage_changed", "share of pixels that some sample's camera ray hits in one render and none in the reference, or the other way"},
+                      {"modes", modes}};
+  if (report.has_noise_floor)
+    j["noise_floor"] = {{"rmse", report.noise_rmse}, {"mean_relative_error", report.noise_relative_error},
+                        {"rmse_8x8_blocks", report.noise_block_rmse},
+                        {"what", "the reference rendered again with another seed, against itself"}};
+  return j.dump(2) + "\n";
+}
+
+std::string report_markdown(const compare_report& report) {
+  std::ostringstream md;
+  md << "# Detail modes compared: " << fs::path(report.scene).filename().string() << "\n\n"
+     << report.width << "x" << report.height << ", every mode with the same seed and settings; errors against `"
+     << report.reference << "` (the true geometry).\n\n"
+     << "| mode | tessellation (s) | render (s) | triangles | peak memory (MiB) | RMSE | RMSE of 8x8 blocks | mean relative error | coverage changed |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  char line[640];
+  for (const compare_mode_result& m : report.modes) {
+    std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %s | %.0f | %s | %s | %s | %s |\n", m.mode.c_str(), m.prepare_seconds,
+                  m.render_seconds, format_count(m.triangles).c_str(), m.peak_memory_mib,
+                  m.reference ? "-" : std::to_string(m.rmse).substr(0, 7).c_str(),
+                  m.reference ? "-" : std::to_string(m.block_rmse).substr(0, 7).c_str(),
+                  m.reference ? "-" : std::to_string(m.mean_relative_error).substr(0, 7).c_str(),
+                  m.reference ? "-" : (std::to_string(100 * m.coverage_changed).substr(0, 5) + "%").c_str());
+    md << line;
+  }
+  if (report.has_noise_floor) {
+    std::snprintf(line, sizeof line, "\nNoise floor: `%s` rendered again with another seed differs from itself by RMSE %.5f "
+                  "(%.5f over 8x8 blocks), mean relative error %.5f. The modes share one seed, so much of their noise "
+                  "cancels; a block RMSE well above the floor's is the mode's own error.\n",
+                  report.reference.c_str(), report.noise_rmse, report.noise_block_rmse, report.noise_relative_error);
+    md << line;
+  }
+  md << "\nRelative error: |Y - Y_ref| / (Y_ref + 0.01) of the luminance, averaged over the image. Coverage changed: "
+        "pixels where some camera ray hits geometry in one render and none does in the other (the silhouette).\n";
+  return md.str();
+}
+
+struct image_errors {
+  double rmse = 0, relative = 0, coverage_changed = 0, block_rmse = 0;
+};
+
+constexpr int error_block = 8;
+
+image_errors errors_against(const rendered& img, const rendered& ref) {
+  if (img.width != ref.width || img.height != ref.height) throw std::runtime_error("compare: renders of different sizes");
+  double squared = 0, relative = 0;
+  size_t changed = 0, pixels = size_t(img.width) * img.height;
+  for (size_t p = 0; p < pixels; ++p) {
+    for (int k = 0; k < 3; ++k) {
+      double d = img.rgba[4 * p + k] - ref.rgba[4 * p + k];
+      squared += d * d;
+    }
+    relative += relative_error(luminance_at(img, p), luminance_at(ref, p));
+    changed += (img.rgba[4 * p + 3] < 0.5f * background_depth) != (ref.rgba[4 * p + 3] < 0.5f * background_depth);
+  }
+  double block_squared = 0;
+  size_t blocks = 0;
+  for (int by = 0; by + error_block <= img.height; by += error_block)
+    for (int bx = 0; bx + error_block <= img.width; bx += error_block, ++blocks)
+      for (int k = 0; k < 3; ++k) {
+        double d = 0;
+        for (int y = by; y < by + error_block; ++y)
+          for (int x = bx; x < bx + error_block; ++x) {
+            size_t p = size_t(y) * img.width + x;
+            d += img.rgba[4 * p + k] - ref.rgba[4 * p + k];
+          }
+        d /= error_block * error_block;
+        block_squared += d * d;
+      }
+  double block_rmse = blocks ? std::sqrt(block_squared / (3.0 * blocks)) : 0;
+  return {std::sqrt(squared / (3.0 * pixels)), relative / pixels, double(changed) / pixels, block_rmse};
+}
+
+}  // namespace
+
+compare_report run_compare(const compare_options& options) {
+  if (options.modes.empty()) throw std::runtime_error("compare: no modes given");
+  std::error_code ec;
+  fs::create_directories(options.output_dir, ec);
+  if (!fs::is_directory(options.output_dir)) throw std::runtime_error(options.output_dir + ": cannot create the output folder");
+  compare_report report;
+  report.scene = options.scene;
+  size_t reference = options.modes.size() - 1;
+  for (size_t i = 0; i < options.modes.size(); ++i)
+    if (options.modes[i] == detail_mode::displacement) reference = i;
+  report.reference = enum_to_name(options.modes[reference]);
+
+  std::vector<rendered> images;
+  for (size_t i = 0; i < options.modes.size(); ++i) {
+    std::string mode = enum_to_name(options.modes[i]);
+    std::string exr = (fs::path(options.output_dir) / (mode + ".exr")).string();
+    auto start = std::chrono::steady_clock::now();
+    render_mode(options, mode, exr);
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    images.push_back(read_render(exr));
+    const OIIO::ImageSpec& spec = images.back().spec;
+    compare_mode_result m;
+    m.mode = mode;
+    m.exr = exr;
+    m.reference = i == reference;
+    m.render_seconds = metadata_number(spec, "render_time_seconds");
+    m.prepare_seconds = metadata_number(spec, "prepare_seconds");
+    m.triangles = metadata_number(spec, "triangles");
+    m.peak_memory_mib = metadata_number(spec, "peak_memory_mib");
+    report.modes.push_back(m);
+    if (!options.quiet)
+      std::fprintf(stderr, "compare: [%zu/%zu] %-12s %.1f s (render %.2f s, %s triangles, %.0f MiB)\n", i + 1,
+                   options.modes.size(), mode.c_str(), seconds, m.render_seconds, format_count(m.triangles).c_str(),
+                   m.peak_memory_mib);
+  }
+  const rendered& ref = images[reference];
+  report.width = ref.width, report.height = ref.height;
+  for (size_t i = 0; i < images.size(); ++i) {
+    image_errors e = errors_against(images[i], ref);
+    report.modes[i].rmse = e.rmse;
+    report.modes[i].mean_relative_error = e.relative;
+    report.modes[i].coverage_changed = e.coverage_changed;
+    report.modes[i].block_rmse = e.block_rmse;
+  }
+  if (options.noise_seed >= 0) {
+    std::string exr = (fs::path(options.output_dir) / (report.reference + "_other_seed.exr")).string();
+    render_mode(options, report.reference, exr, options.noise_seed);
+    image_errors e = errors_against(read_render(exr), ref);
+    report.has_noise_floor = true;
+    report.noise_rmse = e.rmse;
+    report.noise_relative_error = e.relative;
+    report.noise_block_rmse = e.block_rmse;
+    if (!options.quiet)
+      std::fprintf(stderr, "compare: noise floor (%s, seed %lld): mean relative error %.4f, RMSE %.4f\n",
+                   report.reference.c_str(), options.noise_seed, e.relative, e.rmse);
+  }
+  write_sheet((fs::path(options.output_dir) / "sheet.png").string(), images, report, reference);
+  write_text_file((fs::path(options.output_dir) / "report.json").string(), report_json(report));
+  write_text_file((fs::path(options.output_dir) / "report.md").string(), report_markdown(report));
+  return report;
+}
+
+}  // namespace relief

@@ -1,0 +1,53 @@
+// `relief compare`: one scene rendered once per detail mode (none, bump, normal, displacement), with the
+// same seed and settings, and what each mode costs and gets wrong against the displacement render
+// (the true geometry): render time, tessellation time, triangles, peak memory, RMSE, mean relative
+// error, and the share of pixels whose coverage changed (the silhouette). Each mode renders in its own
+// `relief render` process, so its peak memory is its own. Writes DIR/<mode>.exr, DIR/sheet.png (the
+// modes side by side, labelled, with false-colour error images and their scale), DIR/report.json and
+// DIR/report.md.
+#pragma once
+
+#include "material.h"
+
+#include <string>
+#include <vector>
+
+namespace relief {
+
+struct compare_options {
+  std::string scene;
+  std::string output_dir;
+  std::vector<detail_mode> modes = {detail_mode::none, detail_mode::bump, detail_mode::normal, detail_mode::displacement};
+  std::vector<std::string> render_args;  // passed on to every `relief render` (--spp, --width, ...)
+  std::string relief_binary;             // the executable that renders; empty: this one
+  long long noise_seed = -1;  // >= 0: render the reference again with this seed, for the noise floor
+  bool quiet = false;
+};
+
+struct compare_mode_result {
+  std::string mode;
+  std::string exr;
+  bool reference = false;  // the mode the others are measured against
+  double prepare_seconds = 0, render_seconds = 0, peak_memory_mib = 0;
+  double triangles = 0;
+  double rmse = 0, mean_relative_error = 0, coverage_changed = 0;  // against the reference
+  double block_rmse = 0;  // RMSE of 8x8-pixel block means: noise averages out, systematic differences stay
+};
+
+struct compare_report {
+  std::string scene, reference;
+  int width = 0, height = 0;
+  std::vector<compare_mode_result> modes;
+  // The reference against itself rendered with another seed: errors below this are Monte Carlo noise.
+  bool has_noise_floor = false;
+  double noise_rmse = 0, noise_relative_error = 0, noise_block_rmse = 0;
+};
+
+// Throws std::runtime_error when a render fails or an output cannot be written.
+compare_report run_compare(const compare_options& options);
+
+// The per-pixel error the sheet shows and the report averages: |Y(a) - Y(b)| / (Y(b) + 0.01), on the
+// luminance Y of the beauty.
+float relative_error(float a_luminance, float b_luminance);
+
+}  // namespace relief

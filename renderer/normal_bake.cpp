@@ -1,0 +1,178 @@
+#include "normal_bake.h"
+
+#include "atomic_write.h"
+#include "displacement.h"
+#include "scene_error.h"
+#include "tangents.h"
+#include "tessellation.h"
+#include "texture_loader.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace relief {
+
+namespace {
+
+constexpr int bake_version = 1;
+constexpr int dilation_texels = 16;
+
+// A uniform level with micro-triangles of a few texels: the surface between them is nearly flat, and
+// the displaced normal is evaluated per texel anyway.
+int bake_level(size_t faces, int resolution) {
+  double texels_per_face_edge = resolution / std::sqrt(double(std::max<size_t>(faces, 1)));
+  int level = int(std::floor(std::log2(std::max(texels_per_face_edge, 1.0)))) - 1;
+  return std::clamp(level, 1, 10);
+}
+
+}  // namespace
+
+std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const subdivision_settings& subdivision,
+                                               const material_data& material, const std::vector<texture_binding>& textures,
+                                               const normal_bake_settings& settings, const std::string& object_name) {
+  const std::string where = "object '" + object_name + "'";
+  if (cage.face_uvs.empty()) throw scene_error(cage.source, where, "a normal map needs UVs, and this mesh has none");
+  if (!displaces(material)) throw scene_error(cage.source, where, "material '" + material.name + "' has no height or vector displacement to bake");
+  subdivision_settings uniform = subdivision;
+  if (uniform.scheme == subdivision_scheme::none) uniform.scheme = subdivision_scheme::bilinear;
+  uniform.method = subdivision_method::osd;
+  uniform.adaptive = false;
+  uniform.level = bake_level(cage.face_sizes.size(), settings.resolution);
+  uniform.max_level = std::max(uniform.max_level, uniform.level);
+  // The undisplaced surface, finely tessellated; the displaced normal is evaluated at every texel
+  // (the lecture's analytic normal of the displaced surface, with the height filtered to the texel),
+  // so the bake keeps detail finer than the triangles.
+  triangle_mesh base = tessellate_subdivision(cage, uniform, dicing_settings{}, {}, object_name);
+  if (base.uvs.empty()) throw scene_error(cage.source, where, "the tessellation has no UVs to bake over");
+
+  const int n = settings.resolution;
+  const float texel = 1.0f / n;
+  std::vector<glm::vec3> sum(size_t(n) * n, glm::vec3(0));
+  std::vector<char> filled(size_t(n) * n, 0);
+  for (const glm::uvec3& t : base.triangles) {
+    vec2 uv[3];
+    for (int k = 0; k < 3; ++k) uv[k] = base.uvs[t[k]];
+    // Per triangle, the derivatives with respect to the texture coordinates: dP/ds, dP/dt and the
+    // same for the interpolated normal (the 2x2 solve).
+    vec2 d1 = uv[1] - uv[0], d2 = uv[2] - uv[0];
+    float det = d1.x * d2.y - d1.y * d2.x;
+    if (!(std::abs(det) > 1e-20f)) continue;
+    auto solve = [&](vec3 e1, vec3 e2, vec3& ds, vec3& dt) {
+      ds = (e1 * d2.y - e2 * d1.y) / det;
+      dt = (e2 * d1.x - e1 * d2.x) / det;
+    };
+    vec3 dp_ds, dp_dt, dn_ds, dn_dt;
+    solve(base.positions[t[1]] - base.positions[t[0]], base.positions[t[2]] - base.positions[t[0]], dp_ds, dp_dt);
+    solve(base.normals[t[1]] - base.normals[t[0]], base.normals[t[2]] - base.normals[t[0]], dn_ds, dn_dt);
+    // Texel centres are at ((x + 0.5) / n, 1 - (y + 0.5) / n): row 0 is the top, v = 1.
+    vec2 p[3];
+    for (int k = 0; k < 3; ++k) p[k] = {uv[k].x * n - 0.5f, (1 - uv[k].y) * n - 0.5f};
+    float area = (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[2].x - p[0].x) * (p[1].y - p[0].y);
+    if (!(std::abs(area) > 1e-12f)) continue;
+    int x0 = int(std::floor(std::min({p[0].x, p[1].x, p[2].x}))), x1 = int(std::ceil(std::max({p[0].x, p[1].x, p[2].x})));
+    int y0 = int(std::floor(std::min({p[0].y, p[1].y, p[2].y}))), y1 = int(std::ceil(std::max({p[0].y, p[1].y, p[2].y})));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        auto edge = [&](vec2 a, vec2 b) { return ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / area; };
+        float b0 = edge(p[1], p[2]), b1 = edge(p[2], p[0]), b2 = edge(p[0], p[1]);
+        const float eps = -1e-4f;
+        if (b0 < eps || b1 < eps || b2 < eps) continue;
+        vec3 n_base = glm::normalize(base.normals[t[0]] * b0 + base.normals[t[1]] * b1 + base.normals[t[2]] * b2);
+        glm::vec4 tangent = base.tangents[t[0]] * b0 + base.tangents[t[1]] * b1 + base.tangents[t[2]] * b2;
+        tangent.w = base.tangents[t[0]].w;
+        displacement_input in;
+        in.p = base.positions[t[0]] * b0 + base.positions[t[1]] * b1 + base.positions[t[2]] * b2;
+        in.n = n_base;
+        // In the normal's tangent plane, so the facets of the tessellation do not show (as bump does).
+        in.dpdu = dp_ds - n_base * glm::dot(n_base, dp_ds);
+        in.dpdv = dp_dt - n_base * glm::dot(n_base, dp_dt);
+        in.dndu = dn_ds, in.dndv = dn_dt;
+        in.uv = uv[0] * b0 + uv[1] * b1 + uv[2] * b2;  // the texel centre, in the triangle's own UV range
+        in.duv_du = {1, 0}, in.duv_dv = {0, 1};
+        in.footprint = {{texel, 0}, {0, texel}};
+        displacement_output moved = displace(material, textures, in);
+        vec3 n_displaced = glm::cross(moved.dpdu, moved.dpdv);
+        if (!(glm::length(n_displaced) > 0) || !std::isfinite(glm::length(n_displaced))) continue;
+        n_displaced = glm::normalize(n_displaced);
+        if (glm::dot(n_displaced, n_base) < 0) n_displaced = -n_displaced;
+        tangent_frame f = make_tangent_frame(n_base, tangent);
+        vec3 c(glm::dot(n_displaced, f.t), glm::dot(n_displaced, f.b), glm::dot(n_displaced, f.n));
+        if (settings.convention == normal_map_convention::directx) c.y = -c.y;
+        // UVs past [0, 1] repeat, as the lookup does.
+        int tx = ((x % n) + n) % n, ty = ((y % n) + n) % n;
+        sum[size_t(ty) * n + tx] += c;
+        filled[size_t(ty) * n + tx] = 1;
+      }
+  }
+  // Dilation: empty texels take the mean of their filled neighbours, ring by ring.
+  for (int pass = 0; pass < dilation_texels; ++pass) {
+    std::vector<char> next = filled;
+    for (int y = 0; y < n; ++y)
+      for (int x = 0; x < n; ++x) {
+        size_t i = size_t(y) * n + x;
+        if (filled[i]) continue;
+        glm::vec3 s(0);
+        int count = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            int xx = x + dx, yy = y + dy;
+            if (xx < 0 || yy < 0 || xx >= n || yy >= n || !filled[size_t(yy) * n + xx]) continue;
+            s += glm::normalize(sum[size_t(yy) * n + xx]), ++count;
+          }
+        if (count) sum[i] = s, next[i] = 1;
+      }
+    filled.swap(next);
+  }
+  auto image = std::make_shared<texture_image>();
+  image->width = image->height = n;
+  image->texels.resize(size_t(n) * n);
+  for (size_t i = 0; i < image->texels.size(); ++i) {
+    vec3 c = filled[i] && glm::length(sum[i]) > 0 ? glm::normalize(sum[i]) : vec3(0, 0, 1);
+    image->texels[i] = glm::vec4(c * 0.5f + 0.5f, 1);
+  }
+  return image;
+}
+
+std::string normal_bake_key(const polygon_mesh& cage, const subdivision_settings& s, const material_data& m,
+                            const std::vector<std::string>& texture_identities, const normal_bake_settings& settings) {
+  std::ostringstream k;
+  k.precision(9);
+  k << "normal-bake " << bake_version << ' ' << settings.resolution << ' ' << int(settings.convention) << ' ' << int(s.scheme) << ' '
+    << int(s.boundary) << ' ' << int(s.creasing) << ' ' << int(s.triangles) << ' ' << int(s.uv_interp) << ' '
+    << m.height.texture << ' ' << m.height.scale << ' ' << m.height.midlevel << ' ' << m.vector_displacement.texture << ' '
+    << int(m.vector_displacement.space) << ' ' << m.vector_displacement.scale;
+  for (const crease_data& c : s.creases) k << " c" << c.v0 << ',' << c.v1 << ',' << c.sharpness;
+  for (const corner_data& c : s.corners) k << " v" << c.vertex << ',' << c.sharpness;
+  for (int h : s.holes) k << " h" << h;
+  for (const std::string& t : texture_identities) k << " t" << t;
+  std::string text = k.str();
+  std::string key = stable_hash(text.data(), text.size());
+  key = stable_hash(cage.positions.data(), cage.positions.size() * sizeof(vec3), std::stoull(key, nullptr, 16));
+  key = stable_hash(cage.face_vertices.data(), cage.face_vertices.size() * sizeof(int), std::stoull(key, nullptr, 16));
+  key = stable_hash(cage.face_sizes.data(), cage.face_sizes.size() * sizeof(int), std::stoull(key, nullptr, 16));
+  key = stable_hash(cage.uvs.data(), cage.uvs.size() * sizeof(vec2), std::stoull(key, nullptr, 16));
+  key = stable_hash(cage.face_uvs.data(), cage.face_uvs.size() * sizeof(int), std::stoull(key, nullptr, 16));
+  return "normal-" + key;
+}
+
+void write_normal_map(const texture_image& image, const std::string& path) {
+  bool png = path.size() > 4 && (path.substr(path.size() - 4) == ".png" || path.substr(path.size() - 4) == ".PNG");
+  OIIO::ImageSpec spec(image.width, image.height, 3, png ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::FLOAT);
+  std::vector<float> rgb(size_t(image.width) * image.height * 3);
+  for (size_t i = 0; i < image.texels.size(); ++i)
+    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = image.texels[i][k];
+  if (!png) spec.attribute("compression", "zip");
+  write_atomically(path, [&](const std::string& temporary) {
+    auto out = OIIO::ImageOutput::create(temporary);
+    if (!out || !out->open(temporary, spec)) throw std::runtime_error(path + ": cannot write: " + OIIO::geterror());
+    // PNG stores 16-bit codes of the [0, 1] values as they are: a normal map is data, not colour.
+    if (!out->write_image(OIIO::TypeDesc::FLOAT, rgb.data())) throw std::runtime_error(path + ": write failed: " + out->geterror());
+    if (!out->close()) throw std::runtime_error(path + ": close failed: " + out->geterror());
+  });
+}
+
+}  // namespace relief
