@@ -161,14 +161,15 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
     if (m.reference) {
       draw_text(sheet, x0 + 8, y_error + ch / 2, "the reference (true geometry)", 13, font);
       if (report.has_noise_floor) {
-        std::snprintf(line, sizeof line, "another seed: %.4f, RMSE %.4f (8x8: %.4f)", report.noise_relative_error, report.noise_rmse,
-                      report.noise_block_rmse);
+        std::snprintf(line, sizeof line, "noise (seed + 1): %.4f, RMSE %.4f", report.noise_relative_error, report.noise_rmse);
         draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
+        std::snprintf(line, sizeof line, "8x8 RMSE %.4f", report.noise_block_rmse);
+        draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
       }
     } else {
-      std::snprintf(line, sizeof line, "mean rel. error %.4f, RMSE %.4f (8x8: %.4f)", m.mean_relative_error, m.rmse, m.block_rmse);
+      std::snprintf(line, sizeof line, "rel. error %.4f, RMSE %.4f", m.mean_relative_error, m.rmse);
       draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
-      std::snprintf(line, sizeof line, "coverage changed on %.2f%% of pixels", 100 * m.coverage_changed);
+      std::snprintf(line, sizeof line, "8x8 RMSE %.4f, coverage %.2f%%", m.block_rmse, 100 * m.coverage_changed);
       draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
     }
   }

@@ -1,7 +1,7 @@
 # Unit tests (GoogleTest), one executable per subject; image tests are data registered from a list.
 include(GoogleTest)
 
-set(RELIEF_UNIT_TESTS test_scene_loader test_obj_loader test_gltf_loader test_bsdf test_microfacet_normals test_embree_subdivision test_image_diff test_render
+set(RELIEF_UNIT_TESTS test_scene_loader test_obj_loader test_gltf_loader test_bsdf test_microfacet_normals test_embree_subdivision test_compare test_image_diff test_render
     test_tessellation test_lecture_subdivision test_textures
     test_environment_sampling test_tangents test_terminator test_detail)
 foreach(name ${RELIEF_UNIT_TESTS})
@@ -10,6 +10,8 @@ foreach(name ${RELIEF_UNIT_TESTS})
   target_compile_definitions(${name} PRIVATE RELIEF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+target_compile_definitions(test_compare PRIVATE RELIEF_BINARY="$<TARGET_FILE:relief>")
+add_dependencies(test_compare relief)
 
 include(image_tests.cmake)
 # Measured with tests/measure_noise.sh (RMSE after block averaging, seeds 1..8 at the test's spp),
@@ -91,4 +93,8 @@ relief_cli_test(embree_backend 0 "Embree subdivision grids"
                 render scenes/tests/subdiv_schemes.json --subdivision embree --spp 1 --width 64 --height 32 -o ${out}/embree_backend_render.exr)
 relief_cli_test(embree_fallback_warning 0 "warning: object '[^']+': Embree's subdivision geometry is Catmull-Clark only, this object is loop"
                 render scenes/tests/subdiv_schemes.json --subdivision embree --spp 1 --width 64 --height 32 -o ${out}/embree_fallback_render.exr)
+relief_cli_test(bake_normal 0 "baked object 'wall' to .*bake_normal_map.png: 64x64, directx"
+                bake-normal scenes/showcase/wall.json -o ${out}/bake_normal_map.png --resolution 64 --convention directx)
+relief_cli_test(bake_normal_no_object 1 "no object named 'nobody'"
+                bake-normal scenes/showcase/wall.json -o ${out}/bake_normal_none.png --object nobody)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)

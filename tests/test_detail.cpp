@@ -191,7 +191,7 @@ TEST(Detail, BakedNormalMapMatchesBumpOnASubdivisionSurface) {
   // normal map bakes the displaced limit surface's normals into Spot's own UV layout, and must render
   // as bump does, within noise, away from silhouettes. Seeds differ, so "within noise" is measured:
   // bump against bump with another seed.
-  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/spot_scratches.json");
   texture_data sine;
   sine.name = "sine";
   sine.image = sine_height(256);

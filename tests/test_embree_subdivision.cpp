@@ -217,7 +217,7 @@ TEST(EmbreeSubdivision, RendersAgreeWithOpenSubdiv) {
   // five times deeper than in the default scene so that the depth test sees it (0.06 ~ 1.5% of the
   // distance): with the Embree path's displacement switched off, measured, 24% of the covered pixels
   // move by more than 0.5% and the image difference doubles (0.045 against a noise of 0.023).
-  scene_data spot = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  scene_data spot = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/spot_scratches.json");
   for (material_data& m : spot.materials)
     if (m.name == "spot") m.height.scale = 0.06f;
   expect_agreement("displaced Spot (scratches 0.06 deep)", spot, 160, 120, 8);
@@ -253,7 +253,7 @@ TEST(EmbreeSubdivision, RendersAgreeWithOpenSubdiv) {
 }
 
 TEST(EmbreeSubdivision, LevelBufferHoldsTheSharedEdgeRates) {
-  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/spot_scratches.json");
   prepare_options options;
   options.dicing = scene_dicing_settings(s);
   options.detail = s.render.detail;
@@ -362,7 +362,7 @@ TEST(EmbreeSubdivision, HitAttributesMatchOpenSubdivs) {
   // The same camera rays through both back ends, finely diced (0.1 px) so that the OpenSubdiv
   // triangles are close to the limit surface Embree evaluates exactly: normal, UV, derivatives and
   // the bumped normal at each hit agree. (At 1 px the worst normal differs by 0.07, the UV by 0.0045.)
-  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/spot_scratches.json");
   s.render.detail = detail_mode::bump;
   s.render.dicing_rate = 0.1f;
   prepare_options options;
