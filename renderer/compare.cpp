@@ -2,6 +2,7 @@
 
 #include "atomic_write.h"
 #include "film.h"
+#include "flip.h"
 #include "log.h"
 #include "scene.h"
 
@@ -33,7 +34,6 @@ float relative_error(float a, float b) { return std::abs(a - b) / (std::abs(b) +
 
 namespace {
 
-constexpr float error_scale_max = 0.5f;  // the false-colour scale runs from 0 to this relative error
 
 struct rendered {
   int width = 0, height = 0;
@@ -110,7 +110,14 @@ void draw_text(OIIO::ImageBuf& sheet, int x, int y, const std::string& text, int
   }
 }
 
-void write_sheet(const std::string& path, const std::vector<rendered>& images, const compare_report& report, size_t reference) {
+std::vector<glm::vec3> rgb_of(const rendered& r) {
+  std::vector<glm::vec3> c(size_t(r.width) * r.height);
+  for (size_t i = 0; i < c.size(); ++i) c[i] = glm::max(glm::vec3(r.rgba[4 * i], r.rgba[4 * i + 1], r.rgba[4 * i + 2]), glm::vec3(0));
+  return c;
+}
+
+void write_sheet(const std::string& path, const std::vector<rendered>& images, const std::vector<std::vector<float>>& flip_maps,
+                 const compare_report& report, size_t reference) {
   const int w = images[0].width, h = images[0].height;
   const int scale_down = std::max(1, (w + 399) / 400);  // columns at most 400 pixels wide
   const int cw = w / scale_down, ch = h / scale_down;
@@ -120,9 +127,9 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
   OIIO::ImageBuf sheet(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::FLOAT));
   OIIO::ImageBufAlgo::fill(sheet, {0.09f, 0.09f, 0.1f});
   std::string font = font_path();
-  // The false-colour scale: viridis-like ramp (OIIO's "inferno") over [0, error_scale_max].
+  // The false-colour scale: an inferno-like ramp over FLIP's [0, 1].
   auto false_colour = [](float e) {
-    float t = std::clamp(e / error_scale_max, 0.0f, 1.0f);
+    float t = std::clamp(e, 0.0f, 1.0f);
     // A compact inferno approximation: black -> purple -> orange -> yellow.
     glm::vec3 stops[5] = {{0.0f, 0.0f, 0.015f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f}, {0.99f, 1.0f, 0.64f}};
     float x = t * 4;
@@ -142,7 +149,7 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
           for (int sx = 0; sx < scale_down; ++sx) {
             size_t i = size_t(y * scale_down + sy) * w + size_t(x * scale_down + sx);
             colour += glm::vec3(img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]);
-            error += relative_error(luminance_at(img, i), luminance_at(images[reference], i));
+            error += flip_maps[size_t(c)][i];
           }
         float n = float(scale_down * scale_down);
         colour /= n, error /= n;
@@ -161,13 +168,13 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
     if (m.reference) {
       draw_text(sheet, x0 + 8, y_error + ch / 2, "the reference (true geometry)", 13, font);
       if (report.has_noise_floor) {
-        std::snprintf(line, sizeof line, "noise (seed + 1): %.4f, RMSE %.4f", report.noise_relative_error, report.noise_rmse);
+        std::snprintf(line, sizeof line, "noise (seed + 1): FLIP %.4f, RMSE %.4f", report.noise_flip, report.noise_rmse);
         draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
         std::snprintf(line, sizeof line, "8x8 RMSE %.4f", report.noise_block_rmse);
         draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
       }
     } else {
-      std::snprintf(line, sizeof line, "rel. error %.4f, RMSE %.4f", m.mean_relative_error, m.rmse);
+      std::snprintf(line, sizeof line, "mean FLIP %.4f, RMSE %.4f", m.mean_flip, m.rmse);
       draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
       std::snprintf(line, sizeof line, "8x8 RMSE %.4f, coverage %.2f%%", m.block_rmse, 100 * m.coverage_changed);
       draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
@@ -176,13 +183,12 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
   // The colour scale.
   int bar_y = sheet_h - bar + 4, bar_x = pad, bar_w = std::min(sheet_w - 2 * pad, 360);
   for (int x = 0; x < bar_w; ++x) {
-    glm::vec3 fc = false_colour(error_scale_max * x / float(bar_w - 1));
+    glm::vec3 fc = false_colour(x / float(bar_w - 1));
     float f[3] = {fc.x, fc.y, fc.z};
     for (int y = 0; y < 12; ++y) sheet.setpixel(bar_x + x, bar_y + y, f);
   }
   char scale_label[160];
-  std::snprintf(scale_label, sizeof scale_label, "relative error |Y - Y_ref| / (Y_ref + 0.01) against %s: 0 to %.1f and above",
-                report.reference.c_str(), error_scale_max);
+  std::snprintf(scale_label, sizeof scale_label, "HDR-FLIP against %s (67 pixels per degree): 0 to 1", report.reference.c_str());
   draw_text(sheet, bar_x, bar_y + 28, scale_label, 13, font);
 
   OIIO::ImageBuf out(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::UINT8));
@@ -210,6 +216,7 @@ std::string report_json(const compare_report& report) {
                      {"render_seconds", m.render_seconds},
                      {"triangles", m.triangles},
                      {"peak_memory_mib", m.peak_memory_mib},
+                     {"mean_flip", m.mean_flip},
                      {"rmse", m.rmse},
                      {"rmse_8x8_blocks", m.block_rmse},
                      {"mean_relative_error", m.mean_relative_error},
@@ -223,6 +230,7 @@ std::string report_json(const compare_report& report) {
                       {"modes", modes}};
   if (report.has_noise_floor)
     j["noise_floor"] = {{"rmse", report.noise_rmse}, {"mean_relative_error", report.noise_relative_error},
+                        {"mean_flip", report.noise_flip},
                         {"rmse_8x8_blocks", report.noise_block_rmse},
                         {"what", "the reference rendered again with another seed, against itself"}};
   return j.dump(2) + "\n";
@@ -233,12 +241,13 @@ std::string report_markdown(const compare_report& report) {
   md << "# Detail modes compared: " << fs::path(report.scene).filename().string() << "\n\n"
      << report.width << "x" << report.height << ", every mode with the same seed and settings; errors against `"
      << report.reference << "` (the true geometry).\n\n"
-     << "| mode | tessellation (s) | render (s) | triangles | peak memory (MiB) | RMSE | RMSE of 8x8 blocks | mean relative error | coverage changed |\n"
-     << "|---|---|---|---|---|---|---|---|---|\n";
+     << "| mode | tessellation (s) | render (s) | triangles | peak memory (MiB) | mean FLIP | RMSE | RMSE of 8x8 blocks | mean relative error | coverage changed |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|\n";
   char line[640];
   for (const compare_mode_result& m : report.modes) {
-    std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %s | %.0f | %s | %s | %s | %s |\n", m.mode.c_str(), m.prepare_seconds,
+    std::snprintf(line, sizeof line, "| %s | %.2f | %.2f | %s | %.0f | %s | %s | %s | %s | %s |\n", m.mode.c_str(), m.prepare_seconds,
                   m.render_seconds, format_count(m.triangles).c_str(), m.peak_memory_mib,
+                  m.reference ? "-" : std::to_string(m.mean_flip).substr(0, 6).c_str(),
                   m.reference ? "-" : std::to_string(m.rmse).substr(0, 7).c_str(),
                   m.reference ? "-" : std::to_string(m.block_rmse).substr(0, 7).c_str(),
                   m.reference ? "-" : std::to_string(m.mean_relative_error).substr(0, 7).c_str(),
@@ -246,13 +255,14 @@ std::string report_markdown(const compare_report& report) {
     md << line;
   }
   if (report.has_noise_floor) {
-    std::snprintf(line, sizeof line, "\nNoise floor: `%s` rendered again with another seed differs from itself by RMSE %.5f "
-                  "(%.5f over 8x8 blocks), mean relative error %.5f. The modes share one seed, so much of their noise "
-                  "cancels; a block RMSE well above the floor's is the mode's own error.\n",
-                  report.reference.c_str(), report.noise_rmse, report.noise_block_rmse, report.noise_relative_error);
+    std::snprintf(line, sizeof line, "\nNoise floor: `%s` rendered again with another seed differs from itself by mean FLIP %.4f, "
+                  "RMSE %.5f (%.5f over 8x8 blocks), mean relative error %.5f. The modes share one seed, so much of their "
+                  "noise cancels; a block RMSE well above the floor's is the mode's own error.\n",
+                  report.reference.c_str(), report.noise_flip, report.noise_rmse, report.noise_block_rmse, report.noise_relative_error);
     md << line;
   }
-  md << "\nRelative error: |Y - Y_ref| / (Y_ref + 0.01) of the luminance, averaged over the image. Coverage changed: "
+  md << "\nFLIP: HDR-FLIP (Andersson et al. 2021) of each mode against the reference, 67 pixels per degree, averaged."
+     << " Relative error: |Y - Y_ref| / (Y_ref + 0.01) of the luminance, averaged over the image. Coverage changed: "
         "pixels where some camera ray hits geometry in one render and none does in the other (the silhouette).\n";
   return md.str();
 }
@@ -332,7 +342,14 @@ compare_report run_compare(const compare_options& options) {
   }
   const rendered& ref = images[reference];
   report.width = ref.width, report.height = ref.height;
+  std::vector<std::vector<float>> flip_maps;
+  std::vector<glm::vec3> ref_rgb = rgb_of(ref);
   for (size_t i = 0; i < images.size(); ++i) {
+    flip_maps.push_back(i == reference ? std::vector<float>(ref_rgb.size(), 0.0f)
+                                       : hdr_flip(ref_rgb, rgb_of(images[i]), ref.width, ref.height));
+    double sum = 0;
+    for (float f : flip_maps.back()) sum += f;
+    report.modes[i].mean_flip = flip_maps.back().empty() ? 0 : sum / double(flip_maps.back().size());
     image_errors e = errors_against(images[i], ref);
     report.modes[i].rmse = e.rmse;
     report.modes[i].mean_relative_error = e.relative;
@@ -342,16 +359,21 @@ compare_report run_compare(const compare_options& options) {
   if (options.noise_seed >= 0) {
     std::string exr = (fs::path(options.output_dir) / (report.reference + "_other_seed.exr")).string();
     render_mode(options, report.reference, exr, options.noise_seed);
-    image_errors e = errors_against(read_render(exr), ref);
+    rendered again = read_render(exr);
+    image_errors e = errors_against(again, ref);
+    std::vector<float> flip = hdr_flip(ref_rgb, rgb_of(again), ref.width, ref.height);
+    double sum = 0;
+    for (float f : flip) sum += f;
+    report.noise_flip = flip.empty() ? 0 : sum / double(flip.size());
     report.has_noise_floor = true;
     report.noise_rmse = e.rmse;
     report.noise_relative_error = e.relative;
     report.noise_block_rmse = e.block_rmse;
     if (!options.quiet)
-      std::fprintf(stderr, "compare: noise floor (%s, seed %lld): mean relative error %.4f, RMSE %.4f\n",
-                   report.reference.c_str(), options.noise_seed, e.relative, e.rmse);
+      std::fprintf(stderr, "compare: noise floor (%s, seed %lld): mean FLIP %.4f, RMSE %.4f\n",
+                   report.reference.c_str(), options.noise_seed, report.noise_flip, e.rmse);
   }
-  write_sheet((fs::path(options.output_dir) / "sheet.png").string(), images, report, reference);
+  write_sheet((fs::path(options.output_dir) / "sheet.png").string(), images, flip_maps, report, reference);
   write_text_file((fs::path(options.output_dir) / "report.json").string(), report_json(report));
   write_text_file((fs::path(options.output_dir) / "report.md").string(), report_markdown(report));
   return report;

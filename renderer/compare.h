@@ -1,10 +1,10 @@
 // `relief compare`: one scene rendered once per detail mode (none, bump, normal, displacement), with the
 // same seed and settings, and what each mode costs and gets wrong against the displacement render
-// (the true geometry): render time, tessellation time, triangles, peak memory, RMSE, mean relative
-// error, and the share of pixels whose coverage changed (the silhouette). Each mode renders in its own
+// (the true geometry): render time, tessellation time, triangles, peak memory, mean HDR-FLIP, RMSE,
+// mean relative error, and the share of pixels whose coverage changed (the silhouette). Each mode renders in its own
 // `relief render` process, so its peak memory is its own. Writes DIR/<mode>.exr, DIR/sheet.png (the
 // modes side by side, labelled, with false-colour error images and their scale), DIR/report.json and
-// DIR/report.md.
+// DIR/report.md. The sheet's error images are the FLIP maps.
 #pragma once
 
 #include "material.h"
@@ -32,6 +32,7 @@ struct compare_mode_result {
   double triangles = 0;
   double rmse = 0, mean_relative_error = 0, coverage_changed = 0;  // against the reference
   double block_rmse = 0;  // RMSE of 8x8-pixel block means: noise averages out, systematic differences stay
+  double mean_flip = 0;   // HDR-FLIP (flip.h) against the reference, averaged
 };
 
 struct compare_report {
@@ -40,7 +41,7 @@ struct compare_report {
   std::vector<compare_mode_result> modes;
   // The reference against itself rendered with another seed: errors below this are Monte Carlo noise.
   bool has_noise_floor = false;
-  double noise_rmse = 0, noise_relative_error = 0, noise_block_rmse = 0;
+  double noise_rmse = 0, noise_relative_error = 0, noise_block_rmse = 0, noise_flip = 0;
 };
 
 // Throws std::runtime_error when a render fails or an output cannot be written.

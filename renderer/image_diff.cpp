@@ -1,5 +1,7 @@
 #include "image_diff.h"
 
+#include "flip.h"
+
 #include "atomic_write.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -114,12 +116,17 @@ void write_diff_image(const ImageBuf& diff, const std::string& path) {
 
 diff_result diff_images(const std::string& path_a, const std::string& path_b,
                         const diff_options& options) {
-  if (options.metric == diff_metric::flip)
-    throw image_error("FLIP metric is not implemented yet; use rmse or relmse");
   if (options.channels.empty()) throw image_error("no channels to compare");
+  if (options.metric == diff_metric::flip && options.channels.size() != 3)
+    throw image_error("FLIP compares colours: give three channels (R,G,B)");
 
-  ImageBuf a = select_channels(read_image(path_a), path_a, options.channels);
-  ImageBuf b = select_channels(read_image(path_b), path_b, options.channels);
+  ImageBuf a_file = read_image(path_a), b_file = read_image(path_b);
+  // FLIP on 8- or 16-bit files reads them as the sRGB images they are (LDR-FLIP); on float files, as
+  // linear radiance (HDR-FLIP).
+  const bool ldr = a_file.spec().format.basetype != OIIO::TypeDesc::FLOAT && a_file.spec().format.basetype != OIIO::TypeDesc::HALF &&
+                   b_file.spec().format.basetype != OIIO::TypeDesc::FLOAT && b_file.spec().format.basetype != OIIO::TypeDesc::HALF;
+  ImageBuf a = select_channels(a_file, path_a, options.channels);
+  ImageBuf b = select_channels(b_file, path_b, options.channels);
   OIIO::ImageSpec sa = a.spec();
   const OIIO::ImageSpec sb = b.spec();
   if (sa.width != sb.width || sa.height != sb.height || sa.depth != sb.depth) {
@@ -163,6 +170,16 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
   const size_t nc = size_t(r.channels);
   const size_t npixels = pa.size() / nc;
   const bool per_pixel = options.failpercent >= 0;
+  std::vector<float> flip_map;
+  if (options.metric == diff_metric::flip) {
+    std::vector<glm::vec3> ca(npixels), cb(npixels);
+    for (size_t p = 0; p < npixels; ++p)
+      for (int c = 0; c < 3; ++c) ca[p][c] = std::isfinite(pa[p * nc + c]) ? pa[p * nc + c] : 0, cb[p][c] = std::isfinite(pb[p * nc + c]) ? pb[p * nc + c] : 0;
+    flip_map = ldr ? ldr_flip(cb, ca, r.width, r.height) : hdr_flip(cb, ca, r.width, r.height);
+    double sum = 0;
+    for (float f : flip_map) sum += f;
+    r.flip = npixels ? sum / double(npixels) : 0;
+  }
   double relmse_sum = 0;
   for (size_t p = 0; p < npixels; ++p) {
     double pixel_error = 0;
@@ -174,13 +191,14 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
       double e = options.metric == diff_metric::relmse ? rel : std::fabs(d);
       pixel_error = std::max(pixel_error, e);
     }
+    if (!flip_map.empty()) pixel_error = flip_map[p];
     if (per_pixel) {
       if (options.fail >= 0 && pixel_error > options.fail) ++r.pixels_over_fail;
       if (options.warn >= 0 && pixel_error > options.warn) ++r.pixels_over_warn;
     }
   }
   r.relmse = npixels ? relmse_sum / double(npixels * nc) : 0;
-  r.metric_value = options.metric == diff_metric::relmse ? r.relmse : r.rmse;
+  r.metric_value = options.metric == diff_metric::relmse ? r.relmse : options.metric == diff_metric::flip ? r.flip : r.rmse;
 
   if (r.nonfinite_a + r.nonfinite_b > 0) {
     r.verdict = diff_verdict::fail;
@@ -198,7 +216,15 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
       r.verdict = diff_verdict::warn;
   }
 
-  if (!options.out.empty()) {
+  if (!options.out.empty() && !flip_map.empty()) {
+    // The FLIP map itself, one channel.
+    OIIO::ImageSpec spec(r.width, r.height, 1, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"FLIP"};
+    ImageBuf map(spec, flip_map.data());
+    ImageBuf copy;
+    copy.copy(map);
+    write_diff_image(copy, options.out);
+  } else if (!options.out.empty()) {
     ImageBuf diff = IBA::absdiff(a, b);
     if (diff.has_error()) throw image_error("computing |A-B| for '" + options.out + "': " + diff.geterror());
     write_diff_image(diff, options.out);
@@ -212,7 +238,9 @@ std::string format_diff_report(const diff_result& r, const diff_options& o) {
   s << r.width << "x" << r.height << ", " << r.channels << " channel(s):";
   for (const std::string& c : o.channels) s << " " << c;
   s << "\n";
-  s << "  rmse " << r.rmse << "  relmse " << r.relmse << "  max |a-b| " << r.max_abs << "\n";
+  s << "  rmse " << r.rmse << "  relmse " << r.relmse << "  max |a-b| " << r.max_abs;
+  if (o.metric == diff_metric::flip) s << "  mean FLIP " << r.flip;
+  s << "\n";
   s << "  mean a " << r.mean_a << "  mean b " << r.mean_b << "\n";
   if (r.nonfinite_a + r.nonfinite_b > 0)
     s << "  NaN/Inf values: " << r.nonfinite_a << " in a, " << r.nonfinite_b << " in b (counts as fail)\n";

@@ -1,7 +1,8 @@
 // Image comparison for Relief: reads two images with OpenImageIO, compares the
 // named channels (RMSE or relative MSE, globally or per pixel as idiff does)
 // and gives a pass/warn/fail verdict, optionally writing |A-B| as a float EXR.
-// It does not align or tone-map images (it can average pixel blocks), and FLIP is not implemented.
+// FLIP (flip.h) is the perceptual metric: LDR-FLIP on 8/16-bit files, HDR-FLIP on float ones. It does
+// not align images (it can average pixel blocks).
 #pragma once
 
 #include <stdexcept>
@@ -32,6 +33,7 @@ struct diff_result {
   double relmse = 0;        // mean over pixels and channels of (a-b)^2 / (b^2 + 1e-2), b = reference
   double max_abs = 0;       // largest |a-b|
   double mean_a = 0, mean_b = 0;  // means of the finite values of the compared channels
+  double flip = 0;          // mean FLIP (metric flip only)
   double metric_value = 0;  // the chosen metric's global value
   long pixels_over_fail = 0; double percent_over_fail = 0;  // per-pixel mode only
   long pixels_over_warn = 0; double percent_over_warn = 0;  // per-pixel mode only
@@ -45,7 +47,8 @@ struct image_error : std::runtime_error {
 
 // Compares path_a against the reference path_b. Throws image_error on an
 // unreadable file, a missing channel, a resolution mismatch, an unwritable
-// out file, or metric flip.
+// out file, or FLIP without exactly three channels. With metric flip, per-pixel mode tests each
+// pixel's FLIP value and `out` receives the FLIP map.
 diff_result diff_images(const std::string& path_a, const std::string& path_b,
                         const diff_options& options);
 

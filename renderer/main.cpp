@@ -405,11 +405,11 @@ int main(int argc, char** argv) {
       "Compare two images (B is the reference). Exit 0 pass (or warn), 1 fail, 2 error.\n"
       "Without --failpercent the metric's global value is tested against --fail/--warn; with it, a pixel's\n"
       "error (max over channels) is tested, and the test fails when more than P% of pixels exceed T.\n"
-      "Metrics: rmse = sqrt(mean (a-b)^2); relmse = mean (a-b)^2 / (b^2 + 0.01).\n"
-      "FLIP is not implemented yet.");
+      "Metrics: rmse = sqrt(mean (a-b)^2); relmse = mean (a-b)^2 / (b^2 + 0.01); flip = mean FLIP (HDR-FLIP on\n"
+      "float images, LDR-FLIP on 8/16-bit ones; 67 pixels per degree), per pixel in per-pixel mode.");
   diff_app->add_option("a", diff.a, "Test image")->required();
   diff_app->add_option("b", diff.b, "Reference image")->required();
-  diff_app->add_option("--metric", diff.metric, "rmse | relmse | flip (flip: not implemented yet)")->capture_default_str();
+  diff_app->add_option("--metric", diff.metric, "rmse | relmse | flip")->capture_default_str();
   diff_app->add_option("--fail", diff.fail, "Fail threshold T");
   diff_app->add_option("--failpercent", diff.failpercent, "Per-pixel mode: fail when more than P% of pixels exceed T");
   diff_app->add_option("--warn", diff.warn, "Warn threshold");

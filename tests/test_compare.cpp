@@ -49,7 +49,7 @@ TEST(Compare, WritesTheSheetAndReportsWithinTheStoredExpectation) {
     EXPECT_GT(m["peak_memory_mib"].get<double>(), 0) << mode;
     block_rmse[mode] = m["rmse_8x8_blocks"];
     if (!expected["modes"].contains(mode)) continue;
-    for (const char* key : {"rmse", "rmse_8x8_blocks", "mean_relative_error"}) {
+    for (const char* key : {"mean_flip", "rmse", "rmse_8x8_blocks", "mean_relative_error"}) {
       double want = expected["modes"][mode][key], value = m[key];
       EXPECT_NEAR(value, want, 0.1 * want) << mode << " " << key;
     }

@@ -1,4 +1,5 @@
 #include "image_diff.h"
+#include "flip.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -213,11 +214,54 @@ TEST_F(ImageDiffTest, NanFails) {
   EXPECT_EQ(diff_images(b, a, o).verdict, diff_verdict::fail);
 }
 
-TEST_F(ImageDiffTest, FlipNotImplemented) {
-  std::string a = rgb("a.exr", ramp);
+TEST_F(ImageDiffTest, FlipThroughDiff) {
+  // Identical images: 0 everywhere. A changed region: mean FLIP grows with the change, and the FLIP
+  // map written by --out is the error, largest where the images differ.
+  std::string a = rgb("a.exr", ramp, 32, 32);
   diff_options o;
   o.metric = relief::parse_diff_metric("flip");
-  expect_error_mentions([&] { diff_images(a, a, o); }, "FLIP metric is not implemented yet");
+  EXPECT_EQ(diff_images(a, a, o).flip, 0);
+  auto bright_square = [](float gain) {
+    return [gain](int x, int y, int c) { return ramp(x, y, c) * (x >= 8 && x < 24 && y >= 8 && y < 24 ? gain : 1.0f); };
+  };
+  std::string b = rgb("b.exr", bright_square(1.2f), 32, 32), c = rgb("c.exr", bright_square(2.0f), 32, 32);
+  double small = diff_images(b, a, o).flip, large = diff_images(c, a, o).flip;
+  std::printf("mean HDR-FLIP: 20%% brighter square %.4f, twice as bright %.4f\n", small, large);
+  EXPECT_GT(small, 0.005);
+  EXPECT_GT(large, 1.5 * small);
+  EXPECT_LE(large, 1.0);
+  o.out = (dir_ / "flip.exr").string();
+  diff_images(c, a, o);
+  auto in = OIIO::ImageInput::open(o.out);
+  ASSERT_TRUE(in);
+  EXPECT_EQ(in->spec().nchannels, 1);
+  std::vector<float> map(32 * 32);
+  ASSERT_TRUE(in->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, map.data()));
+  EXPECT_GT(map[16 * 32 + 16], 5 * map[2 * 32 + 2]);  // inside the square vs far from it
+  o.channels = {"R", "G"};
+  expect_error_mentions([&] { diff_images(a, a, o); }, "three channels");
+}
+
+TEST(Flip, KnownAnswersOfTheColourPipeline) {
+  // Uniform images have no features and are unchanged by the contrast sensitivity filters, so LDR-FLIP
+  // is the colour term alone, worked out by hand from the paper's formulas: black against white is a
+  // HyAB distance of 100 in Hunt-adjusted L*a*b*; 100^0.7 = 25.12 lies above pc * cmax = 0.4 * 41.27,
+  // so FLIP = 0.95 + (25.12 - 16.51) / (41.27 - 16.51) * 0.05 = 0.9674.
+  const int w = 24, h = 24;
+  std::vector<glm::vec3> black(w * h, glm::vec3(0)), white(w * h, glm::vec3(1)), grey(w * h, glm::vec3(0.5f));
+  std::vector<float> f = relief::ldr_flip(black, white, w, h);
+  EXPECT_NEAR(f[12 * w + 12], 0.9674, 2e-3);
+  EXPECT_NEAR(f[0], 0.9674, 2e-3);  // borders replicate: corners are no different
+  EXPECT_EQ(relief::ldr_flip(grey, grey, w, h)[5], 0);
+  // Black against mid grey (sRGB 0.5: L* = 53.39): 53.39^0.7 = 16.22 < 16.51, so FLIP = 0.95 / 16.51 * 16.22.
+  EXPECT_NEAR(relief::ldr_flip(black, grey, w, h)[40], 0.95 / (0.4 * 41.27) * std::pow(53.39, 0.7), 3e-3);
+  // An edge moved by one pixel: the feature term lifts the error at the edge, not away from it.
+  std::vector<glm::vec3> edge_a(w * h), edge_b(w * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) edge_a[y * w + x] = glm::vec3(x < 12 ? 0.2f : 0.8f), edge_b[y * w + x] = glm::vec3(x < 13 ? 0.2f : 0.8f);
+  std::vector<float> e = relief::ldr_flip(edge_a, edge_b, w, h);
+  EXPECT_GT(e[12 * w + 12], 0.3);
+  EXPECT_LT(e[12 * w + 2], 0.01);
 }
 
 TEST_F(ImageDiffTest, ParseMetric) {
