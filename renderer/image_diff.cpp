@@ -192,6 +192,7 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
       pixel_error = std::max(pixel_error, e);
     }
     if (!flip_map.empty()) pixel_error = flip_map[p];
+    r.max_pixel_error = std::max(r.max_pixel_error, pixel_error);
     if (per_pixel) {
       if (options.fail >= 0 && pixel_error > options.fail) ++r.pixels_over_fail;
       if (options.warn >= 0 && pixel_error > options.warn) ++r.pixels_over_warn;
@@ -200,7 +201,7 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
   r.relmse = npixels ? relmse_sum / double(npixels * nc) : 0;
   r.metric_value = options.metric == diff_metric::relmse ? r.relmse : options.metric == diff_metric::flip ? r.flip : r.rmse;
 
-  if (r.nonfinite_a + r.nonfinite_b > 0) {
+  if (r.nonfinite_a + r.nonfinite_b > 0 || (options.hardfail >= 0 && r.max_pixel_error > options.hardfail)) {
     r.verdict = diff_verdict::fail;
   } else if (per_pixel) {
     r.percent_over_fail = npixels ? 100.0 * double(r.pixels_over_fail) / double(npixels) : 0;
@@ -244,6 +245,7 @@ std::string format_diff_report(const diff_result& r, const diff_options& o) {
   s << "  mean a " << r.mean_a << "  mean b " << r.mean_b << "\n";
   if (r.nonfinite_a + r.nonfinite_b > 0)
     s << "  NaN/Inf values: " << r.nonfinite_a << " in a, " << r.nonfinite_b << " in b (counts as fail)\n";
+  if (o.hardfail >= 0) s << "  largest pixel error " << r.max_pixel_error << ", hard fail > " << o.hardfail << "\n";
   if (o.failpercent >= 0) {
     if (o.fail >= 0)
       s << "  " << r.pixels_over_fail << " pixel(s) (" << r.percent_over_fail << "%) over fail "

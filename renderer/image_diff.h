@@ -18,6 +18,7 @@ struct diff_options {
   double fail = -1;          // < 0: no fail threshold
   double failpercent = -1;   // < 0: global mode; >= 0: per-pixel mode
   double warn = -1;          // < 0: no warn threshold
+  double hardfail = -1;      // >= 0: any single pixel over this fails (idiff's -hardfail)
   std::vector<std::string> channels = {"R", "G", "B"};  // compared by NAME in both images
   std::string out;           // when non-empty: write |A-B| of the compared channels as float EXR here
   // > 1: average N x N pixel blocks of both images before comparing. Monte Carlo noise drops by N
@@ -37,6 +38,7 @@ struct diff_result {
   double metric_value = 0;  // the chosen metric's global value
   long pixels_over_fail = 0; double percent_over_fail = 0;  // per-pixel mode only
   long pixels_over_warn = 0; double percent_over_warn = 0;  // per-pixel mode only
+  double max_pixel_error = 0;  // the largest per-pixel error (max over channels; FLIP with metric flip)
   long nonfinite_a = 0, nonfinite_b = 0;  // NaN/Inf values in compared channels; any forces fail
   diff_verdict verdict = diff_verdict::pass;
 };

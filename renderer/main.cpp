@@ -10,6 +10,7 @@
 #include "log.h"
 #include "normal_bake.h"
 #include "obj_writer.h"
+#include "regress.h"
 #include "scene_info.h"
 #include "render_scene.h"
 #include "scene_error.h"
@@ -298,7 +299,7 @@ int run_bench_command(const bench_command& cmd) {
 struct diff_command {
   std::string a, b;
   std::string metric = "rmse";
-  double fail = -1, failpercent = -1, warn = -1;
+  double fail = -1, failpercent = -1, warn = -1, hardfail = -1;
   std::string channels = "R,G,B";
   std::string out;
   int downsample = 1;
@@ -310,6 +311,7 @@ int run_diff(const diff_command& cmd) {
   options.fail = cmd.fail;
   options.failpercent = cmd.failpercent;
   options.warn = cmd.warn;
+  options.hardfail = cmd.hardfail;
   options.out = cmd.out;
   options.downsample = cmd.downsample;
   options.channels.clear();
@@ -399,6 +401,21 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"opengl", "directx"}));
   bake_app->add_flag("--quiet", bake.quiet, "No summary on stderr");
 
+  regress_options regress;
+  CLI::App* regress_app = app.add_subcommand(
+      "regress", "Run an image regression suite: render each case, compare with its reference, print a line per case; "
+                 "exit 1 on any failure");
+  regress_app->add_option("suite", regress.suite, "Suite file (JSON list of cases)")->required();
+  regress_app->add_flag("--update", regress.update, "Re-render the selected cases' references (and record how)");
+  regress_app->add_option("--filter", regress.filter, "Only cases whose name matches this regular expression");
+  regress_app->add_option("--tier", regress.tier, "quick | full | peer")->capture_default_str()->check(CLI::IsMember({"quick", "full", "peer"}));
+  regress_app->add_option("--report", regress.report_dir, "Write an HTML report (images, FLIP maps, numbers) to this folder");
+  regress_app->add_option("--output", regress.output_dir, "Folder for the test renders (default: the report folder, else a temp folder)");
+  regress_app->add_option("--threads", regress.threads, "Worker threads")->check(CLI::Range(1, 4096));
+  regress_app->add_option("--measure", regress.measure, "Render each case with seeds 1..N and print its metric's spread (to set thresholds)")
+      ->check(CLI::Range(2, 64));
+  regress_app->add_flag("--quiet", regress.quiet, "No output but errors");
+
   diff_command diff;
   CLI::App* diff_app = app.add_subcommand(
       "diff",
@@ -413,6 +430,7 @@ int main(int argc, char** argv) {
   diff_app->add_option("--fail", diff.fail, "Fail threshold T");
   diff_app->add_option("--failpercent", diff.failpercent, "Per-pixel mode: fail when more than P% of pixels exceed T");
   diff_app->add_option("--warn", diff.warn, "Warn threshold");
+  diff_app->add_option("--hardfail", diff.hardfail, "Fail when any single pixel's error exceeds this (idiff's -hardfail)");
   diff_app->add_option("--channels", diff.channels, "Channels compared, by name")->capture_default_str();
   diff_app->add_option("--out", diff.out, "Write |A-B| of the compared channels to this EXR");
   diff_app->add_option("--downsample", diff.downsample,
@@ -427,7 +445,7 @@ int main(int argc, char** argv) {
   }
 
   // One limit for all parallel work (tessellation included), so --threads 1 means one thread.
-  int threads = *render_app ? render.scene.threads : *info_app ? info.scene.threads : tessellate.scene.threads;
+  int threads = *render_app ? render.scene.threads : *info_app ? info.scene.threads : *regress_app ? regress.threads : tessellate.scene.threads;
   std::unique_ptr<tbb::global_control> thread_limit;
   if (threads > 0)
     thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
@@ -440,6 +458,7 @@ int main(int argc, char** argv) {
     if (*bench_app) return run_bench_command(bench);
     if (*compare_app) return run_compare_command(compare);
     if (*bake_app) return run_bake(bake);
+    if (*regress_app) return run_regress(regress);
   } catch (const scene_error& e) {
     std::fprintf(stderr, "relief: error: %s\n", e.what());
     return 1;

@@ -179,7 +179,11 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       displacement.displace = [&material, &textures](const displacement_input& in) {
         return displace(material, textures, in);
       };
-      displacement.normals = material.smooth_displaced_normals ? displaced_normals::smooth : displaced_normals::analytic;
+      // A vector displacement's derivatives are not modelled, so its normals come from the displaced
+      // triangles whatever the material asks.
+      displacement.normals = material.smooth_displaced_normals || material.vector_displacement.texture >= 0
+                                 ? displaced_normals::smooth
+                                 : displaced_normals::analytic;
       // A plain mesh is displaced on its own flat patches: a bilinear "subdivision" diced for the view.
       if (subdivision.scheme == subdivision_scheme::none) subdivision.scheme = subdivision_scheme::bilinear;
     }

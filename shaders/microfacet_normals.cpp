@@ -9,8 +9,10 @@ namespace relief {
 namespace {
 
 // A walk longer than this is counted as absorbed. Steep facets make deep grooves (the wall is tan(theta_p)
-// times the facet's width): at 85 degrees 64 events lost 5% of a white facet's energy, 256 lose < 1e-4.
-constexpr int max_events = 256;
+// times the facet's width): at 85 degrees 64 events lost 5% of a white facet's energy and 256 still lost
+// one walk in a million (a visible dropout where the image is otherwise noise-free); 4096 lost none of
+// 2 million random walks. Long walks are rare, so the cap costs nothing on average.
+constexpr int max_events = 4096;
 
 struct microsurface {
   glm::vec3 wp = {0, 0, 1}, wt = {0, 0, 0};
@@ -18,10 +20,18 @@ struct microsurface {
   frame facet = make_frame({0, 0, 1});
 };
 
+// The steepest facet modelled: beyond it the grooves are so deep that walks outgrow max_events.
+const float min_cos_p = std::cos(85.0f * 3.14159265f / 180);
+
 microsurface make_microsurface(glm::vec3 wp) {
   microsurface m;
   float xy = std::sqrt(wp.x * wp.x + wp.y * wp.y);
   if (!(wp.z > 0) || xy < 1e-6f) return m;  // unperturbed: the plain BSDF (G1 = 1, lambda_p = 1)
+  wp = glm::normalize(wp);
+  if (wp.z < min_cos_p) {  // steeper than 85 degrees: tilted back to 85, in the same azimuth
+    float sin_p = std::sqrt(1 - min_cos_p * min_cos_p);
+    wp = glm::vec3(wp.x / xy * sin_p, wp.y / xy * sin_p, min_cos_p);
+  }
   m.wp = glm::normalize(wp);
   m.cos_p = m.wp.z;
   m.sin_p = std::sqrt(std::max(0.0f, 1 - m.cos_p * m.cos_p));

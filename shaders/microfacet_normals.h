@@ -16,6 +16,8 @@
 // pdf = infinity, which the integrator's MIS reads as "no light-sampling technique covers this", and the
 // weight the walk accumulated. Both parts together are the model, without the paper's truncation.
 //
+// Facets steeper than 85 degrees are tilted back to 85, where walks through the deep grooves stay short
+// enough (microfacet_normals.cpp, max_events).
 // Directions are in the frame of the UNPERTURBED normal (z), point away from the surface, and values
 // exclude the cosine, as the BSDFs'. Reflection only: the caller keeps the plain perturbed normal
 // for materials that transmit.

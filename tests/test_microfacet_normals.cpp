@@ -93,7 +93,7 @@ double plain_albedo(const bsdf_params& p, glm::vec3 wp, glm::vec3 wo) {
 TEST(MicrofacetNormals, WhiteFacetKeepsAllTheEnergyWhereThePerturbedNormalLosesIt) {
   std::printf("albedo of a white Lambert surface, microfacet model / bare perturbed normal:\n");
   double worst_plain = 1;
-  for (float tilt : {0.0f, 20.0f, 45.0f, 70.0f, 85.0f}) {
+  for (float tilt : {0.0f, 20.0f, 45.0f, 70.0f, 85.0f, 89.5f}) {  // 89.5: modelled as 85
     std::printf("  tilt %2.0f:", tilt);
     for (float view : {0.0f, 50.0f, -50.0f, 80.0f, -80.0f}) {  // negative: the viewer on the side wp leans away from
       glm::vec3 wp = tilted(tilt), wo = tilted(std::abs(view), view < 0 ? 180.0f : 0.0f);

@@ -1,0 +1,511 @@
+#include "regress.h"
+
+#include "atomic_write.h"
+#include "film.h"
+#include "flip.h"
+#include "image_diff.h"
+#include "integrator.h"
+#include "render_scene.h"
+#include "scene_loader.h"
+
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+namespace relief {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct comparison {
+  std::string metric = "rmse";  // rmse | relmse | flip | idiff | ztest
+  int downsample = 1;
+  double fail = -1, failpercent = -1, hardfail = -1, alpha = 0.01;
+  double mean_within = -1;  // >= 0: the image mean must also be within this fraction of the reference's
+  std::vector<std::string> channels = {"R", "G", "B"};
+};
+
+struct regress_case {
+  std::string name, scene, reference;  // absolute paths
+  std::vector<std::string> tiers = {"quick", "full"};
+  int spp = 16, full_spp = 0;
+  uint32_t seed = 1;
+  json render = json::object();  // width, height, detail, subdivision, dicing_rate, max_bounces
+  json patch;                    // a JSON merge patch applied to the scene file
+  comparison compare;
+  bool expect_fail = false;
+  int reference_spp = 1024, reference_seeds = 8;
+  uint32_t reference_seed = 1000;
+};
+
+[[noreturn]] void suite_error(const std::string& suite, const std::string& where, const std::string& what) {
+  throw std::runtime_error(suite + ": " + where + ": " + what);
+}
+
+void check_keys(const std::string& suite, const std::string& where, const json& j, std::initializer_list<const char*> allowed) {
+  if (!j.is_object()) suite_error(suite, where, "expected an object");
+  for (const auto& [key, value] : j.items()) {
+    bool known = false;
+    for (const char* a : allowed) known = known || key == a;
+    if (!known) suite_error(suite, where + "." + key, "unknown key");
+  }
+}
+
+std::vector<regress_case> read_suite(const std::string& path) {
+  std::ifstream file(path);
+  if (!file) throw std::runtime_error(path + ": cannot read the suite");
+  json root;
+  try {
+    root = json::parse(file, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    throw std::runtime_error(path + ": malformed JSON: " + e.what());
+  }
+  check_keys(path, "suite", root, {"relief_suite", "cases", "about"});
+  if (!root.contains("cases") || !root["cases"].is_array()) suite_error(path, "suite", "missing 'cases' (an array)");
+  fs::path base = fs::path(path).parent_path();
+  std::vector<regress_case> cases;
+  for (size_t i = 0; i < root["cases"].size(); ++i) {
+    const json& j = root["cases"][i];
+    std::string where = "cases[" + std::to_string(i) + "]";
+    check_keys(path, where, j, {"name", "scene", "reference", "tiers", "spp", "full_spp", "seed", "render", "patch", "compare",
+                                "expect", "measured", "reference_spp", "reference_seeds", "about"});
+    regress_case c;
+    try {
+      c.name = j.at("name").get<std::string>();
+      where = "case '" + c.name + "'";
+      c.scene = (base / j.at("scene").get<std::string>()).lexically_normal().string();
+      c.reference = (base / j.at("reference").get<std::string>()).lexically_normal().string();
+      if (j.contains("tiers")) c.tiers = j["tiers"].get<std::vector<std::string>>();
+      if (j.contains("spp")) c.spp = j["spp"].get<int>();
+      if (j.contains("full_spp")) c.full_spp = j["full_spp"].get<int>();
+      if (j.contains("seed")) c.seed = j["seed"].get<uint32_t>();
+      if (j.contains("render")) {
+        c.render = j["render"];
+        check_keys(path, where + ".render", c.render, {"width", "height", "detail", "subdivision", "dicing_rate", "max_bounces"});
+      }
+      if (j.contains("patch")) c.patch = j["patch"];
+      if (j.contains("expect")) {
+        std::string e = j["expect"].get<std::string>();
+        if (e != "pass" && e != "fail") suite_error(path, where + ".expect", "expected \"pass\" or \"fail\"");
+        c.expect_fail = e == "fail";
+      }
+      if (j.contains("reference_spp")) c.reference_spp = j["reference_spp"].get<int>();
+      if (j.contains("reference_seeds")) c.reference_seeds = j["reference_seeds"].get<int>();
+      if (j.contains("compare")) {
+        const json& m = j["compare"];
+        check_keys(path, where + ".compare", m, {"metric", "downsample", "fail", "failpercent", "hardfail", "alpha", "channels", "mean_within"});
+        if (m.contains("metric")) c.compare.metric = m["metric"].get<std::string>();
+        if (m.contains("downsample")) c.compare.downsample = m["downsample"].get<int>();
+        if (m.contains("fail")) c.compare.fail = m["fail"].get<double>();
+        if (m.contains("failpercent")) c.compare.failpercent = m["failpercent"].get<double>();
+        if (m.contains("hardfail")) c.compare.hardfail = m["hardfail"].get<double>();
+        if (m.contains("alpha")) c.compare.alpha = m["alpha"].get<double>();
+        if (m.contains("mean_within")) c.compare.mean_within = m["mean_within"].get<double>();
+        if (m.contains("channels")) c.compare.channels = m["channels"].get<std::vector<std::string>>();
+      }
+    } catch (const json::exception& e) {
+      suite_error(path, where, e.what());
+    }
+    const std::string& metric = c.compare.metric;
+    if (metric != "rmse" && metric != "relmse" && metric != "flip" && metric != "idiff" && metric != "ztest")
+      suite_error(path, where + ".compare.metric", "unknown metric '" + metric + "' (rmse|relmse|flip|idiff|ztest)");
+    if (metric != "ztest" && c.compare.fail < 0) suite_error(path, where + ".compare", "needs a 'fail' threshold");
+    if (metric == "idiff" && c.compare.failpercent < 0) suite_error(path, where + ".compare", "idiff needs 'failpercent'");
+    if (c.spp < 1 || c.compare.downsample < 1) suite_error(path, where, "spp and downsample must be at least 1");
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+scene_data load_case_scene(const regress_case& c) {
+  scene_data s;
+  if (c.patch.is_null()) {
+    s = load_scene(c.scene);
+  } else {
+    std::ifstream file(c.scene);
+    if (!file) throw std::runtime_error(c.scene + ": file not found");
+    json j = json::parse(file, nullptr, true, true);
+    j.merge_patch(c.patch);
+    s = parse_scene_json(j.dump(), c.scene);
+    prepare_textures(s);
+  }
+  const json& r = c.render;
+  if (r.contains("width")) s.film.width = r["width"].get<int>();
+  if (r.contains("height")) s.film.height = r["height"].get<int>();
+  if (r.contains("detail")) s.render.detail = *enum_from_name<detail_mode>(r["detail"].get<std::string>());
+  if (r.contains("subdivision")) s.render.subdivision = *enum_from_name<subdivision_backend>(r["subdivision"].get<std::string>());
+  if (r.contains("dicing_rate")) s.render.dicing_rate = r["dicing_rate"].get<float>();
+  if (r.contains("max_bounces")) s.render.max_bounces = r["max_bounces"].get<int>();
+  return s;
+}
+
+struct prepared_case {
+  scene_data scene;
+  std::unique_ptr<render_scene> rs;
+};
+
+std::unique_ptr<prepared_case> prepare_case(const regress_case& c) {
+  auto p = std::make_unique<prepared_case>();
+  p->scene = load_case_scene(c);
+  prepare_options po;
+  po.dicing = scene_dicing_settings(p->scene);
+  po.detail = p->scene.render.detail;
+  po.backend = p->scene.render.subdivision;
+  p->rs = prepare_render_scene(p->scene, p->scene.film.width, p->scene.film.height, po);
+  return p;
+}
+
+film render_prepared(const prepared_case& p, int spp, uint32_t seed, int threads) {
+  render_options ro;
+  ro.spp = spp;
+  ro.seed = seed;
+  ro.max_bounces = p.scene.render.max_bounces;
+  ro.threads = threads;
+  ro.quiet = true;
+  ro.texture_filtering = p.scene.render.texture_filter;
+  ro.bump_shadowing = p.scene.render.bump_shadowing;
+  ro.terminator_offset = p.scene.render.terminator_offset;
+  render_stats stats;
+  return render_image(*p.rs, ro, stats);
+}
+
+film render_case(const regress_case& c, int spp, uint32_t seed, int threads) {
+  return render_prepared(*prepare_case(c), spp, seed, threads);
+}
+
+std::string today() {
+  std::time_t now = std::time(nullptr);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%d", std::gmtime(&now));
+  return text;
+}
+
+film_metadata provenance(const regress_case& c, int spp, const std::string& seeds) {
+  return {{"version", RELIEF_VERSION}, {"case", c.name}, {"scene", fs::relative(c.scene, fs::path(c.reference).parent_path()).string()},
+          {"spp", std::to_string(spp)}, {"seeds", seeds}, {"date", today()}};
+}
+
+struct rgb_image {
+  int width = 0, height = 0;
+  std::vector<glm::vec3> rgb, variance;
+  int spp_each = 0, seeds = 0;
+};
+
+rgb_image read_rgb(const std::string& path, bool with_variance) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw std::runtime_error(path + ": cannot read: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  rgb_image out;
+  out.width = spec.width, out.height = spec.height;
+  std::vector<float> all(size_t(spec.width) * spec.height * spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, all.data())) throw std::runtime_error(path + ": " + in->geterror());
+  auto index = [&](const char* name) {
+    int i = spec.channelindex(name);
+    if (i < 0) throw std::runtime_error(path + ": no channel " + name + (with_variance ? " (remake it with --update: z-test references hold var.R/G/B)" : ""));
+    return i;
+  };
+  int r = index("R"), g = index("G"), b = index("B");
+  out.rgb.resize(size_t(spec.width) * spec.height);
+  for (size_t p = 0; p < out.rgb.size(); ++p) out.rgb[p] = {all[p * spec.nchannels + r], all[p * spec.nchannels + g], all[p * spec.nchannels + b]};
+  if (with_variance) {
+    int vr = index("var.R"), vg = index("var.G"), vb = index("var.B");
+    out.variance.resize(out.rgb.size());
+    for (size_t p = 0; p < out.rgb.size(); ++p)
+      out.variance[p] = {all[p * spec.nchannels + vr], all[p * spec.nchannels + vg], all[p * spec.nchannels + vb]};
+    out.spp_each = std::atoi(spec.get_string_attribute("relief:spp_each").c_str());
+    out.seeds = std::atoi(spec.get_string_attribute("relief:seed_count").c_str());
+    if (out.spp_each <= 0 || out.seeds <= 1) throw std::runtime_error(path + ": missing relief:spp_each / relief:seed_count");
+  }
+  return out;
+}
+
+// The reference of a z-test case: the mean and the per-pixel variance of many renders AT THE CASE'S
+// spp (reference_spp / spp seeds, at least 16): texture filtering narrows with spp (the ray cones),
+// so a reference made at another spp would differ by more than noise.
+void write_ztest_reference(const regress_case& c, int threads) {
+  const int spp_each = c.spp, k = std::max(16, c.reference_spp / c.spp);
+  auto prepared = prepare_case(c);
+  std::vector<glm::dvec3> sum, squares;
+  film first;
+  for (int i = 0; i < k; ++i) {
+    film f = render_prepared(*prepared, spp_each, c.reference_seed + uint32_t(i), threads);
+    if (i == 0) sum.assign(f.color.size(), glm::dvec3(0)), squares = sum, first = f;
+    for (size_t p = 0; p < f.color.size(); ++p) sum[p] += glm::dvec3(f.color[p]), squares[p] += glm::dvec3(f.color[p]) * glm::dvec3(f.color[p]);
+  }
+  OIIO::ImageSpec spec(first.width, first.height, 6, OIIO::TypeDesc::FLOAT);
+  spec.channelnames = {"R", "G", "B", "var.R", "var.G", "var.B"};
+  spec.attribute("compression", "zip");
+  for (const auto& [key, value] : provenance(c, spp_each * k, std::to_string(c.reference_seed) + ".." + std::to_string(c.reference_seed + uint32_t(k) - 1)))
+    spec.attribute("relief:" + key, value);
+  spec.attribute("relief:spp_each", std::to_string(spp_each));
+  spec.attribute("relief:seed_count", std::to_string(k));
+  std::vector<float> pixels(sum.size() * 6);
+  for (size_t p = 0; p < sum.size(); ++p) {
+    glm::dvec3 mean = sum[p] / double(k), var = glm::max((squares[p] - double(k) * mean * mean) / double(k - 1), glm::dvec3(0));
+    for (int ch = 0; ch < 3; ++ch) pixels[6 * p + ch] = float(mean[ch]), pixels[6 * p + 3 + ch] = float(var[ch]);
+  }
+  write_atomically(c.reference, [&](const std::string& temporary) {
+    auto out = OIIO::ImageOutput::create(temporary);
+    if (!out || !out->open(temporary, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !out->close())
+      throw std::runtime_error(c.reference + ": cannot write: " + OIIO::geterror());
+  });
+}
+
+struct ztest_result {
+  double worst = 0, critical = 0;
+  size_t over = 0, tests = 0;
+};
+
+// Block means of the test against the reference's, each divided by its standard deviation: the
+// test's (the per-seed variance scaled to the test's spp) and the reference mean's (divided by the
+// number of seeds). Pixels are independent, so a block mean's variance is the sum of its pixels' / B^4.
+ztest_result ztest(const film& test, int test_spp, const rgb_image& ref, int block, double alpha) {
+  ztest_result z;
+  const int bw = ref.width / block, bh = ref.height / block;
+  z.tests = size_t(bw) * bh * 3;
+  z.critical = bonferroni_critical_z(alpha, double(z.tests));
+  const double n = double(block) * block;
+  for (int by = 0; by < bh; ++by)
+    for (int bx = 0; bx < bw; ++bx) {
+      glm::dvec3 t(0), m(0), v(0);
+      for (int y = by * block; y < (by + 1) * block; ++y)
+        for (int x = bx * block; x < (bx + 1) * block; ++x) {
+          size_t p = size_t(y) * ref.width + x;
+          t += glm::dvec3(test.color[p]), m += glm::dvec3(ref.rgb[p]), v += glm::dvec3(ref.variance[p]);
+        }
+      t /= n, m /= n, v /= n * n;
+      for (int ch = 0; ch < 3; ++ch) {
+        double variance = v[ch] * (double(ref.spp_each) / test_spp + 1.0 / ref.seeds);
+        double scale = 1e-6 * std::max(1.0, std::abs(m[ch]));  // float rounding where the image is noise-free
+        double score = std::abs(t[ch] - m[ch]) / std::sqrt(variance + scale * scale);
+        if (score > z.worst && getenv("ZDEBUG")) std::fprintf(stderr, "block %d %d ch %d: t %.8g m %.8g v %.3g score %.2f\n", bx, by, ch, t[ch], m[ch], v[ch], score);
+        z.worst = std::max(z.worst, score);
+        z.over += score > z.critical;
+      }
+    }
+  return z;
+}
+
+struct case_result {
+  std::string name, metric, details;
+  double value = 0, threshold = 0, flip = 0, seconds = 0;
+  bool compared_ok = false, passed = false, expect_fail = false;
+  std::string test_exr, reference;
+};
+
+void write_png_rgb(const std::vector<glm::vec3>& rgb, int w, int h, const std::string& path) {
+  film f(w, h);
+  f.color = rgb;
+  write_png_preview(f, path);
+}
+
+void write_flip_png(const std::vector<float>& flip, int w, int h, const std::string& path) {
+  std::vector<glm::vec3> rgb(flip.size());
+  const glm::vec3 stops[5] = {{0.0f, 0.0f, 0.015f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f}, {0.99f, 1.0f, 0.64f}};
+  for (size_t i = 0; i < flip.size(); ++i) {
+    float x = std::clamp(flip[i], 0.0f, 1.0f) * 4;
+    int k = std::min(int(x), 3);
+    glm::vec3 srgb = glm::mix(stops[k], stops[k + 1], x - k);
+    // write_png_preview encodes sRGB: hand it the linear values of these sRGB colours.
+    for (int c = 0; c < 3; ++c) rgb[i][c] = srgb[c] <= 0.04045f ? srgb[c] / 12.92f : std::pow((srgb[c] + 0.055f) / 1.055f, 2.4f);
+  }
+  write_png_rgb(rgb, w, h, path);
+}
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '<' ? "&lt;" : c == '>' ? "&gt;" : c == '&' ? "&amp;" : std::string(1, c);
+  return out;
+}
+
+void write_report(const std::string& dir, const std::string& suite, const std::string& tier, std::vector<case_result> results) {
+  std::stable_sort(results.begin(), results.end(), [](const case_result& a, const case_result& b) { return !a.passed && b.passed; });
+  size_t failed = std::count_if(results.begin(), results.end(), [](const case_result& r) { return !r.passed; });
+  std::ostringstream h;
+  h << "<!doctype html><html><head><meta charset=\"utf-8\"><title>relief regress: " << html_escape(fs::path(suite).filename().string())
+    << "</title><style>body{font-family:sans-serif;background:#1b1b1f;color:#ddd;margin:24px}"
+       "table{border-collapse:collapse}td,th{padding:4px 10px;border-bottom:1px solid #333;text-align:left}"
+       ".fail{color:#ff6b6b;font-weight:bold}.pass{color:#7bd88f}.case{margin:28px 0}"
+       ".swap{position:relative;display:inline-block}.swap img.new{position:absolute;left:0;top:0;opacity:0}"
+       ".swap:hover img.new{opacity:1}img{image-rendering:pixelated;max-width:420px}figure{display:inline-block;margin:0 12px 0 0}"
+       "figcaption{font-size:12px;color:#aaa}</style></head><body>\n";
+  h << "<h1>relief regress</h1><p>" << html_escape(suite) << ", tier " << tier << ": " << results.size() - failed << " passed, "
+    << failed << " failed. Failures first. Hover over the reference to see the new render in its place.</p>\n";
+  h << "<table><tr><th>case</th><th>verdict</th><th>metric</th><th>value</th><th>threshold</th><th>mean FLIP</th><th>time</th></tr>\n";
+  for (const case_result& r : results)
+    h << "<tr><td><a href=\"#" << html_escape(r.name) << "\" style=\"color:#9cf\">" << html_escape(r.name) << "</a></td><td class=\""
+      << (r.passed ? "pass\">PASS" : "fail\">FAIL") << (r.expect_fail ? " (mutation)" : "") << "</td><td>" << r.metric << "</td><td>"
+      << r.value << "</td><td>" << r.threshold << "</td><td>" << r.flip << "</td><td>" << r.seconds << " s</td></tr>\n";
+  h << "</table>\n";
+  for (const case_result& r : results) {
+    h << "<div class=\"case\" id=\"" << html_escape(r.name) << "\"><h2>" << html_escape(r.name) << " <span class=\""
+      << (r.passed ? "pass\">PASS" : "fail\">FAIL") << "</span></h2><p>" << html_escape(r.details) << "</p>";
+    h << "<figure><div class=\"swap\"><img src=\"" << html_escape(r.name) << ".ref.png\"><img class=\"new\" src=\""
+      << html_escape(r.name) << ".new.png\"></div><figcaption>reference (hover: new)</figcaption></figure>";
+    h << "<figure><img src=\"" << html_escape(r.name) << ".new.png\"><figcaption>new</figcaption></figure>";
+    h << "<figure><img src=\"" << html_escape(r.name) << ".flip.png\"><figcaption>HDR-FLIP, mean " << r.flip << "</figcaption></figure></div>\n";
+  }
+  h << "</body></html>\n";
+  std::string text = h.str();
+  write_atomically((fs::path(dir) / "index.html").string(), [&](const std::string& temporary) {
+    std::ofstream f(temporary);
+    f << text;
+    if (!f) throw std::runtime_error(dir + "/index.html: write failed");
+  });
+}
+
+case_result compare_case(const regress_case& c, const film& f, int spp, const std::string& out_dir) {
+    case_result r;
+    r.name = c.name;
+    r.expect_fail = c.expect_fail;
+    r.metric = c.compare.metric;
+    r.reference = c.reference;
+    r.test_exr = (fs::path(out_dir) / (c.name + ".exr")).string();
+    write_exr(f, r.test_exr, {{"version", RELIEF_VERSION}, {"case", c.name}, {"spp", std::to_string(spp)}, {"seed", std::to_string(c.seed)}});
+    std::ostringstream details;
+    details.precision(4);
+    if (c.compare.metric == "ztest") {
+      rgb_image ref = read_rgb(c.reference, true);
+      if (ref.width != f.width || ref.height != f.height) throw std::runtime_error(c.reference + ": resolution differs from the render");
+      if (ref.spp_each != spp) throw std::runtime_error(c.reference + ": made at " + std::to_string(ref.spp_each) + " spp per seed, the case renders " + std::to_string(spp) + " (remake it with --update)");
+      ztest_result z = ztest(f, spp, ref, c.compare.downsample, c.compare.alpha);
+      r.value = z.worst, r.threshold = z.critical, r.compared_ok = z.over == 0;
+      details << "z-test of " << z.tests << " block means (" << c.compare.downsample << "x" << c.compare.downsample
+              << " blocks, 3 channels) at alpha " << c.compare.alpha << ", Bonferroni: critical |z| " << z.critical << ", worst " << z.worst
+              << ", " << z.over << " over; reference: " << ref.seeds << " seeds x " << ref.spp_each << " spp";
+    } else {
+      diff_options d;
+      d.channels = c.compare.channels;
+      d.downsample = c.compare.downsample;
+      d.fail = c.compare.fail;
+      d.hardfail = c.compare.hardfail;
+      if (c.compare.metric == "idiff") {
+        d.metric = diff_metric::rmse;
+        d.failpercent = c.compare.failpercent;
+      } else {
+        d.metric = parse_diff_metric(c.compare.metric);
+      }
+      diff_result dr = diff_images(r.test_exr, c.reference, d);
+      r.value = c.compare.metric == "idiff" ? dr.percent_over_fail : dr.metric_value;
+      r.threshold = c.compare.metric == "idiff" ? c.compare.failpercent : c.compare.fail;
+      r.compared_ok = dr.verdict != diff_verdict::fail;
+      details << c.compare.metric << " on ";
+      for (const std::string& ch : c.compare.channels) details << ch << " ";
+      details << "after " << c.compare.downsample << "x" << c.compare.downsample << " blocks: rmse " << dr.rmse << ", relmse " << dr.relmse;
+      if (c.compare.mean_within >= 0) {
+        double off = std::abs(dr.mean_a - dr.mean_b) / std::max(std::abs(dr.mean_b), 1e-12);
+        details << "; image mean " << dr.mean_a << " vs " << dr.mean_b << " (" << 100 * off << "%, allowed " << 100 * c.compare.mean_within << "%)";
+        if (off > c.compare.mean_within) r.compared_ok = false;
+      }
+      if (c.compare.metric == "idiff")
+        details << "; " << dr.percent_over_fail << "% of pixels over " << c.compare.fail << " (allowed " << c.compare.failpercent
+                << "%), largest " << dr.max_pixel_error << (c.compare.hardfail >= 0 ? " (hard fail " + std::to_string(c.compare.hardfail) + ")" : "");
+    }
+    r.details = details.str();
+    return r;
+}
+
+}  // namespace
+
+double bonferroni_critical_z(double alpha, double tests) {
+  double p = alpha / std::max(tests, 1.0);
+  double lo = 0, hi = 40;
+  for (int i = 0; i < 200; ++i) {
+    double mid = 0.5 * (lo + hi);
+    (std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+int run_regress(const regress_options& options) {
+  std::vector<regress_case> cases = read_suite(options.suite);
+  std::regex filter(options.filter.empty() ? std::string(".*") : options.filter);
+  std::string out_dir = !options.output_dir.empty() ? options.output_dir
+                        : !options.report_dir.empty() ? options.report_dir
+                                                      : (fs::temp_directory_path() / ("relief-regress-" + std::to_string(getpid()))).string();
+  fs::create_directories(out_dir);
+  if (!options.report_dir.empty()) fs::create_directories(options.report_dir);
+  std::vector<case_result> results;
+  size_t selected = 0;
+  for (const regress_case& c : cases) {
+    if (!std::regex_search(c.name, filter)) continue;
+    if (std::find(c.tiers.begin(), c.tiers.end(), options.tier) == c.tiers.end()) continue;
+    ++selected;
+    auto start = std::chrono::steady_clock::now();
+    if (options.update) {
+      if (c.expect_fail) continue;  // a mutation compares against another case's reference
+      if (c.compare.metric == "ztest") {
+        write_ztest_reference(c, options.threads);
+      } else {
+        film f = render_case(c, c.reference_spp, c.reference_seed, options.threads);
+        write_exr(f, c.reference, provenance(c, c.reference_spp, std::to_string(c.reference_seed)));
+      }
+      if (!options.quiet)
+        std::printf("updated %-36s %s (%.1f s)\n", c.name.c_str(), c.reference.c_str(),
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      continue;
+    }
+    // z-test references are made at the case's spp (see write_ztest_reference): every tier uses it.
+    int spp = options.tier == "full" && c.compare.metric != "ztest" ? (c.full_spp > 0 ? c.full_spp : 4 * c.spp) : c.spp;
+    if (options.measure > 0) {
+      std::vector<double> values;
+      for (int seed = 1; seed <= options.measure; ++seed) {
+        regress_case reseeded = c;
+        reseeded.seed = uint32_t(seed);
+        film f = render_case(reseeded, spp, reseeded.seed, options.threads);
+        case_result r = compare_case(reseeded, f, spp, out_dir);
+        values.push_back(r.value);
+      }
+      auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+      std::printf("%-40s %-6s seeds 1..%d at %d spp: %.5g .. %.5g -> 1.5 x largest = %.5g\n", c.name.c_str(), c.compare.metric.c_str(),
+                  options.measure, spp, *lo, *hi, 1.5 * *hi);
+      std::fflush(stdout);
+      continue;
+    }
+    film f = render_case(c, spp, c.seed, options.threads);
+    case_result r = compare_case(c, f, spp, out_dir);
+    // Every case's mean FLIP, and the pictures for the report.
+    rgb_image ref_rgb = read_rgb(c.reference, false);
+    std::vector<float> flip = ref_rgb.width == f.width && ref_rgb.height == f.height ? hdr_flip(ref_rgb.rgb, f.color, f.width, f.height)
+                                                                                      : std::vector<float>();
+    double flip_sum = 0;
+    for (float v : flip) flip_sum += v;
+    r.flip = flip.empty() ? 0 : flip_sum / double(flip.size());
+    r.passed = c.expect_fail ? !r.compared_ok : r.compared_ok;
+    if (c.expect_fail) r.details += r.compared_ok ? "; this mutation was NOT caught" : "; the mutation is caught, as it must be";
+    if (!options.report_dir.empty()) {
+      write_png_preview(f, (fs::path(options.report_dir) / (c.name + ".new.png")).string());
+      write_png_rgb(ref_rgb.rgb, ref_rgb.width, ref_rgb.height, (fs::path(options.report_dir) / (c.name + ".ref.png")).string());
+      if (!flip.empty()) write_flip_png(flip, f.width, f.height, (fs::path(options.report_dir) / (c.name + ".flip.png")).string());
+    }
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!options.quiet)
+      std::printf("%-40s %-6s %11.5g %11.5g  %s%s  FLIP %.4f  %.1f s\n", c.name.c_str(), r.metric.c_str(), r.value, r.threshold,
+                  r.passed ? "PASS" : "FAIL", c.expect_fail ? " (mutation, must fail)" : "", r.flip, r.seconds);
+    std::fflush(stdout);
+    results.push_back(r);
+  }
+  if (selected == 0) throw std::runtime_error(options.suite + ": no case matches '" + options.filter + "' in tier " + options.tier);
+  if (options.update || options.measure > 0) return 0;
+  size_t failed = std::count_if(results.begin(), results.end(), [](const case_result& r) { return !r.passed; });
+  if (!options.quiet) std::printf("%zu cases: %zu passed, %zu failed\n", results.size(), results.size() - failed, failed);
+  if (!options.report_dir.empty()) {
+    write_report(options.report_dir, options.suite, options.tier, results);
+    if (!options.quiet) std::printf("report: %s\n", (fs::path(options.report_dir) / "index.html").string().c_str());
+  }
+  return failed ? 1 : 0;
+}
+
+}  // namespace relief
