@@ -63,7 +63,9 @@ void check_keys(const std::string& suite, const std::string& where, const json& 
   }
 }
 
-std::vector<regress_case> read_suite(const std::string& path) {
+std::vector<regress_case> read_suite(const std::string& suite) {
+  // A folder holds its cases in suite.json.
+  const std::string path = fs::is_directory(suite) ? (fs::path(suite) / "suite.json").string() : suite;
   std::ifstream file(path);
   if (!file) throw std::runtime_error(path + ": cannot read the suite");
   json root;

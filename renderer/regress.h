@@ -1,4 +1,5 @@
-// `relief regress`: image regression testing as a tool. A suite is a JSON file listing cases: a scene,
+// `relief regress`: image regression testing as a tool. A suite is a JSON file (or a folder holding
+// suite.json) listing cases: a scene,
 // render overrides (spp, size, detail mode, subdivision back end, seed) and an optional JSON merge
 // patch on the scene, a reference image, and how to compare:
 //   rmse | relmse | flip   the metric's global value (after block averaging) against `fail`;
