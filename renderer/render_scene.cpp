@@ -2,6 +2,7 @@
 
 #include "log.h"
 #include "normal_bake.h"
+#include "scene_error.h"
 #include "tangents.h"
 #include "texture_loader.h"
 
@@ -197,14 +198,61 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       if (refusal.empty()) ro.embree_subdivision = true;
       else log_warning("object '" + object.name + "': " + refusal + "; it is tessellated by OpenSubdiv instead");
     }
+    ro.displace = displacement.displace;
+    ro.smooth_displaced = displacement.normals == displaced_normals::smooth;
+    rs->objects.push_back(std::move(ro));
+  }
+
+  // The triangle budget (render.max_triangles): count what the adaptive objects would make, and
+  // coarsen their dicing together when the total is over, rather than exhaust memory.
+  dicing_settings dicing = options.dicing;
+  {
+    auto count_all = [&](const dicing_settings& d) {
+      uint64_t total = 0, fixed = 0;
+      for (size_t i = 0; i < rs->objects.size(); ++i) {
+        const render_object& ro = rs->objects[i];
+        const object_data& object = scene.objects[i];
+        if (!ro.subdivided || ro.subdivision.method == subdivision_method::lecture) continue;
+        displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
+        uint64_t n = count_tessellation_triangles(*ro.cage, ro.subdivision, d, {&rs->camera, object.world_from_object}, ro.name, displacement);
+        total += n;
+        if (!ro.subdivision.adaptive) fixed += n;
+      }
+      return std::make_pair(total, fixed);
+    };
+    auto [total, fixed] = count_all(dicing);
+    const uint64_t budget = scene.render.max_triangles;
+    for (int attempt = 0; total > budget && attempt < 8; ++attempt) {
+      // Triangles go as 1 / rate^2; aim 10% under the budget, as far as the adaptive part allows.
+      double adaptive = double(total - fixed), room = double(budget) * 0.9 - double(fixed);
+      double factor = room > 0 ? std::sqrt(adaptive / room) : 4.0;
+      dicing_settings coarser = dicing;
+      coarser.dicing_rate = float(dicing.dicing_rate * std::max(factor, 1.25));
+      log_warning("the tessellation would make " + std::to_string(total) + " triangles, over the budget of " +
+                  std::to_string(budget) + " (render.max_triangles): dicing rate " + std::to_string(dicing.dicing_rate) +
+                  " -> " + std::to_string(coarser.dicing_rate) + " px for the adaptive objects");
+      dicing = coarser;
+      std::tie(total, fixed) = count_all(dicing);
+    }
+    if (total > budget)
+      throw scene_error(scene.path, "render.max_triangles",
+                        "the tessellation needs " + std::to_string(total) + " triangles even coarsened (" +
+                            std::to_string(fixed) + " of them from objects with a fixed level): lower their level, or raise the budget");
+  }
+
+  for (size_t i = 0; i < rs->objects.size(); ++i) {
+    render_object& ro = rs->objects[i];
+    const object_data& object = scene.objects[i];
+    const polygon_mesh& cage = *ro.cage;
+    const subdivision_settings& subdivision = ro.subdivision;
+    displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
     if (ro.embree_subdivision) {
       // The same view-dependent edge rates as the OpenSubdiv path, handed to Embree's level buffer.
       auto start = std::chrono::steady_clock::now();
       std::vector<float> corner_px;
-      std::vector<int> rates = subdivision_edge_rates(cage, subdivision, options.dicing, {&rs->camera, object.world_from_object},
+      std::vector<int> rates = subdivision_edge_rates(cage, subdivision, dicing, {&rs->camera, object.world_from_object},
                                                       object.name, displacement, &corner_px);
       ro.embree_cage = make_embree_cage(cage, subdivision, rates);
-      ro.displace = displacement.displace;
       size_t corner = 0;
       double grid_triangles = 0;
       for (int size : cage.face_sizes) {
@@ -228,7 +276,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(cage, subdivision, object.name);
     else if (ro.subdivided)
-      ro.mesh = tessellate_subdivision(cage, subdivision, options.dicing, {&rs->camera, object.world_from_object},
+      ro.mesh = tessellate_subdivision(cage, subdivision, dicing, {&rs->camera, object.world_from_object},
                                        object.name, &ro.tessellation, displacement);
     else
       ro.mesh = triangulate_polygons(cage, subdivision.holes);
@@ -238,7 +286,6 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     if (ro.detail == detail_mode::normal && m.tangents.empty() && !m.uvs.empty() && !m.normals.empty())
       m.tangents = generate_tangents(m.positions, m.normals, m.uvs, m.triangles);
     rs->triangle_count += ro.mesh.triangles.size();
-    rs->objects.push_back(std::move(ro));
   }
 
   // Normal mode without a normal map: each object gets a bake of its own displaced surface.

@@ -30,7 +30,8 @@ struct render_object {
   const polygon_mesh* cage = nullptr;
   subdivision_settings subdivision;  // as tessellated (the scene's, resolved)
   embree_subdivision_cage embree_cage;     // Embree objects: the buffers handed to Embree
-  displacement_function displace;   // Embree objects that displace: the shader, at commit and at hits
+  displacement_function displace;   // the displacement shader bound to its textures (empty: none)
+  bool smooth_displaced = false;    // displaced normals recomputed from the triangles
   std::vector<float> face_micro_step;  // Embree objects: a micro-quad's size on each face's patch
   std::vector<float> face_dicing_px;   // Embree objects: mean micro-quad edge on screen, per face
   // `normal` detail without a normal map: the bake of this object's displaced surface (texture -1: none).

@@ -138,6 +138,9 @@ struct render_settings {
   uint32_t seed = 1;
   subdivision_backend subdivision = subdivision_backend::osd;
   float dicing_rate = 1;  // target tessellated edge length in pixels
+  // Extension: the most triangles adaptive tessellation may make in all; past it the dicing rate of
+  // the adaptive objects is coarsened (with a warning) instead of exhausting memory.
+  uint64_t max_triangles = 40'000'000;
   detail_mode detail = detail_mode::scene;
   bool texture_filter = true;  // extension: false makes every lookup bilinear at full resolution
   // Shading-normal safety, each on by default with a switch for A/B renders (extensions):

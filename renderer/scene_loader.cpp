@@ -139,7 +139,7 @@ film_settings read_film(const json_reader& r, const json& j) {
 
 render_settings read_render(const json_reader& r, const json& j) {
   r.check_keys(j, "render", {"spp", "max_bounces", "seed", "subdivision", "dicing_rate", "detail", "texture_filter",
-                             "bump_shadowing", "terminator_offset"});
+                             "bump_shadowing", "terminator_offset", "max_triangles"});
   render_settings s;
   if (j.contains("spp")) s.spp = r.integer_in(j["spp"], "render.spp", 1, 1 << 24);
   if (j.contains("max_bounces")) s.max_bounces = r.integer_in(j["max_bounces"], "render.max_bounces", 0, 1024);
@@ -148,6 +148,8 @@ render_settings read_render(const json_reader& r, const json& j) {
     s.subdivision = r.enumeration<subdivision_backend>(j["subdivision"], "render.subdivision");
   if (j.contains("dicing_rate")) s.dicing_rate = r.number_in(j["dicing_rate"], "render.dicing_rate", 1e-3, 1e4);
   if (j.contains("detail")) s.detail = r.enumeration<detail_mode>(j["detail"], "render.detail");
+  if (j.contains("max_triangles"))
+    s.max_triangles = uint64_t(r.integer_in(j["max_triangles"], "render.max_triangles", 1000, 4'000'000'000LL));
   if (j.contains("texture_filter")) s.texture_filter = r.boolean(j["texture_filter"], "render.texture_filter");
   if (j.contains("bump_shadowing")) s.bump_shadowing = r.boolean(j["bump_shadowing"], "render.bump_shadowing");
   if (j.contains("terminator_offset")) s.terminator_offset = r.boolean(j["terminator_offset"], "render.terminator_offset");

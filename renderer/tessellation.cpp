@@ -312,6 +312,29 @@ std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivis
   return rates;
 }
 
+uint64_t count_tessellation_triangles(const polygon_mesh& cage, const subdivision_settings& settings,
+                                      const dicing_settings& dicing, const dicing_view& view,
+                                      const std::string& object_name, const displacement_settings& displacement) {
+  surface_setup setup = make_surface_setup(cage, settings, object_name);
+  tbb::enumerable_thread_specific<face_scratch> scratch;
+  edge_rate_plan plan = plan_edge_rates(setup, settings, dicing, view, displacement, scratch);
+  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
+  Bfr::Tessellation::Options options;
+  options.SetFacetSize(3);
+  const Sdc::SchemeType scheme = setup.refiner->GetSchemeType();
+  uint64_t triangles = 0;
+  std::vector<int> rates;
+  for (int f = 0; f < base.GetNumFaces(); ++f) {
+    if (!plan.has_surface[f]) continue;
+    Far::ConstIndexArray edges = base.GetFaceEdges(f);
+    rates.resize(edges.size());
+    for (int i = 0; i < edges.size(); ++i) rates[i] = plan.edge_rate[edges[i]];
+    Bfr::Parameterization param(setup.bilinear_face[f] ? Sdc::SCHEME_BILINEAR : scheme, edges.size());
+    triangles += uint64_t(Bfr::Tessellation(param, edges.size(), rates.data(), options).GetNumFacets());
+  }
+  return triangles;
+}
+
 triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
                                      const dicing_settings& dicing, const dicing_view& view,
                                      const std::string& object_name, tessellation_stats* stats,

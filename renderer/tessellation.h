@@ -60,6 +60,12 @@ std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivis
                                         const std::string& object_name, const displacement_settings& displacement = {},
                                         std::vector<float>* corner_px = nullptr);
 
+// The number of triangles tessellate_subdivision would make with these settings, from the same edge
+// rates, without evaluating the surface: what the triangle budget is checked against.
+uint64_t count_tessellation_triangles(const polygon_mesh& cage, const subdivision_settings& settings,
+                                      const dicing_settings& dicing, const dicing_view& view,
+                                      const std::string& object_name, const displacement_settings& displacement = {});
+
 // The lecture's factored Catmull-Clark (lecture_subdivision.h), `settings.level` uniform steps on a
 // cage of triangles and quads: control points, flat per face with smooth vertex normals; UVs are
 // refined with their boundaries locked. Creases, corners and holes do not apply (a warning says so).

@@ -4,6 +4,7 @@
 #include "bump.h"
 #include "displacement.h"
 #include "integrator.h"
+#include "log.h"
 #include "render_scene.h"
 #include "scene_loader.h"
 #include "tessellation.h"
@@ -253,6 +254,42 @@ TEST(Detail, BakedNormalMapMatchesBumpOnASubdivisionSurface) {
               "shading normals baked vs bump %.4f, none vs bump %.4f\n", baked, noise, normals_baked, normals_detail);
   EXPECT_LT(baked, 1.2 * noise);
   EXPECT_LT(normals_baked, 0.15 * normals_detail);
+}
+
+TEST(Detail, TriangleBudgetCoarsensACameraPressedAgainstADisplacedWall) {
+  // The camera 1 mm from a displaced plane: at 1 px the adaptive rates would ask for far more
+  // triangles than the budget; Relief coarsens the dicing, says so, and stays within it.
+  scene_data s = sine_scene(0.02f, detail_mode::displacement);
+  // A 32 x 32 grid of quads, so that the edges near the camera are long on screen.
+  polygon_mesh grid;
+  const int n = 32;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) {
+      grid.positions.push_back({-1 + 2.0f * i / n, 0, 1 - 2.0f * j / n});
+      grid.uvs.push_back({float(i) / n, float(j) / n});
+    }
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      int v = j * (n + 1) + i;
+      grid.face_sizes.push_back(4);
+      for (int k : {v, v + 1, v + n + 2, v + n + 1}) grid.face_vertices.push_back(k), grid.face_uvs.push_back(k);
+    }
+  s.meshes[0] = grid;
+  s.camera = camera_data{{0.3f, 0.011f, 0.2f}, {0.5f, 0.0f, -0.3f}, {0, 1, 0}, 60};
+  s.render.max_triangles = 200000;
+  s.objects[0].subdivision.max_level = 12;  // up to 4096 segments per edge: 33 M triangles on this quad
+  clear_recorded_warnings();
+  prepare_options options;
+  options.dicing = scene_dicing_settings(s);
+  options.detail = detail_mode::displacement;
+  auto rs = prepare_render_scene(s, 256, 256, options);
+  std::vector<std::string> warnings = recorded_warnings();
+  std::printf("triangles within the budget of %llu: %zu (%zu warnings)\n", (unsigned long long)s.render.max_triangles,
+              rs->triangle_count, warnings.size());
+  EXPECT_LE(rs->triangle_count, s.render.max_triangles);
+  EXPECT_GT(rs->triangle_count, s.render.max_triangles / 4);  // coarsened, not flattened
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings[0].find("over the budget of 200000"), std::string::npos) << warnings[0];
 }
 
 TEST(Detail, MicrofacetNormalsKeepTheFurnaceWhite) {
