@@ -288,7 +288,10 @@ film render_image(const render_scene& rs, const render_options& options, render_
   progress_bar progress("rendering", tile_count, options.quiet);
   auto start = std::chrono::steady_clock::now();
 
+  std::atomic<int> tiles_rendered{0};
+  std::atomic<uint64_t> pixels_rendered{0};
   auto render_tile = [&](int tile) {
+    if (options.cancel && options.cancel->load()) return;
     int x0 = (tile % tiles_x) * tile_size, y0 = (tile / tiles_x) * tile_size;
     int x1 = std::min(x0 + tile_size, camera.width), y1 = std::min(y0 + tile_size, camera.height);
     ray_counts tile_rays;
@@ -339,6 +342,8 @@ film render_image(const render_scene& rs, const render_options& options, render_
       options.record_rays->insert(options.record_rays->end(), tile_record.begin(), tile_record.end());
     }
     nonfinite += tile_nonfinite;
+    ++tiles_rendered;
+    pixels_rendered += uint64_t(x1 - x0) * uint64_t(y1 - y0);
     progress.advance();
   };
 
@@ -356,6 +361,9 @@ film render_image(const render_scene& rs, const render_options& options, render_
   stats.shadow_rays = shadow_rays;
   stats.rays = camera_rays + bounce_rays + shadow_rays;
   stats.nonfinite_samples = nonfinite;
+  stats.tiles = tile_count;
+  stats.tiles_rendered = tiles_rendered;
+  stats.pixels_rendered = pixels_rendered;
   return out;
 }
 

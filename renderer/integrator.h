@@ -9,6 +9,7 @@
 #include "render_scene.h"
 
 #include <cstdint>
+#include <atomic>
 #include <vector>
 
 namespace relief {
@@ -43,6 +44,8 @@ struct render_options {
   bool bump_shadowing = true;     // Conty Estevez term where bump or normal maps tilt the normal
   bool terminator_offset = true;  // Hanika's shadow-ray origins for smooth-shaded triangles
   std::vector<recorded_ray>* record_rays = nullptr;  // benchmarks: collect every ray traced
+  // Set (by a signal handler, say) to stop: tiles in flight finish, the others are left black.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct render_stats {
@@ -51,6 +54,8 @@ struct render_stats {
   uint64_t rays = 0;  // all rays: camera, bounce and shadow
   uint64_t bounce_rays = 0, shadow_rays = 0;
   uint64_t nonfinite_samples = 0;  // NaN/Inf radiance samples dropped before the film
+  int tiles = 0, tiles_rendered = 0;  // fewer rendered than tiles: cancelled
+  uint64_t pixels_rendered = 0;
 };
 
 film render_image(const render_scene& rs, const render_options& options, render_stats& stats);

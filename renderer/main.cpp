@@ -18,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 #include <sys/resource.h>
+#include <csignal>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
@@ -93,6 +94,10 @@ struct render_command {
   bool no_terminator_offset = false;
 };
 
+// Ctrl-C during a render: the tiles in flight finish, the partial image is written, exit 130.
+std::atomic<bool> interrupted{false};
+extern "C" void on_interrupt(int) { interrupted.store(true); }
+
 double peak_memory_mib() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -119,8 +124,14 @@ int run_render(const render_command& cmd) {
   options.texture_filtering = scene.render.texture_filter && !cmd.no_texture_filter;
   options.bump_shadowing = scene.render.bump_shadowing && !cmd.no_bump_shadowing;
   options.terminator_offset = scene.render.terminator_offset && !cmd.no_terminator_offset;
+  options.cancel = &interrupted;
+  struct sigaction action {};
+  action.sa_handler = on_interrupt;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
   render_stats stats;
   film image = render_image(*rs, options, stats);
+  const bool complete = stats.tiles_rendered == stats.tiles;
 
   film_metadata metadata = {{"version", RELIEF_VERSION},
                             {"scene", std::filesystem::absolute(cmd.scene.scene).string()},
@@ -132,9 +143,18 @@ int run_render(const render_command& cmd) {
                             {"detail", enum_to_name(scene.render.detail)},
                             {"subdivision", enum_to_name(scene.render.subdivision)},
                             {"triangles", std::to_string(rs->triangle_count + rs->embree_grid_triangles)},
-                            {"peak_memory_mib", std::to_string(peak_memory_mib())}};
+                            {"peak_memory_mib", std::to_string(peak_memory_mib())},
+                            {"complete", complete ? "true" : "false"},
+                            {"tiles_rendered", std::to_string(stats.tiles_rendered) + "/" + std::to_string(stats.tiles)},
+                            {"samples", std::to_string(stats.pixels_rendered * uint64_t(options.spp))}};
   write_exr(image, cmd.output, metadata);
   if (!cmd.png.empty()) write_png_preview(image, cmd.png);
+  if (!complete) {
+    std::fprintf(stderr, "relief: interrupted: wrote the partial image %s (%d of %d tiles, %llu samples; relief:complete = false)\n",
+                 cmd.output.c_str(), stats.tiles_rendered, stats.tiles,
+                 (unsigned long long)(stats.pixels_rendered * uint64_t(options.spp)));
+    return 130;
+  }
   if (stats.nonfinite_samples > 0)
     log_warning(std::to_string(stats.nonfinite_samples) + " NaN/Inf samples were dropped before reaching the film");
 

@@ -62,4 +62,5 @@ relief_cli_test(regress_report 0 "1 cases: 1 passed, 0 failed"
 relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metric: unknown metric 'psnr'"
                 regress tests/bad_inputs/bad_suite.json)
 
+add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
