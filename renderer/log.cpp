@@ -12,6 +12,9 @@ static std::atomic<bool> quiet{false};
 
 void log_warning(const std::string& message) {
   std::lock_guard<std::mutex> lock(log_mutex);
+  // The same words twice (a cage read once for the triangle budget, once to tessellate) say nothing new.
+  for (const std::string& w : warnings)
+    if (w == message) return;
   warnings.push_back(message);
   std::fprintf(stderr, "relief: warning: %s\n", message.c_str());
 }

@@ -7,7 +7,7 @@
 
 namespace relief {
 
-void log_warning(const std::string& message);
+void log_warning(const std::string& message);  // a repeat of an earlier warning (until cleared) is dropped
 void log_note(const std::string& message);  // progress-like information; silenced by set_quiet
 void set_quiet(bool quiet);
 bool is_quiet();

@@ -1,5 +1,7 @@
 #include "obj_loader.h"
 
+#include "log.h"
+
 #include "scene_error.h"
 
 #include <tiny_obj_loader.h>
@@ -114,31 +116,61 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
     throw scene_error(path, "", "some faces have texture coordinates (f v/vt) and others do not");
   bool use_normals = any_normal && all_normal;
 
-  size_t face_base = 0;
+  size_t face_base = 0, repaired = 0, dropped = 0, zero_area = 0;
+  std::vector<tinyobj::index_t> corners;
   for (const auto& shape : reader.GetShapes()) {
     size_t offset = 0;
     for (size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f) {
       int size = shape.mesh.num_face_vertices[f];
       std::string where = "face " + std::to_string(face_base + f) + " (object '" + shape.name + "')";
       if (size < 3) throw scene_error(path, where, "a face needs at least 3 vertices");
+      corners.clear();
       for (int k = 0; k < size; ++k) {
         const tinyobj::index_t& index = shape.mesh.indices[offset + k];
         if (index.vertex_index < 0 || size_t(index.vertex_index) >= vertex_count)
-          throw scene_error(path, where, "vertex index out of range");
+          throw scene_error(path, where, "vertex index " + std::to_string(index.vertex_index + 1) + " out of range (the file has " +
+                                             std::to_string(vertex_count) + " vertices)");
         if (any_uv && size_t(index.texcoord_index) >= mesh.uvs.size())
           throw scene_error(path, where, "texture coordinate index out of range");
         if (use_normals && size_t(index.normal_index) >= mesh.normals.size())
           throw scene_error(path, where, "normal index out of range");
+        corners.push_back(index);
+      }
+      offset += size;
+      // Repair: a vertex repeated around a face (f 1 1 2 3) collapses an edge; drop the repeats, and
+      // the face if fewer than 3 vertices remain (a warning counts them).
+      std::vector<tinyobj::index_t> kept;
+      for (size_t k = 0; k < corners.size(); ++k) {
+        bool repeat = false;
+        for (const tinyobj::index_t& c : kept) repeat = repeat || c.vertex_index == corners[k].vertex_index;
+        if (!repeat) kept.push_back(corners[k]);
+      }
+      if (kept.size() != corners.size()) ++repaired;
+      if (kept.size() < 3) {
+        ++dropped;
+        continue;
+      }
+      glm::vec3 area(0);
+      for (size_t k = 1; k + 1 < kept.size(); ++k)
+        area += glm::cross(mesh.positions[size_t(kept[k].vertex_index)] - mesh.positions[size_t(kept[0].vertex_index)],
+                           mesh.positions[size_t(kept[k + 1].vertex_index)] - mesh.positions[size_t(kept[0].vertex_index)]);
+      zero_area += !(glm::length(area) > 0);
+      for (const tinyobj::index_t& index : kept) {
         mesh.face_vertices.push_back(index.vertex_index);
         if (any_uv) mesh.face_uvs.push_back(index.texcoord_index);
         if (use_normals) mesh.face_normals.push_back(index.normal_index);
       }
-      mesh.face_sizes.push_back(size);
-      offset += size;
+      mesh.face_sizes.push_back(int(kept.size()));
     }
     face_base += shape.mesh.num_face_vertices.size();
     for (const auto& tag : shape.mesh.tags) read_tag(tag, path, mesh.tags);
   }
+  if (repaired)
+    log_warning(path + ": " + std::to_string(repaired) + " face(s) repeat a vertex: the repeats are dropped" +
+                (dropped ? ", and " + std::to_string(dropped) + " face(s) left with fewer than 3 vertices are removed" : std::string()));
+  if (zero_area)
+    log_warning(path + ": " + std::to_string(zero_area) + " face(s) have zero area: kept (a subdivision cage may need them), "
+                "but nothing can hit them");
   if (!use_normals) mesh.normals.clear();
   if (!any_uv) mesh.uvs.clear();
   if (mesh.face_sizes.empty()) throw scene_error(path, "", "the OBJ has no faces");

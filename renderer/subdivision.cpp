@@ -119,6 +119,12 @@ std::unique_ptr<Far::TopologyRefiner> build_topology_refiner(const polygon_mesh&
   if (!refiner)
     throw scene_error(cage.source, where, "OpenSubdiv rejects this cage" + (joined.empty() ? std::string() : ": " + joined));
   for (const auto& m : messages) log_warning(cage.source + ": " + where + ": OpenSubdiv: " + m);
+  const Far::TopologyLevel& base = refiner->GetLevel(0);
+  int nonmanifold = 0;
+  for (int e = 0; e < base.GetNumEdges(); ++e) nonmanifold += base.GetEdgeFaces(e).size() > 2;
+  if (nonmanifold)
+    log_warning(cage.source + ": " + where + ": " + std::to_string(nonmanifold) +
+                " non-manifold edge(s) (3 or more faces): OpenSubdiv's non-manifold rules treat them as creases");
   return std::unique_ptr<Far::TopologyRefiner>(refiner);
 }
 

@@ -63,4 +63,21 @@ relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metri
                 regress tests/bad_inputs/bad_suite.json)
 
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
+# The bad-input corpus (tests/bad_inputs/expected.json): one test per file.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/expected.json bad_inputs)
+string(JSON bad_count LENGTH "${bad_inputs}" cases)
+math(EXPR bad_last "${bad_count} - 1")
+foreach(i RANGE ${bad_last})
+  string(JSON bad_file GET "${bad_inputs}" cases ${i} file)
+  string(JSON bad_exit GET "${bad_inputs}" cases ${i} exit)
+  string(JSON bad_message GET "${bad_inputs}" cases ${i} message)
+  string(REGEX REPLACE "\\.[a-z]+$" "" bad_name "${bad_file}")
+  # A failing run must leave no output at the path the test checks; a repaired input renders elsewhere.
+  set(bad_output ${out}/bad.${bad_name}.exr)
+  if(bad_exit EQUAL 0)
+    set(bad_output ${out}/bad.${bad_name}.repaired.exr)
+  endif()
+  relief_cli_test(bad.${bad_name} ${bad_exit} "${bad_message}"
+                  render tests/bad_inputs/${bad_file} -o ${bad_output} --spp 1 --width 32 --height 32)
+endforeach()
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
