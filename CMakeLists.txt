@@ -12,6 +12,18 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2")
 # how the compiler schedules arithmetic.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
 
+# scripts/sanitize.sh: AddressSanitizer + UndefinedBehaviorSanitizer on everything, and (with clang)
+# libFuzzer targets for the scene, OBJ and glTF readers.
+option(RELIEF_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(RELIEF_FUZZ "Build the libFuzzer targets (clang)" OFF)
+if(RELIEF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(RELIEF_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(TBB REQUIRED)
@@ -35,3 +47,6 @@ add_subdirectory(renderer)
 
 enable_testing()
 add_subdirectory(tests)
+if(RELIEF_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
