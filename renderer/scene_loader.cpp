@@ -373,18 +373,6 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
   }
 }
 
-// The mesh file's own tags are the starting point; the scene's keys override them (or add, for lists).
-subdivision_settings settings_from_tags(const subdivision_tags& tags) {
-  subdivision_settings s;
-  s.creases = tags.creases;
-  s.corners = tags.corners;
-  s.holes = tags.holes;
-  if (tags.boundary) s.boundary = *tags.boundary;
-  if (tags.uv_interp) s.uv_interp = *tags.uv_interp;
-  if (tags.creasing) s.creasing = *tags.creasing;
-  if (tags.triangles) s.triangles = *tags.triangles;
-  return s;
-}
 
 light_data read_light(const json_reader& r, const json& j, const std::string& path) {
   r.expect_object(j, path);
@@ -440,6 +428,19 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
 }
 
 }  // namespace
+
+// The mesh file's own tags are the starting point; the scene's keys override them (or add, for lists).
+subdivision_settings settings_from_tags(const subdivision_tags& tags) {
+  subdivision_settings s;
+  s.creases = tags.creases;
+  s.corners = tags.corners;
+  s.holes = tags.holes;
+  if (tags.boundary) s.boundary = *tags.boundary;
+  if (tags.uv_interp) s.uv_interp = *tags.uv_interp;
+  if (tags.creasing) s.creasing = *tags.creasing;
+  if (tags.triangles) s.triangles = *tags.triangles;
+  return s;
+}
 
 // ---- the scene file ----
 

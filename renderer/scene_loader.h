@@ -19,6 +19,10 @@ void prepare_textures(scene_data& scene);
 // The JSON format from text; `path` names the file in messages and anchors relative paths.
 scene_data parse_scene_json(const std::string& text, const std::string& path);
 
+// Subdivision settings from a mesh file's OpenSubdiv tags (creases, corners, holes, boundary, UV and
+// crease rules); the scene's keys are applied on top of these.
+subdivision_settings settings_from_tags(const subdivision_tags& tags);
+
 // A camera that frames the bounds of the scene's objects (used when the scene has none).
 camera_data default_camera_for(const scene_data& scene);
 

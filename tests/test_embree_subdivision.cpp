@@ -23,14 +23,8 @@ using namespace relief;
 namespace {
 
 subdivision_settings catmark_settings(const polygon_mesh& cage) {
-  subdivision_settings s;
+  subdivision_settings s = settings_from_tags(cage.tags);
   s.scheme = subdivision_scheme::catmull_clark;
-  s.creases = cage.tags.creases;
-  s.corners = cage.tags.corners;
-  s.holes = cage.tags.holes;
-  if (cage.tags.boundary) s.boundary = *cage.tags.boundary;
-  if (cage.tags.creasing) s.creasing = *cage.tags.creasing;
-  if (cage.tags.uv_interp) s.uv_interp = *cage.tags.uv_interp;
   return s;
 }
 

@@ -5,6 +5,7 @@
 #include "log.h"
 #include "obj_loader.h"
 #include "scene_error.h"
+#include "scene_loader.h"
 #include "tessellation.h"
 
 #include <opensubdiv/far/primvarRefiner.h>
@@ -29,14 +30,8 @@ namespace {
 const std::string shapes = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/subdiv/opensubdiv/";
 
 subdivision_settings settings_for(const polygon_mesh& cage, subdivision_scheme scheme) {
-  subdivision_settings s;
+  subdivision_settings s = settings_from_tags(cage.tags);
   s.scheme = scheme;
-  s.creases = cage.tags.creases;
-  s.corners = cage.tags.corners;
-  s.holes = cage.tags.holes;
-  if (cage.tags.boundary) s.boundary = *cage.tags.boundary;
-  if (cage.tags.creasing) s.creasing = *cage.tags.creasing;
-  if (cage.tags.triangles) s.triangles = *cage.tags.triangles;
   return s;
 }
 
