@@ -203,41 +203,49 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     rs->objects.push_back(std::move(ro));
   }
 
-  // The triangle budget (render.max_triangles): count what the adaptive objects would make, and
-  // coarsen their dicing together when the total is over, rather than exhaust memory.
-  dicing_settings dicing = options.dicing;
+  // The triangle budget (render.max_triangles): count what each object would make, and when the total
+  // is over, coarsen the dicing of the adaptive objects that make the excess (those above a fair
+  // share of the budget), rather than exhaust memory.
+  std::vector<dicing_settings> dicing(rs->objects.size(), options.dicing);
   {
-    auto count_all = [&](const dicing_settings& d) {
-      uint64_t total = 0, fixed = 0;
-      for (size_t i = 0; i < rs->objects.size(); ++i) {
-        const render_object& ro = rs->objects[i];
-        const object_data& object = scene.objects[i];
-        if (!ro.subdivided || ro.subdivision.method == subdivision_method::lecture) continue;
-        displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
-        uint64_t n = count_tessellation_triangles(*ro.cage, ro.subdivision, d, {&rs->camera, object.world_from_object}, ro.name, displacement);
-        total += n;
-        if (!ro.subdivision.adaptive) fixed += n;
-      }
-      return std::make_pair(total, fixed);
+    std::vector<uint64_t> counts(rs->objects.size(), 0);
+    auto count = [&](size_t i) {
+      const render_object& ro = rs->objects[i];
+      if (!ro.subdivided || ro.subdivision.method == subdivision_method::lecture) return uint64_t(0);
+      displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
+      return count_tessellation_triangles(*ro.cage, ro.subdivision, dicing[i], {&rs->camera, scene.objects[i].world_from_object},
+                                          ro.name, displacement);
     };
-    auto [total, fixed] = count_all(dicing);
+    uint64_t total = 0;
+    for (size_t i = 0; i < counts.size(); ++i) total += counts[i] = count(i);
     const uint64_t budget = scene.render.max_triangles;
     for (int attempt = 0; total > budget && attempt < 8; ++attempt) {
-      // Triangles go as 1 / rate^2; aim 10% under the budget, as far as the adaptive part allows.
-      double adaptive = double(total - fixed), room = double(budget) * 0.9 - double(fixed);
-      double factor = room > 0 ? std::sqrt(adaptive / room) : 4.0;
-      dicing_settings coarser = dicing;
-      coarser.dicing_rate = float(dicing.dicing_rate * std::max(factor, 1.25));
-      log_warning("the tessellation would make " + std::to_string(total) + " triangles, over the budget of " +
-                  std::to_string(budget) + " (render.max_triangles): dicing rate " + std::to_string(dicing.dicing_rate) +
-                  " -> " + std::to_string(coarser.dicing_rate) + " px for the adaptive objects");
-      dicing = coarser;
-      std::tie(total, fixed) = count_all(dicing);
+      const double share = double(budget) / double(counts.size());
+      uint64_t heavy = 0, light = 0;
+      for (size_t i = 0; i < counts.size(); ++i)
+        (rs->objects[i].subdivision.adaptive && double(counts[i]) > share ? heavy : light) += counts[i];
+      // Triangles go as 1 / rate^2: shrink the heavy objects' part to what leaves 10% of room.
+      double room = double(budget) * 0.9 - double(light);
+      double factor = heavy > 0 && room > 0 ? std::max(1.25, std::sqrt(double(heavy) / room)) : 0;
+      if (factor == 0) break;  // the excess is in objects with a fixed level
+      for (size_t i = 0; i < counts.size(); ++i) {
+        if (!(rs->objects[i].subdivision.adaptive && double(counts[i]) > share)) continue;
+        float before = dicing[i].dicing_rate;
+        dicing[i].dicing_rate = float(before * factor);
+        uint64_t was = counts[i];
+        counts[i] = count(i);
+        log_warning("object '" + rs->objects[i].name + "': " + std::to_string(was) + " triangles, the scene " + std::to_string(total) +
+                    ", over the budget of " + std::to_string(budget) + " (render.max_triangles): dicing rate " +
+                    std::to_string(before) + " -> " + std::to_string(dicing[i].dicing_rate) + " px, " +
+                    std::to_string(counts[i]) + " triangles");
+      }
+      total = 0;
+      for (uint64_t c : counts) total += c;
     }
     if (total > budget)
       throw scene_error(scene.path, "render.max_triangles",
-                        "the tessellation needs " + std::to_string(total) + " triangles even coarsened (" +
-                            std::to_string(fixed) + " of them from objects with a fixed level): lower their level, or raise the budget");
+                        "the tessellation needs " + std::to_string(total) + " triangles even coarsened (objects with a fixed level "
+                        "are not coarsened): lower their level, or raise the budget");
   }
 
   for (size_t i = 0; i < rs->objects.size(); ++i) {
@@ -250,7 +258,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       // The same view-dependent edge rates as the OpenSubdiv path, handed to Embree's level buffer.
       auto start = std::chrono::steady_clock::now();
       std::vector<float> corner_px;
-      std::vector<int> rates = subdivision_edge_rates(cage, subdivision, dicing, {&rs->camera, object.world_from_object},
+      std::vector<int> rates = subdivision_edge_rates(cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
                                                       object.name, displacement, &corner_px);
       ro.embree_cage = make_embree_cage(cage, subdivision, rates);
       size_t corner = 0;
@@ -276,7 +284,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(cage, subdivision, object.name);
     else if (ro.subdivided)
-      ro.mesh = tessellate_subdivision(cage, subdivision, dicing, {&rs->camera, object.world_from_object},
+      ro.mesh = tessellate_subdivision(cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
                                        object.name, &ro.tessellation, displacement);
     else
       ro.mesh = triangulate_polygons(cage, subdivision.holes);

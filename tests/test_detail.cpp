@@ -275,7 +275,29 @@ TEST(Detail, TriangleBudgetCoarsensACameraPressedAgainstADisplacedWall) {
       for (int k : {v, v + 1, v + n + 2, v + n + 1}) grid.face_vertices.push_back(k), grid.face_uvs.push_back(k);
     }
   s.meshes[0] = grid;
+  s.objects[0].name = "wall";
+  // A second, small object far off: it is under its share of the budget and keeps its dicing.
+  polygon_mesh box;
+  box.positions = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1}, {-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}};
+  box.face_sizes = {4, 4, 4, 4, 4, 4};
+  box.face_vertices = {0, 3, 2, 1, 4, 5, 6, 7, 0, 1, 5, 4, 2, 3, 7, 6, 1, 2, 6, 5, 0, 4, 7, 3};
+  s.meshes.push_back(box);
+  object_data far_box;
+  far_box.name = "far box";
+  far_box.mesh = 1;
+  far_box.subdivision.scheme = subdivision_scheme::catmull_clark;
+  far_box.world_from_object = glm::mat4(glm::mat3(0.1f));
+  far_box.world_from_object[3] = glm::vec4(1.5f, 0.2f, -2.0f, 1);
+  s.objects.push_back(far_box);
   s.camera = camera_data{{0.3f, 0.011f, 0.2f}, {0.5f, 0.0f, -0.3f}, {0, 1, 0}, 60};
+  size_t far_box_alone = [&] {
+    scene_data unlimited = s;
+    unlimited.render.max_triangles = 4'000'000'000ULL;
+    prepare_options o;
+    o.dicing = scene_dicing_settings(unlimited);
+    o.detail = detail_mode::displacement;
+    return prepare_render_scene(unlimited, 256, 256, o)->objects[1].mesh.triangles.size();
+  }();
   s.render.max_triangles = 200000;
   s.objects[0].subdivision.max_level = 12;  // up to 4096 segments per edge: 33 M triangles on this quad
   clear_recorded_warnings();
@@ -290,6 +312,9 @@ TEST(Detail, TriangleBudgetCoarsensACameraPressedAgainstADisplacedWall) {
   EXPECT_GT(rs->triangle_count, s.render.max_triangles / 4);  // coarsened, not flattened
   ASSERT_FALSE(warnings.empty());
   EXPECT_NE(warnings[0].find("over the budget of 200000"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("object 'wall'"), std::string::npos) << warnings[0];  // names the object it coarsens
+  EXPECT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(rs->objects[1].mesh.triangles.size(), far_box_alone);  // the light object keeps its dicing
 }
 
 TEST(Detail, MicrofacetNormalsKeepTheFurnaceWhite) {
