@@ -434,10 +434,19 @@ double bonferroni_critical_z(double alpha, double tests) {
 int run_regress(const regress_options& options) {
   std::vector<regress_case> cases = read_suite(options.suite);
   std::regex filter(options.filter.empty() ? std::string(".*") : options.filter);
+  const bool temporary_output = options.output_dir.empty() && options.report_dir.empty();
   std::string out_dir = !options.output_dir.empty() ? options.output_dir
                         : !options.report_dir.empty() ? options.report_dir
                                                       : (fs::temp_directory_path() / ("relief-regress-" + std::to_string(getpid()))).string();
   fs::create_directories(out_dir);
+  // Test renders nobody asked to keep go when the run ends, however it ends.
+  struct remove_on_exit {
+    std::string path;
+    ~remove_on_exit() {
+      std::error_code ignored;
+      if (!path.empty()) fs::remove_all(path, ignored);
+    }
+  } cleanup{temporary_output ? out_dir : std::string()};
   if (!options.report_dir.empty()) fs::create_directories(options.report_dir);
   std::vector<case_result> results;
   size_t selected = 0;
