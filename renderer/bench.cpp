@@ -2,6 +2,7 @@
 
 #include "integrator.h"
 #include "log.h"
+#include "obj_loader.h"
 #include "render_scene.h"
 #include "scene_info.h"
 #include "scene_loader.h"
@@ -12,6 +13,8 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
+#include <filesystem>
+#include <tuple>
 #include <cstdio>
 #include <sstream>
 
@@ -133,6 +136,88 @@ std::string bench_json(const std::vector<bench_result>& results) {
                    {"peak_mib", r.peak_mib},
                    {"mesh_bytes_per_triangle", r.mesh_bytes_per_triangle}});
   return all.dump(2) + "\n";
+}
+
+namespace {
+
+struct timed_render {
+  double prepare = 0, tessellation = 0, render = 0;
+  size_t triangles = 0, mesh_bytes = 0;
+};
+
+timed_render time_scene(const scene_data& scene, int width, int height, int spp, float dicing_rate, detail_mode detail, int threads,
+                        bool render) {
+  timed_render t;
+  prepare_options options;
+  options.dicing = scene_dicing_settings(scene);
+  options.dicing.dicing_rate = dicing_rate;
+  options.detail = detail;
+  tbb::task_arena arena(threads);
+  std::unique_ptr<render_scene> rs;
+  auto start = std::chrono::steady_clock::now();
+  arena.execute([&] { rs = prepare_render_scene(scene, width, height, options); });
+  t.prepare = seconds_since(start);
+  for (const render_object& o : rs->objects) t.tessellation += o.tessellation.seconds, t.mesh_bytes += mesh_bytes(o.mesh);
+  t.triangles = rs->triangle_count;
+  if (render) {
+    render_options ro;
+    ro.spp = spp;
+    ro.max_bounces = scene.render.max_bounces;
+    ro.threads = threads;
+    ro.quiet = true;
+    render_stats stats;
+    render_image(*rs, ro, stats);
+    t.render = stats.seconds;
+  }
+  return t;
+}
+
+}  // namespace
+
+std::string bench_scaling_markdown(int threads) {
+  threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  std::ostringstream md;
+  char line[320];
+  scene_data cow = load_scene("scenes/default.json");
+  md << "# How Relief's cost grows\n\nMade by `relief bench --scaling docs/performance.md` (" << threads
+     << " threads, one run each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
+
+  md << "## Render time against pixels x spp (should be linear)\n\n| image | spp | samples | render | per million samples |\n|---|---|---|---|---|\n";
+  for (auto [w, h, spp] : {std::tuple<int, int, int>{240, 180, 8}, {480, 360, 8}, {480, 360, 32}, {960, 720, 8}}) {
+    timed_render t = time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, true);
+    double samples = double(w) * h * spp;
+    std::snprintf(line, sizeof line, "| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render, t.render / (samples * 1e-6));
+    md << line;
+  }
+
+  md << "\n## Tessellation against the dicing rate (480x360, displaced)\n\n"
+        "| dicing rate | triangles | tessellation | M triangles/s | mesh memory | bytes per triangle |\n|---|---|---|---|---|---|\n";
+  for (float rate : {4.0f, 2.0f, 1.0f, 0.5f, 0.25f}) {
+    timed_render t = time_scene(cow, 480, 360, 1, rate, detail_mode::scene, threads, false);
+    std::snprintf(line, sizeof line, "| %.2f px | %zu | %.3f s | %.2f | %.1f MiB | %.0f |\n", rate, t.triangles, t.tessellation,
+                  t.triangles / std::max(t.tessellation, 1e-9) * 1e-6, t.mesh_bytes / 1048576.0, double(t.mesh_bytes) / std::max<size_t>(t.triangles, 1));
+    md << line;
+  }
+
+  md << "\n## Tessellation against the cage at the same screen coverage (480x360, 1 px, no displacement)\n\n"
+        "Adaptive dicing should depend on what the object covers on screen, not on its cage.\n\n"
+        "| cage | cage faces | triangles | tessellation |\n|---|---|---|---|\n";
+  for (const char* mesh : {"scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj", "scenes/assets/subdiv/keenan_spot/spot_quadrangulated.obj"}) {
+    scene_data s = cow;
+    for (size_t i = 0; i < s.objects.size(); ++i)
+      if (s.objects[i].name == "spot") {
+        polygon_mesh cage = load_obj(mesh);
+        s.meshes[size_t(s.objects[i].mesh)] = cage;
+        s.objects[i].subdivision.creases.clear(), s.objects[i].subdivision.corners.clear(), s.objects[i].subdivision.holes.clear();
+      }
+    size_t faces = 0;
+    for (const object_data& o : s.objects)
+      if (o.name == "spot") faces = s.meshes[size_t(o.mesh)].face_sizes.size();
+    timed_render t = time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, threads, false);
+    std::snprintf(line, sizeof line, "| `%s` | %zu | %zu | %.3f s |\n", std::filesystem::path(mesh).filename().c_str(), faces, t.triangles, t.tessellation);
+    md << line;
+  }
+  return md.str();
 }
 
 }  // namespace relief

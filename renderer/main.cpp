@@ -2,6 +2,7 @@
 // tessellation, `tessellate` it to OBJ, `diff` two images.
 // Errors from loading, rendering or writing become one message on stderr and a non-zero exit here,
 // and nowhere else.
+#include "atomic_write.h"
 #include "bench.h"
 #include "compare.h"
 #include "film.h"
@@ -25,6 +26,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 
 #ifndef RELIEF_VERSION
@@ -294,12 +296,23 @@ int run_bake(const bake_command& cmd) {
 
 struct bench_command {
   std::vector<std::string> scenes = {"scenes/default.json", "scenes/tests/materials.json"};
-  std::string json;
+  std::string json, scaling;
   int threads = 0, spp = 0;
 };
 
 int run_bench_command(const bench_command& cmd) {
   set_quiet(true);
+  if (!cmd.scaling.empty()) {
+    check_output_path(cmd.scaling);
+    std::string text = bench_scaling_markdown(cmd.threads);
+    write_atomically(cmd.scaling, [&](const std::string& temporary) {
+      std::ofstream file(temporary);
+      file << text;
+      if (!file) throw std::runtime_error(cmd.scaling + ": write failed");
+    });
+    std::printf("%s", text.c_str());
+    return 0;
+  }
   std::vector<bench_result> results;
   for (const std::string& scene : cmd.scenes) {
     std::fprintf(stderr, "relief: benchmarking %s\n", scene.c_str());
@@ -386,6 +399,8 @@ int main(int argc, char** argv) {
       "bench", "Measure each stage, ray rates by kind, thread scaling, and the ratio to bare Embree on the same rays");
   bench_app->add_option("scenes", bench.scenes, "Scenes (default: the default scene and a plain-triangle scene)");
   bench_app->add_option("--json", bench.json, "Also write the figures as JSON here");
+  bench_app->add_option("--scaling", bench.scaling,
+                        "Instead: measure how cost grows (pixels x spp, dicing rate, cage size) and write the tables here (markdown)");
   bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
   bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
 
