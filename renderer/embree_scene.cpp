@@ -131,9 +131,15 @@ embree_scene::~embree_scene() {
   if (device_) rtcReleaseDevice(device_);
 }
 
+constexpr size_t compact_triangles = 2'000'000;
+
 void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_object) {
   RTCScene object_scene = rtcNewScene(device_);
   object_scenes_.push_back(object_scene);
+  // Large tessellations are built compact (Embree keeps vertex indices in the BVH leaves, not vertex
+  // copies): measured on a 5.1 M-triangle Spot, 928 -> 646 MiB peak, for about 14% slower traversal,
+  // which is why small meshes keep the fast layout.
+  if (mesh.triangles.size() > compact_triangles) rtcSetSceneFlags(object_scene, RTC_SCENE_FLAG_COMPACT);
   if (!mesh.triangles.empty()) {
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
     // Embree may read 16 bytes past the last vertex with SSE loads: copy into its own padded buffers.

@@ -283,9 +283,16 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       ro.tessellation.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(cage, subdivision, object.name);
-    else if (ro.subdivided)
+    else if (ro.subdivided) {
       ro.mesh = tessellate_subdivision(cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
                                        object.name, &ro.tessellation, displacement);
+      // The tessellator's bookkeeping (patch derivatives and coordinates, shared-point ids) is for
+      // tests and tools; shading interpolates the rest. 36 bytes a vertex back before rendering.
+      std::vector<vec3>().swap(ro.mesh.dpdu);
+      std::vector<vec3>().swap(ro.mesh.dpdv);
+      std::vector<vec2>().swap(ro.mesh.patch_coords);
+      std::vector<uint32_t>().swap(ro.mesh.point_ids);
+    }
     else
       ro.mesh = triangulate_polygons(cage, subdivision.holes);
     ro.normal_world_from_object = glm::transpose(glm::inverse(glm::mat3(object.world_from_object)));
