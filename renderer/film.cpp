@@ -31,18 +31,22 @@ static void write_image(const std::string& path, const OIIO::ImageSpec& spec, co
   if (!out->close()) throw std::runtime_error(path + ": close failed: " + out->geterror());
 }
 
-void write_exr(const film& f, const std::string& path, const film_metadata& metadata) {
+void write_exr(const film& f, const std::string& path, const film_metadata& metadata, pixel_region region) {
   const int channels = 16;
-  OIIO::ImageSpec spec(f.width, f.height, channels, OIIO::TypeDesc::FLOAT);
+  if (region.whole()) region = {0, 0, f.width, f.height};
+  OIIO::ImageSpec spec(region.x1 - region.x0, region.y1 - region.y0, channels, OIIO::TypeDesc::FLOAT);
+  spec.x = region.x0, spec.y = region.y0;
+  spec.full_x = 0, spec.full_y = 0, spec.full_width = f.width, spec.full_height = f.height;
   spec.channelnames = {"R", "G", "B", "A", "albedo.R", "albedo.G", "albedo.B", "N.X", "N.Y", "N.Z", "Z", "dicing",
                       "Ng.X", "Ng.Y", "Ng.Z", "displacement"};
   spec.alpha_channel = 3;
   spec.z_channel = 10;
   spec.attribute("compression", "zip");
   for (const auto& [key, value] : metadata) spec.attribute("relief:" + key, value);
-  std::vector<float> pixels(size_t(f.width) * f.height * channels);
-  for (size_t i = 0; i < f.color.size(); ++i) {
-    float* p = &pixels[i * channels];
+  std::vector<float> pixels(size_t(spec.width) * spec.height * channels);
+  for (size_t j = 0; j < size_t(spec.width) * spec.height; ++j) {
+    size_t i = size_t(region.y0 + int(j) / spec.width) * f.width + size_t(region.x0 + int(j) % spec.width);
+    float* p = &pixels[j * channels];
     p[0] = f.color[i].x, p[1] = f.color[i].y, p[2] = f.color[i].z, p[3] = 1;
     p[4] = f.albedo[i].x, p[5] = f.albedo[i].y, p[6] = f.albedo[i].z;
     p[7] = f.normal[i].x, p[8] = f.normal[i].y, p[9] = f.normal[i].z;

@@ -35,8 +35,15 @@ struct film {
 // Header metadata, written as string attributes named "relief:<key>".
 using film_metadata = std::map<std::string, std::string>;
 
-// Throws std::runtime_error naming the file when it cannot be written.
-void write_exr(const film& f, const std::string& path, const film_metadata& metadata);
+// A rectangle of pixels, half-open: [x0, x1) x [y0, y1). Empty (x1 <= x0) means the whole image.
+struct pixel_region {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool whole() const { return x1 <= x0 || y1 <= y0; }
+};
+
+// Throws std::runtime_error naming the file when it cannot be written. With a region, only its
+// pixels are written, as the EXR's data window inside the full display window.
+void write_exr(const film& f, const std::string& path, const film_metadata& metadata, pixel_region region = {});
 void write_png_preview(const film& f, const std::string& path);
 
 // The sRGB transfer function of a linear value, clamped to [0, 1].

@@ -294,6 +294,11 @@ film render_image(const render_scene& rs, const render_options& options, render_
     if (options.cancel && options.cancel->load()) return;
     int x0 = (tile % tiles_x) * tile_size, y0 = (tile / tiles_x) * tile_size;
     int x1 = std::min(x0 + tile_size, camera.width), y1 = std::min(y0 + tile_size, camera.height);
+    if (!options.region.whole()) {
+      x0 = std::max(x0, options.region.x0), y0 = std::max(y0, options.region.y0);
+      x1 = std::min(x1, options.region.x1), y1 = std::min(y1, options.region.y1);
+      if (x1 <= x0 || y1 <= y0) return progress.advance();
+    }
     ray_counts tile_rays;
     std::vector<recorded_ray> tile_record;
     if (options.record_rays) tile_rays.record = &tile_record;
@@ -361,7 +366,14 @@ film render_image(const render_scene& rs, const render_options& options, render_
   stats.shadow_rays = shadow_rays;
   stats.rays = camera_rays + bounce_rays + shadow_rays;
   stats.nonfinite_samples = nonfinite;
-  stats.tiles = tile_count;
+  // Tiles outside the region are not part of this render: `tiles` counts the ones inside it.
+  int inside = 0;
+  for (int tile = 0; tile < tile_count; ++tile) {
+    int x0 = (tile % tiles_x) * tile_size, y0 = (tile / tiles_x) * tile_size;
+    const pixel_region& r = options.region;
+    inside += r.whole() || (x0 < r.x1 && x0 + tile_size > r.x0 && y0 < r.y1 && y0 + tile_size > r.y0);
+  }
+  stats.tiles = inside;
   stats.tiles_rendered = tiles_rendered;
   stats.pixels_rendered = pixels_rendered;
   return out;

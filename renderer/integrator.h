@@ -46,6 +46,8 @@ struct render_options {
   std::vector<recorded_ray>* record_rays = nullptr;  // benchmarks: collect every ray traced
   // Set (by a signal handler, say) to stop: tiles in flight finish, the others are left black.
   const std::atomic<bool>* cancel = nullptr;
+  // Only these pixels (the rest stay black); the same pixels, bit for bit, as in the whole image.
+  pixel_region region;
 };
 
 struct render_stats {

@@ -16,13 +16,16 @@
 #include "render_scene.h"
 #include "scene_error.h"
 #include "scene_loader.h"
+#include "texture_loader.h"
 
 #include <CLI/CLI.hpp>
+#include <OpenImageIO/imageio.h>
 #include <sys/resource.h>
 #include <csignal>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -88,6 +91,8 @@ struct render_command {
   scene_options scene;
   std::string output = "out.exr";
   std::string png;
+  std::string region;  // "x0,y0,x1,y1"
+  std::string tile;    // "K/N": the K-th of N bands of rows
   int spp = 0;
   long long seed = -1;
   bool quiet = false;
@@ -104,6 +109,38 @@ double peak_memory_mib() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+// --region x0,y0,x1,y1 or --tile K/N (the K-th of N bands of whole rows): the pixels to render.
+pixel_region parse_region(const render_command& cmd, int width, int height) {
+  pixel_region r;
+  if (!cmd.region.empty() && !cmd.tile.empty()) throw std::runtime_error("--region and --tile: give one");
+  if (!cmd.region.empty()) {
+    if (std::sscanf(cmd.region.c_str(), "%d,%d,%d,%d", &r.x0, &r.y0, &r.x1, &r.y1) != 4 || r.x0 < 0 || r.y0 < 0 ||
+        r.x1 > width || r.y1 > height || r.x1 <= r.x0 || r.y1 <= r.y0)
+      throw std::runtime_error("--region " + cmd.region + ": expected x0,y0,x1,y1 with 0 <= x0 < x1 <= " + std::to_string(width) +
+                               " and 0 <= y0 < y1 <= " + std::to_string(height));
+  }
+  if (!cmd.tile.empty()) {
+    int k = -1, n = 0;
+    if (std::sscanf(cmd.tile.c_str(), "%d/%d", &k, &n) != 2 || n < 1 || k < 0 || k >= n || n > height)
+      throw std::runtime_error("--tile " + cmd.tile + ": expected K/N with 0 <= K < N <= the image height");
+    r = {0, int(int64_t(height) * k / n), width, int(int64_t(height) * (k + 1) / n)};
+  }
+  return r;
+}
+
+// What makes two renders the same render: the scene file's bytes and every setting that changes
+// pixels. Tiles carry it, and `relief merge` refuses tiles whose hashes differ.
+std::string render_hash(const std::string& path, const scene_data& scene, const render_options& o) {
+  std::ifstream file(path, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::ostringstream settings;
+  settings << RELIEF_VERSION << ' ' << scene.film.width << 'x' << scene.film.height << ' ' << o.spp << ' ' << o.seed << ' '
+           << o.max_bounces << ' ' << int(scene.render.detail) << ' ' << int(scene.render.subdivision) << ' '
+           << scene.render.dicing_rate << ' ' << o.texture_filtering << o.bump_shadowing << o.terminator_offset;
+  text += settings.str();
+  return stable_hash(text.data(), text.size());
 }
 
 int run_render(const render_command& cmd) {
@@ -131,6 +168,7 @@ int run_render(const render_command& cmd) {
   action.sa_handler = on_interrupt;
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
+  options.region = parse_region(cmd, scene.film.width, scene.film.height);
   render_stats stats;
   film image = render_image(*rs, options, stats);
   const bool complete = stats.tiles_rendered == stats.tiles;
@@ -148,8 +186,12 @@ int run_render(const render_command& cmd) {
                             {"peak_memory_mib", std::to_string(peak_memory_mib())},
                             {"complete", complete ? "true" : "false"},
                             {"tiles_rendered", std::to_string(stats.tiles_rendered) + "/" + std::to_string(stats.tiles)},
-                            {"samples", std::to_string(stats.pixels_rendered * uint64_t(options.spp))}};
-  write_exr(image, cmd.output, metadata);
+                            {"samples", std::to_string(stats.pixels_rendered * uint64_t(options.spp))},
+                            {"render_hash", render_hash(cmd.scene.scene, scene, options)}};
+  if (!options.region.whole())
+    metadata["region"] = std::to_string(options.region.x0) + "," + std::to_string(options.region.y0) + "," +
+                         std::to_string(options.region.x1) + "," + std::to_string(options.region.y1);
+  write_exr(image, cmd.output, metadata, options.region);
   if (!cmd.png.empty()) write_png_preview(image, cmd.png);
   if (!complete) {
     std::fprintf(stderr, "relief: interrupted: wrote the partial image %s (%d of %d tiles, %llu samples; relief:complete = false)\n",
@@ -294,6 +336,64 @@ int run_bake(const bake_command& cmd) {
   return 0;
 }
 
+struct merge_command {
+  std::vector<std::string> tiles;
+  std::string output;
+};
+
+// Assembles tiles (`render --region/--tile`) into the whole image: each tile's data window says where
+// it goes; every pixel must be covered exactly once, and all tiles must come from the same render.
+int run_merge(const merge_command& cmd) {
+  check_output_path(cmd.output);
+  int full_w = 0, full_h = 0, channels = 0;
+  std::string hash;
+  std::vector<std::string> names;
+  std::vector<float> pixels;
+  std::vector<int> covered;
+  OIIO::ImageSpec first;
+  for (const std::string& path : cmd.tiles) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw image_error(path + ": cannot read: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    std::string h = spec.get_string_attribute("relief:render_hash");
+    if (h.empty()) throw image_error(path + ": not a Relief render (no relief:render_hash)");
+    if (hash.empty()) {
+      hash = h, full_w = spec.full_width, full_h = spec.full_height, channels = spec.nchannels, first = spec;
+      names = spec.channelnames;
+      pixels.assign(size_t(full_w) * full_h * channels, 0.0f);
+      covered.assign(size_t(full_w) * full_h, 0);
+    } else if (h != hash || spec.full_width != full_w || spec.full_height != full_h || spec.channelnames != names) {
+      throw image_error(path + ": from another render than " + cmd.tiles[0] + " (scene, settings, size or channels differ)");
+    }
+    if (spec.get_string_attribute("relief:complete") == "false") throw image_error(path + ": an interrupted render (relief:complete = false)");
+    std::vector<float> tile(size_t(spec.width) * spec.height * channels);
+    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, tile.data())) throw image_error(path + ": " + in->geterror());
+    for (int y = 0; y < spec.height; ++y)
+      for (int x = 0; x < spec.width; ++x) {
+        int fx = spec.x + x, fy = spec.y + y;
+        if (fx < 0 || fy < 0 || fx >= full_w || fy >= full_h) throw image_error(path + ": its data window lies outside the image");
+        size_t i = size_t(fy) * full_w + fx;
+        if (covered[i]++) throw image_error(path + ": overlaps another tile at pixel " + std::to_string(fx) + "," + std::to_string(fy));
+        std::copy_n(&tile[(size_t(y) * spec.width + x) * channels], channels, &pixels[i * channels]);
+      }
+  }
+  size_t gaps = size_t(std::count(covered.begin(), covered.end(), 0));
+  if (gaps) throw image_error(std::to_string(gaps) + " pixels are in no tile: the tiles do not cover the image");
+  OIIO::ImageSpec spec(full_w, full_h, channels, OIIO::TypeDesc::FLOAT);
+  spec.channelnames = names;
+  spec.alpha_channel = first.alpha_channel, spec.z_channel = first.z_channel;
+  spec.extra_attribs = first.extra_attribs;
+  spec.erase_attribute("relief:region");
+  spec.attribute("relief:merged_from", std::to_string(cmd.tiles.size()) + " tiles");
+  write_atomically(cmd.output, [&](const std::string& temporary) {
+    auto out = OIIO::ImageOutput::create(temporary);
+    if (!out || !out->open(temporary, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !out->close())
+      throw image_error(cmd.output + ": cannot write: " + OIIO::geterror());
+  });
+  std::fprintf(stderr, "relief: merged %zu tiles into %s (%dx%d)\n", cmd.tiles.size(), cmd.output.c_str(), full_w, full_h);
+  return 0;
+}
+
 struct bench_command {
   std::vector<std::string> scenes = {"scenes/default.json", "scenes/tests/materials.json"};
   std::string json, scaling;
@@ -375,6 +475,8 @@ int main(int argc, char** argv) {
   render_app->add_option("--spp", render.spp, "Samples per pixel (overrides render.spp)")->check(CLI::Range(1, 1 << 24));
   render_app->add_option("--seed", render.seed, "Random seed (overrides render.seed)")->check(CLI::Range(0LL, 0x7fffffffLL));
   render_app->add_flag("--quiet", render.quiet, "No progress or summary on stderr (warnings still print)");
+  render_app->add_option("--region", render.region, "Render only the pixels x0,y0,x1,y1 (half-open); the EXR's data window says where");
+  render_app->add_option("--tile", render.tile, "Render only the K-th of N bands of rows (K/N, K from 0), for `relief merge`");
   render_app->add_flag("--no-texture-filter", render.no_texture_filter,
                        "Bilinear texture lookups at full resolution, no MIP-mapping (for comparisons)");
   render_app->add_flag("--no-bump-shadowing", render.no_bump_shadowing,
@@ -436,6 +538,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"opengl", "directx"}));
   bake_app->add_flag("--quiet", bake.quiet, "No summary on stderr");
 
+  merge_command merge;
+  CLI::App* merge_app = app.add_subcommand("merge", "Assemble tiles rendered with --region or --tile into the whole image");
+  merge_app->add_option("tiles", merge.tiles, "Tile EXRs")->required();
+  merge_app->add_option("-o,--output", merge.output, "The whole image (EXR)")->required();
+
   regress_options regress;
   CLI::App* regress_app = app.add_subcommand(
       "regress", "Run an image regression suite: render each case, compare with its reference, print a line per case; "
@@ -494,6 +601,7 @@ int main(int argc, char** argv) {
     if (*compare_app) return run_compare_command(compare);
     if (*bake_app) return run_bake(bake);
     if (*regress_app) return run_regress(regress);
+    if (*merge_app) return run_merge(merge);
   } catch (const scene_error& e) {
     std::fprintf(stderr, "relief: error: %s\n", e.what());
     return 1;

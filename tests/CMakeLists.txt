@@ -80,4 +80,7 @@ foreach(i RANGE ${bad_last})
   relief_cli_test(bad.${bad_name} ${bad_exit} "${bad_message}"
                   render tests/bad_inputs/${bad_file} -o ${bad_output} --spp 1 --width 32 --height 32)
 endforeach()
+add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_test.sh $<TARGET_FILE:relief> ${out})
+relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
+                render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Tiles merge into the whole image bit for bit: a scene rendered whole and as 4 bands (--tile K/4)
+# merged by `relief merge` must have identical pixels in every channel; a missing tile, an overlap and
+# a tile of another render must be refused. Usage: tiles_test.sh RELIEF OUT_DIR
+set -eu
+relief=$1 out=$2/tiles
+rm -rf "$out" && mkdir -p "$out"
+cd "$(dirname "$0")/.."
+scene=scenes/tests/subdiv_creases.json
+"$relief" render $scene -o "$out/whole.exr" --spp 4 --quiet
+for k in 0 1 2 3; do "$relief" render $scene -o "$out/tile$k.exr" --spp 4 --tile $k/4 --quiet; done
+"$relief" merge "$out"/tile{0,1,2,3}.exr -o "$out/merged.exr"
+"$relief" diff "$out/merged.exr" "$out/whole.exr" --fail 0 \
+  --channels R,G,B,A,albedo.R,albedo.G,albedo.B,N.X,N.Y,N.Z,Ng.X,Ng.Y,Ng.Z,Z,dicing,displacement | grep -q "max |a-b| 0$" \
+  || { echo "merged tiles differ from the whole render"; exit 1; }
+expect_refusal() {
+  if "$relief" merge "$@" -o "$out/refused.exr" 2>"$out/err"; then echo "merge accepted: $*"; exit 1; fi
+  [ ! -f "$out/refused.exr" ] || { echo "a refused merge wrote its output"; exit 1; }
+}
+expect_refusal "$out"/tile{0,1,2}.exr                    # a gap
+expect_refusal "$out"/tile{0,0,1,2,3}.exr                # an overlap
+"$relief" render $scene -o "$out/other3.exr" --spp 8 --tile 3/4 --quiet
+expect_refusal "$out"/tile{0,1,2}.exr "$out/other3.exr"  # another render (other spp)
+echo "4 tiles merged bit-identical to the whole render; gap, overlap and foreign tile refused"
