@@ -127,15 +127,7 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
   OIIO::ImageBuf sheet(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::FLOAT));
   OIIO::ImageBufAlgo::fill(sheet, {0.09f, 0.09f, 0.1f});
   std::string font = font_path();
-  // The false-colour scale: an inferno-like ramp over FLIP's [0, 1].
-  auto false_colour = [](float e) {
-    float t = std::clamp(e, 0.0f, 1.0f);
-    // A compact inferno approximation: black -> purple -> orange -> yellow.
-    glm::vec3 stops[5] = {{0.0f, 0.0f, 0.015f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f}, {0.99f, 1.0f, 0.64f}};
-    float x = t * 4;
-    int i = std::min(int(x), 3);
-    return glm::mix(stops[i], stops[i + 1], x - i);
-  };
+
   for (int c = 0; c < columns; ++c) {
     const rendered& img = images[size_t(c)];
     const compare_mode_result& m = report.modes[size_t(c)];
@@ -155,7 +147,7 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
         colour /= n, error /= n;
         float srgb[3] = {linear_to_srgb(colour.x), linear_to_srgb(colour.y), linear_to_srgb(colour.z)};
         sheet.setpixel(x0 + x, y_render + y, srgb);
-        glm::vec3 fc = size_t(c) == reference ? glm::vec3(0.09f, 0.09f, 0.1f) : false_colour(error);
+        glm::vec3 fc = size_t(c) == reference ? glm::vec3(0.09f, 0.09f, 0.1f) : flip_false_colour(error);
         float f[3] = {fc.x, fc.y, fc.z};
         sheet.setpixel(x0 + x, y_error + y, f);
       }
@@ -183,7 +175,7 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
   // The colour scale.
   int bar_y = sheet_h - bar + 4, bar_x = pad, bar_w = std::min(sheet_w - 2 * pad, 360);
   for (int x = 0; x < bar_w; ++x) {
-    glm::vec3 fc = false_colour(x / float(bar_w - 1));
+    glm::vec3 fc = flip_false_colour(x / float(bar_w - 1));
     float f[3] = {fc.x, fc.y, fc.z};
     for (int y = 0; y < 12; ++y) sheet.setpixel(bar_x + x, bar_y + y, f);
   }

@@ -1,5 +1,8 @@
 #include "flip.h"
 
+#include "film.h"
+#include "texture.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,8 +16,6 @@ using glm::vec3;
 constexpr float pi = 3.14159265358979323846f;
 const vec3 d65_white(0.950428545f, 1.0f, 1.088900371f);
 
-float srgb_to_linear(float c) { return c > 0.04045f ? std::pow((c + 0.055f) / 1.055f, 2.4f) : c / 12.92f; }
-float linear_to_srgb_value(float c) { return c > 0.0031308f ? 1.055f * std::pow(c, 1 / 2.4f) - 0.055f : 12.92f * c; }
 
 vec3 linear_rgb_to_xyz(vec3 c) {
   return {0.4123908f * c.x + 0.3575843f * c.y + 0.1804808f * c.z, 0.2126390f * c.x + 0.7151687f * c.y + 0.0721923f * c.z,
@@ -175,6 +176,13 @@ float inverse_tone_map(float t) {
 
 }  // namespace
 
+glm::vec3 flip_false_colour(float error) {
+  const vec3 stops[5] = {{0.0f, 0.0f, 0.015f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f}, {0.99f, 1.0f, 0.64f}};
+  float x = std::clamp(error, 0.0f, 1.0f) * 4;
+  int i = std::min(int(x), 3);
+  return glm::mix(stops[i], stops[i + 1], x - i);
+}
+
 float flip_default_pixels_per_degree() { return 0.7f * 3840 / 0.7f * pi / 180; }
 
 std::vector<float> ldr_flip(const std::vector<vec3>& reference, const std::vector<vec3>& test, int w, int h, float ppd) {
@@ -214,8 +222,8 @@ std::vector<float> hdr_flip(const std::vector<vec3>& reference, const std::vecto
   for (int e = 0; e < exposures; ++e) {
     float scale = std::exp2(start + e * step);
     auto map = [&](vec3 c) {
-      return vec3(linear_to_srgb_value(tone_map(scale * c.x)), linear_to_srgb_value(tone_map(scale * c.y)),
-                  linear_to_srgb_value(tone_map(scale * c.z)));
+      return vec3(linear_to_srgb(tone_map(scale * c.x)), linear_to_srgb(tone_map(scale * c.y)),
+                  linear_to_srgb(tone_map(scale * c.z)));
     };
     for (size_t i = 0; i < r.size(); ++i) r[i] = map(reference[i]), t[i] = map(test[i]);
     std::vector<float> ldr = ldr_flip(r, t, w, h, ppd);

@@ -25,6 +25,10 @@ float flip_default_pixels_per_degree();
 std::vector<float> ldr_flip(const std::vector<glm::vec3>& reference, const std::vector<glm::vec3>& test, int width,
                             int height, float pixels_per_degree = flip_default_pixels_per_degree());
 
+// The false-colour scale Relief shows FLIP maps in (an inferno-like ramp: black, purple, orange,
+// pale yellow), sRGB-encoded, for an error in [0, 1] (clamped).
+glm::vec3 flip_false_colour(float error);
+
 // Linear, non-negative HDR images.
 std::vector<float> hdr_flip(const std::vector<glm::vec3>& reference, const std::vector<glm::vec3>& test, int width,
                             int height, float pixels_per_degree = flip_default_pixels_per_degree());

@@ -7,6 +7,7 @@
 #include "integrator.h"
 #include "render_scene.h"
 #include "scene_loader.h"
+#include "texture.h"
 
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
@@ -292,7 +293,6 @@ ztest_result ztest(const film& test, int test_spp, const rgb_image& ref, int blo
         double variance = v[ch] * (double(ref.spp_each) / test_spp + 1.0 / ref.seeds);
         double scale = 1e-6 * std::max(1.0, std::abs(m[ch]));  // float rounding where the image is noise-free
         double score = std::abs(t[ch] - m[ch]) / std::sqrt(variance + scale * scale);
-        if (score > z.worst && getenv("ZDEBUG")) std::fprintf(stderr, "block %d %d ch %d: t %.8g m %.8g v %.3g score %.2f\n", bx, by, ch, t[ch], m[ch], v[ch], score);
         z.worst = std::max(z.worst, score);
         z.over += score > z.critical;
       }
@@ -314,14 +314,11 @@ void write_png_rgb(const std::vector<glm::vec3>& rgb, int w, int h, const std::s
 }
 
 void write_flip_png(const std::vector<float>& flip, int w, int h, const std::string& path) {
+  // write_png_preview encodes sRGB: hand it the linear values of the false colours.
   std::vector<glm::vec3> rgb(flip.size());
-  const glm::vec3 stops[5] = {{0.0f, 0.0f, 0.015f}, {0.34f, 0.06f, 0.43f}, {0.73f, 0.21f, 0.33f}, {0.98f, 0.55f, 0.04f}, {0.99f, 1.0f, 0.64f}};
   for (size_t i = 0; i < flip.size(); ++i) {
-    float x = std::clamp(flip[i], 0.0f, 1.0f) * 4;
-    int k = std::min(int(x), 3);
-    glm::vec3 srgb = glm::mix(stops[k], stops[k + 1], x - k);
-    // write_png_preview encodes sRGB: hand it the linear values of these sRGB colours.
-    for (int c = 0; c < 3; ++c) rgb[i][c] = srgb[c] <= 0.04045f ? srgb[c] / 12.92f : std::pow((srgb[c] + 0.055f) / 1.055f, 2.4f);
+    glm::vec3 srgb = flip_false_colour(flip[i]);
+    rgb[i] = {srgb_to_linear(srgb.x), srgb_to_linear(srgb.y), srgb_to_linear(srgb.z)};
   }
   write_png_rgb(rgb, w, h, path);
 }
