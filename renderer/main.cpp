@@ -3,6 +3,7 @@
 // Errors from loading, rendering or writing become one message on stderr and a non-zero exit here,
 // and nowhere else.
 #include "atomic_write.h"
+#include "animation.h"
 #include "bench.h"
 #include "compare.h"
 #include "film.h"
@@ -68,8 +69,8 @@ struct scene_options {
                                                       " (overrides render.subdivision)")
         ->check(CLI::IsMember({"osd", "embree"}));
   }
-  scene_data load() const {
-    scene_data s = load_scene(scene);
+  scene_data load(std::optional<int> frame = std::nullopt) const {
+    scene_data s = load_scene(scene, frame);
     if (width > 0) s.film.width = width;
     if (height > 0) s.film.height = height;
     if (dicing_rate > 0) s.render.dicing_rate = dicing_rate;
@@ -93,6 +94,7 @@ struct render_command {
   std::string png;
   std::string region;  // "x0,y0,x1,y1"
   std::string tile;    // "K/N": the K-th of N bands of rows
+  std::string frames;  // "A..B": one render per frame of the scene's animation
   int spp = 0;
   long long seed = -1;
   bool quiet = false;
@@ -132,22 +134,22 @@ pixel_region parse_region(const render_command& cmd, int width, int height) {
 
 // What makes two renders the same render: the scene file's bytes and every setting that changes
 // pixels. Tiles carry it, and `relief merge` refuses tiles whose hashes differ.
-std::string render_hash(const std::string& path, const scene_data& scene, const render_options& o) {
+std::string render_hash(const std::string& path, const scene_data& scene, const render_options& o,
+                        std::optional<int> frame) {
   std::ifstream file(path, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   std::ostringstream settings;
   settings << RELIEF_VERSION << ' ' << scene.film.width << 'x' << scene.film.height << ' ' << o.spp << ' ' << o.seed << ' '
            << o.max_bounces << ' ' << int(scene.render.detail) << ' ' << int(scene.render.subdivision) << ' '
            << scene.render.dicing_rate << ' ' << o.texture_filtering << o.bump_shadowing << o.terminator_offset;
+  if (frame) settings << " frame " << *frame;
   text += settings.str();
   return stable_hash(text.data(), text.size());
 }
 
-int run_render(const render_command& cmd) {
-  set_quiet(cmd.quiet);
-  check_output_path(cmd.output);
-  if (!cmd.png.empty()) check_output_path(cmd.png);
-  scene_data scene = cmd.scene.load();
+// One image: the scene as written, or its animation at `frame`, to `output` (and `png`).
+int render_one(const render_command& cmd, std::optional<int> frame, const std::string& output, const std::string& png) {
+  scene_data scene = cmd.scene.load(frame);
   if (cmd.spp > 0) scene.render.spp = cmd.spp;
   if (cmd.seed >= 0) scene.render.seed = uint32_t(cmd.seed);
 
@@ -187,15 +189,16 @@ int run_render(const render_command& cmd) {
                             {"complete", complete ? "true" : "false"},
                             {"tiles_rendered", std::to_string(stats.tiles_rendered) + "/" + std::to_string(stats.tiles)},
                             {"samples", std::to_string(stats.pixels_rendered * uint64_t(options.spp))},
-                            {"render_hash", render_hash(cmd.scene.scene, scene, options)}};
+                            {"render_hash", render_hash(cmd.scene.scene, scene, options, frame)}};
+  if (frame) metadata["frame"] = std::to_string(*frame);
   if (!options.region.whole())
     metadata["region"] = std::to_string(options.region.x0) + "," + std::to_string(options.region.y0) + "," +
                          std::to_string(options.region.x1) + "," + std::to_string(options.region.y1);
-  write_exr(image, cmd.output, metadata, options.region);
-  if (!cmd.png.empty()) write_png_preview(image, cmd.png);
+  write_exr(image, output, metadata, options.region);
+  if (!png.empty()) write_png_preview(image, png);
   if (!complete) {
     std::fprintf(stderr, "relief: interrupted: wrote the partial image %s (%d of %d tiles, %llu samples; relief:complete = false)\n",
-                 cmd.output.c_str(), stats.tiles_rendered, stats.tiles,
+                 output.c_str(), stats.tiles_rendered, stats.tiles,
                  (unsigned long long)(stats.pixels_rendered * uint64_t(options.spp)));
     return 130;
   }
@@ -214,8 +217,28 @@ int run_render(const render_command& cmd) {
                      ? (" + ~" + std::to_string(rs->embree_grid_triangles) + " in Embree subdivision grids").c_str()
                      : "",
                  prepare_seconds, peak_memory_mib());
-    std::fprintf(stderr, "relief: wrote %s%s%s\n", cmd.output.c_str(), cmd.png.empty() ? "" : " and ",
-                 cmd.png.c_str());
+    std::fprintf(stderr, "relief: wrote %s%s%s\n", output.c_str(), png.empty() ? "" : " and ", png.c_str());
+  }
+  return 0;
+}
+
+int run_render(const render_command& cmd) {
+  set_quiet(cmd.quiet);
+  if (cmd.frames.empty()) {
+    check_output_path(cmd.output);
+    if (!cmd.png.empty()) check_output_path(cmd.png);
+    return render_one(cmd, std::nullopt, cmd.output, cmd.png);
+  }
+  frame_range range = parse_frame_range(cmd.frames);
+  for (int frame = range.first; frame <= range.last; ++frame) {
+    std::string output = frame_output_path(cmd.output, frame);
+    std::string png = cmd.png.empty() ? "" : frame_output_path(cmd.png, frame);
+    check_output_path(output);
+    if (!png.empty()) check_output_path(png);
+    if (!cmd.quiet && range.last > range.first)
+      std::fprintf(stderr, "relief: frame %d (%d of %d)\n", frame, frame - range.first + 1, range.last - range.first + 1);
+    int status = render_one(cmd, frame, output, png);
+    if (status != 0 || interrupted.load()) return status ? status : 130;
   }
   return 0;
 }
@@ -477,6 +500,9 @@ int main(int argc, char** argv) {
   render_app->add_flag("--quiet", render.quiet, "No progress or summary on stderr (warnings still print)");
   render_app->add_option("--region", render.region, "Render only the pixels x0,y0,x1,y1 (half-open); the EXR's data window says where");
   render_app->add_option("--tile", render.tile, "Render only the K-th of N bands of rows (K/N, K from 0), for `relief merge`");
+  render_app->add_option("--frames", render.frames,
+                         "Render frames A..B (or one frame) of the scene's animation block; '#'s in -o/--png become "
+                         "the zero-padded frame number (out_####.exr)");
   render_app->add_flag("--no-texture-filter", render.no_texture_filter,
                        "Bilinear texture lookups at full resolution, no MIP-mapping (for comparisons)");
   render_app->add_flag("--no-bump-shadowing", render.no_bump_shadowing,

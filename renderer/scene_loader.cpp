@@ -1,5 +1,7 @@
 #include "scene_loader.h"
 
+#include "animation.h"
+
 #include "gltf_loader.h"
 #include "log.h"
 #include "obj_loader.h"
@@ -444,7 +446,7 @@ subdivision_settings settings_from_tags(const subdivision_tags& tags) {
 
 // ---- the scene file ----
 
-scene_data parse_scene_json(const std::string& text, const std::string& path) {
+scene_data parse_scene_json(const std::string& text, const std::string& path, std::optional<int> frame) {
   json root;
   try {
     root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
@@ -464,7 +466,13 @@ scene_data parse_scene_json(const std::string& text, const std::string& path) {
 
   json_reader r{path, fs::path(path).parent_path()};
   r.check_keys(root, "", {"relief", "camera", "film", "render", "textures", "materials", "objects", "lights",
-                          "environment"});
+                          "environment", "animation"});
+  if (root.contains("animation")) {
+    animation_frames(root, path);  // validates the block even when no frame is asked for
+    if (frame) root = scene_json_at_frame(root, *frame, path);
+  } else if (frame) {
+    throw scene_error(path, "", "--frames asks for frame " + std::to_string(*frame) + ", but the scene has no animation block");
+  }
   if (!root.contains("relief")) r.fail("relief", "missing format version (\"relief\": 1)");
   if (r.integer_in(root["relief"], "relief", 1, 1) != 1) r.fail("relief", "unsupported version");
 
@@ -622,12 +630,13 @@ void prepare_textures(scene_data& scene) {
   }
 }
 
-scene_data load_scene(const std::string& path) {
+scene_data load_scene(const std::string& path, std::optional<int> frame) {
   std::string ext = lowercase_extension(path);
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   if (fs::is_directory(path)) throw scene_error(path, "", "is a directory, not a scene file");
   scene_data scene;
   if (ext == ".gltf" || ext == ".glb" || ext == ".obj") {
+    if (frame) throw scene_error(path, "", "--frames needs a Relief scene file with an animation block");
     // A model rendered directly: its own camera and lights if it has them, else defaults.
     scene.path = path;
     if (ext == ".obj") {
@@ -650,7 +659,7 @@ scene_data load_scene(const std::string& path) {
   if (!file) throw scene_error(path, "", "cannot open scene file");
   std::stringstream text;
   text << file.rdbuf();
-  scene = parse_scene_json(text.str(), path);
+  scene = parse_scene_json(text.str(), path, frame);
   if (!scene.camera) scene.camera = default_camera_for(scene);
   prepare_textures(scene);
   return scene;

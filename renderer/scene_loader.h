@@ -6,18 +6,22 @@
 
 #include "scene.h"
 
+#include <optional>
 #include <string>
 
 namespace relief {
 
-scene_data load_scene(const std::string& path);
+// With a frame, the scene as its animation block has it at that frame (animation.h); without, the
+// scene as written.
+scene_data load_scene(const std::string& path, std::optional<int> frame = std::nullopt);
 
 // Makes the MIP-mapped copy of every texture (texture_loader.h) and releases the decoded texels of
 // all but the environment map. load_scene does this; parse_scene_json does not.
 void prepare_textures(scene_data& scene);
 
 // The JSON format from text; `path` names the file in messages and anchors relative paths.
-scene_data parse_scene_json(const std::string& text, const std::string& path);
+scene_data parse_scene_json(const std::string& text, const std::string& path,
+                            std::optional<int> frame = std::nullopt);
 
 // Subdivision settings from a mesh file's OpenSubdiv tags (creases, corners, holes, boundary, UV and
 // crease rules); the scene's keys are applied on top of these.

@@ -1,7 +1,7 @@
 # Unit tests (GoogleTest), one executable per subject; image tests are data registered from a list.
 include(GoogleTest)
 
-set(RELIEF_UNIT_TESTS test_scene_loader test_obj_loader test_gltf_loader test_bsdf test_microfacet_normals test_embree_subdivision test_compare test_image_diff test_render
+set(RELIEF_UNIT_TESTS test_scene_loader test_animation test_obj_loader test_gltf_loader test_bsdf test_microfacet_normals test_embree_subdivision test_compare test_image_diff test_render
     test_tessellation test_lecture_subdivision test_textures
     test_environment_sampling test_tangents test_terminator test_detail)
 foreach(name ${RELIEF_UNIT_TESTS})
@@ -84,3 +84,6 @@ add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_tes
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
+add_test(NAME cli.frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/frames_test.sh $<TARGET_FILE:relief> ${out})
+relief_cli_test(bad_frames 1 "--frames 9..3: expected A..B"
+                render scenes/tests/turntable.json --frames 9..3 -o ${out}/bad_frames.exr)

@@ -1,0 +1,175 @@
+#include "animation.h"
+
+#include "scene_error.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <stdexcept>
+#include <vector>
+
+namespace relief {
+namespace {
+
+using json = nlohmann::json;
+
+struct keyed_value {
+  int frame;
+  json value;
+};
+
+// Leaves are everything but objects: a key's camera.from is one leaf, its 3 numbers move together.
+void collect_leaves(const json& j, const json::json_pointer& at, int frame,
+                    std::map<json::json_pointer, std::vector<keyed_value>>& curves) {
+  if (j.is_object() && !j.empty()) {
+    for (const auto& item : j.items()) collect_leaves(item.value(), at / item.key(), frame, curves);
+    return;
+  }
+  curves[at].push_back({frame, j});
+}
+
+bool numeric(const json& j) {
+  if (j.is_number()) return true;
+  if (!j.is_array() || j.empty()) return false;
+  return std::all_of(j.begin(), j.end(), [](const json& e) { return numeric(e); });
+}
+
+json lerp(const json& a, const json& b, double t) {
+  if (a.is_number()) return a.get<double>() + (b.get<double>() - a.get<double>()) * t;
+  json out = json::array();
+  for (size_t i = 0; i < a.size(); ++i) out.push_back(lerp(a[i], b[i], t));
+  return out;
+}
+
+bool same_shape(const json& a, const json& b) {
+  if (a.is_number() || b.is_number()) return a.is_number() && b.is_number();
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!same_shape(a[i], b[i])) return false;
+  return true;
+}
+
+// One curve at a frame; keys are sorted by frame.
+json evaluate(const std::vector<keyed_value>& keys, int frame) {
+  if (frame <= keys.front().frame) return keys.front().value;
+  if (frame >= keys.back().frame) return keys.back().value;
+  size_t next = 1;
+  while (keys[next].frame < frame) ++next;
+  const keyed_value& a = keys[next - 1];
+  const keyed_value& b = keys[next];
+  if (frame == b.frame) return b.value;
+  if (!numeric(a.value) || !numeric(b.value) || !same_shape(a.value, b.value)) return a.value;
+  return lerp(a.value, b.value, double(frame - a.frame) / double(b.frame - a.frame));
+}
+
+const json& keys_of(const json& root, const std::string& path) {
+  const json& animation = root.at("animation");
+  if (!animation.is_object()) throw scene_error(path, "animation", "expected an object");
+  for (const auto& item : animation.items())
+    if (item.key() != "frames" && item.key() != "keys") throw scene_error(path, "animation." + item.key(), "unknown key");
+  if (!animation.contains("keys") || !animation["keys"].is_array() || animation["keys"].empty())
+    throw scene_error(path, "animation.keys", "expected a non-empty array of keys");
+  return animation["keys"];
+}
+
+}  // namespace
+
+frame_range animation_frames(const json& root, const std::string& path) {
+  const json& keys = keys_of(root, path);
+  const json& animation = root["animation"];
+  if (animation.contains("frames")) {
+    const json& f = animation["frames"];
+    if (!f.is_array() || f.size() != 2 || !f[0].is_number_integer() || !f[1].is_number_integer() || f[1] < f[0])
+      throw scene_error(path, "animation.frames", "expected [first, last] integers with first <= last");
+    return {f[0].get<int>(), f[1].get<int>()};
+  }
+  frame_range range{INT32_MAX, INT32_MIN};
+  for (const json& key : keys)
+    if (key.is_object() && key.contains("frame") && key["frame"].is_number_integer()) {
+      range.first = std::min(range.first, key["frame"].get<int>());
+      range.last = std::max(range.last, key["frame"].get<int>());
+    }
+  if (range.first > range.last) throw scene_error(path, "animation.keys", "no key has an integer 'frame'");
+  return range;
+}
+
+json scene_json_at_frame(const json& root, int frame, const std::string& path) {
+  if (!root.is_object() || !root.contains("animation")) return root;
+  const json& keys = keys_of(root, path);
+  std::map<json::json_pointer, std::vector<keyed_value>> curves;
+  std::vector<int> frames;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const std::string at = "animation.keys[" + std::to_string(i) + "]";
+    const json& key = keys[i];
+    if (!key.is_object()) throw scene_error(path, at, "expected an object");
+    if (!key.contains("frame") || !key["frame"].is_number_integer()) throw scene_error(path, at + ".frame", "expected an integer frame");
+    int key_frame = key["frame"].get<int>();
+    if (std::count(frames.begin(), frames.end(), key_frame)) throw scene_error(path, at + ".frame", "two keys for frame " + std::to_string(key_frame));
+    frames.push_back(key_frame);
+    for (const auto& item : key.items()) {
+      if (item.key() == "frame") continue;
+      if (item.key() != "camera" && item.key() != "objects" && item.key() != "materials")
+        throw scene_error(path, at + "." + item.key(), "unknown key (a key animates camera, objects and materials)");
+      if (!item.value().is_object()) throw scene_error(path, at + "." + item.key(), "expected an object");
+      collect_leaves(item.value(), json::json_pointer("/" + item.key()), key_frame, curves);
+    }
+  }
+  json overrides = json::object();
+  for (auto& [pointer, curve] : curves) {
+    std::sort(curve.begin(), curve.end(), [](const keyed_value& a, const keyed_value& b) { return a.frame < b.frame; });
+    overrides[pointer] = evaluate(curve, frame);
+  }
+
+  json scene = root;
+  scene.erase("animation");
+  if (overrides.contains("camera")) {
+    if (!scene.contains("camera")) throw scene_error(path, "animation", "animates the camera, but the scene has no camera block");
+    scene["camera"].merge_patch(overrides["camera"]);
+  }
+  if (overrides.contains("materials")) {
+    for (const auto& item : overrides["materials"].items())
+      if (!scene.contains("materials") || !scene["materials"].contains(item.key()))
+        throw scene_error(path, "animation", "animates material '" + item.key() + "', which the scene does not have");
+    scene["materials"].merge_patch(overrides["materials"]);
+  }
+  if (overrides.contains("objects")) {
+    for (const auto& item : overrides["objects"].items()) {
+      json* target = nullptr;
+      if (scene.contains("objects") && scene["objects"].is_array())
+        for (json& object : scene["objects"])
+          if (object.is_object() && object.value("name", std::string()) == item.key()) target = &object;
+      if (!target) throw scene_error(path, "animation", "animates object '" + item.key() + "', which the scene does not have");
+      target->merge_patch(item.value());
+    }
+  }
+  return scene;
+}
+
+frame_range parse_frame_range(const std::string& text) {
+  frame_range r;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%d..%d%c", &r.first, &r.last, &tail) == 2 && r.first <= r.last) return r;
+  if (std::sscanf(text.c_str(), "%d%c", &r.first, &tail) == 1 && text.find("..") == std::string::npos) {
+    r.last = r.first;
+    return r;
+  }
+  throw std::runtime_error("--frames " + text + ": expected A..B (A <= B) or a single frame");
+}
+
+std::string frame_output_path(const std::string& pattern, int frame) {
+  size_t end = pattern.find_last_of('#');
+  std::string number = std::to_string(frame);
+  if (end == std::string::npos) {
+    std::filesystem::path p(pattern);
+    std::string padded = std::string(number.size() < 4 ? 4 - number.size() : 0, '0') + number;
+    return (p.parent_path() / (p.stem().string() + "_" + padded + p.extension().string())).string();
+  }
+  size_t begin = end;
+  while (begin > 0 && pattern[begin - 1] == '#') --begin;
+  size_t width = end + 1 - begin;
+  if (number.size() < width) number = std::string(width - number.size(), '0') + number;
+  return pattern.substr(0, begin) + number + pattern.substr(end + 1);
+}
+
+}  // namespace relief

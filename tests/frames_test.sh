@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Frames: `--frames 1..8` writes one numbered EXR per frame of the scene's animation; a frame rendered
+# on its own (one cluster task) is bit-identical to the same frame of the sequence; frames differ;
+# a frame splits into tiles that merge back bit for bit, and tiles of two frames are refused.
+# Usage: frames_test.sh RELIEF OUT_DIR
+set -eu
+relief=$1 out=$2/frames
+rm -rf "$out" && mkdir -p "$out"
+cd "$(dirname "$0")/.."
+scene=scenes/tests/turntable.json
+channels=R,G,B,A,albedo.R,albedo.G,albedo.B,N.X,N.Y,N.Z,Ng.X,Ng.Y,Ng.Z,Z,dicing,displacement
+same() { "$relief" diff "$1" "$2" --fail 0 --channels $channels | grep -q "max |a-b| 0$"; }
+"$relief" render $scene --frames 1..8 -o "$out/seq_####.exr" --quiet
+for f in 1 2 3 4 5 6 7 8; do [ -f "$out/seq_000$f.exr" ] || { echo "frame $f missing"; exit 1; }; done
+"$relief" render $scene --frames 5 -o "$out/one_#.exr" --quiet
+same "$out/one_5.exr" "$out/seq_0005.exr" || { echo "frame 5 alone differs from frame 5 of the sequence"; exit 1; }
+if same "$out/seq_0001.exr" "$out/seq_0008.exr"; then echo "frames 1 and 8 are identical: nothing animated"; exit 1; fi
+oiiotool --info -v "$out/seq_0005.exr" | grep -q 'relief:frame: "5"' || { echo "no relief:frame metadata"; exit 1; }
+for k in 0 1; do "$relief" render $scene --frames 5 --tile $k/2 -o "$out/tile${k}_####.exr" --quiet; done
+"$relief" merge "$out/tile0_0005.exr" "$out/tile1_0005.exr" -o "$out/merged.exr"
+same "$out/merged.exr" "$out/seq_0005.exr" || { echo "merged tiles of frame 5 differ from frame 5"; exit 1; }
+"$relief" render $scene --frames 4 --tile 1/2 -o "$out/tile1_####.exr" --quiet
+if "$relief" merge "$out/tile0_0005.exr" "$out/tile1_0004.exr" -o "$out/refused.exr" 2>/dev/null; then
+  echo "tiles of frames 5 and 4 were merged"; exit 1
+fi
+echo "8 frames written; a lone frame equals the sequence's bit for bit; tiles of a frame merge exactly; mixed frames refused"

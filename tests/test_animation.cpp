@@ -1,0 +1,103 @@
+// The animation block: per-value keyframe curves, linear between keys, held outside them and for
+// non-numbers; object and material overrides by name; output names per frame.
+#include "animation.h"
+#include "scene_error.h"
+#include "scene_loader.h"
+
+#include <gtest/gtest.h>
+
+using namespace relief;
+using json = nlohmann::json;
+
+namespace {
+
+json scene_with(const std::string& animation) {
+  return json::parse(R"({
+    "relief": 1,
+    "camera": { "from": [0, 0, 5], "to": [0, 0, 0], "yfov": 30 },
+    "materials": { "clay": { "type": "pbr", "roughness": 0.5 } },
+    "objects": [ { "name": "cube", "material": "clay", "transform": { "translate": [0, 0, 0] },
+                   "mesh": { "positions": [[0,0,0],[1,0,0],[1,1,0]], "faces": [[0,1,2]] } } ],
+    "animation": )" + animation + "}");
+}
+
+const char* two_keys = R"({ "keys": [
+  { "frame": 10, "camera": { "from": [0, 0, 5], "yfov": 30 }, "objects": { "cube": { "transform": { "translate": [0, 0, 0] } } },
+    "materials": { "clay": { "roughness": 0.2, "type": "pbr" } } },
+  { "frame": 20, "camera": { "from": [10, 0, 5] }, "objects": { "cube": { "transform": { "translate": [0, 4, 0] } } },
+    "materials": { "clay": { "roughness": 0.7, "type": "diffuse" } } } ] })";
+
+}  // namespace
+
+TEST(Animation, InterpolatesNumbersLinearlyBetweenKeys) {
+  json root = scene_with(two_keys);
+  json at15 = scene_json_at_frame(root, 15, "a.json");
+  EXPECT_FALSE(at15.contains("animation"));
+  EXPECT_DOUBLE_EQ(at15["camera"]["from"][0].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(at15["camera"]["from"][2].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(at15["objects"][0]["transform"]["translate"][1].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(at15["materials"]["clay"]["roughness"].get<double>(), 0.45);
+  json at12 = scene_json_at_frame(root, 12, "a.json");
+  EXPECT_DOUBLE_EQ(at12["camera"]["from"][0].get<double>(), 2.0);
+  // Keys are exact at their own frames.
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(root, 20, "a.json")["camera"]["from"][0].get<double>(), 10.0);
+  // Values not in the animation stay as written.
+  EXPECT_EQ(at15["camera"]["to"], json::parse("[0, 0, 0]"));
+}
+
+TEST(Animation, HoldsOutsideTheKeysAndForNonNumbers) {
+  json root = scene_with(two_keys);
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(root, -3, "a.json")["camera"]["from"][0].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(root, 99, "a.json")["camera"]["from"][0].get<double>(), 10.0);
+  // A string steps at the next key; a value only one key sets is that value everywhere.
+  EXPECT_EQ(scene_json_at_frame(root, 19, "a.json")["materials"]["clay"]["type"], "pbr");
+  EXPECT_EQ(scene_json_at_frame(root, 20, "a.json")["materials"]["clay"]["type"], "diffuse");
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(root, 19, "a.json")["camera"]["yfov"].get<double>(), 30.0);
+}
+
+TEST(Animation, EachValueHasItsOwnCurve) {
+  // from is keyed at 0 and 10, yfov at 5 and 15: each interpolates between its own keys.
+  json root = scene_with(R"({ "keys": [
+    { "frame": 0, "camera": { "from": [0, 0, 0] } }, { "frame": 5, "camera": { "yfov": 20 } },
+    { "frame": 10, "camera": { "from": [10, 0, 0] } }, { "frame": 15, "camera": { "yfov": 40 } } ] })");
+  json at5 = scene_json_at_frame(root, 5, "a.json");
+  EXPECT_DOUBLE_EQ(at5["camera"]["from"][0].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(at5["camera"]["yfov"].get<double>(), 20.0);
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(root, 10, "a.json")["camera"]["yfov"].get<double>(), 30.0);
+  frame_range range = animation_frames(root, "a.json");
+  EXPECT_EQ(range.first, 0);
+  EXPECT_EQ(range.last, 15);
+}
+
+TEST(Animation, ErrorsNameTheFileAndTheKey) {
+  auto error_of = [](const std::string& animation) -> std::string {
+    try {
+      scene_json_at_frame(scene_with(animation), 1, "a.json");
+    } catch (const scene_error& e) {
+      return e.what();
+    }
+    return "<no error>";
+  };
+  EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1, "objects": { "teapot": { "transform": {} } } } ] })").find("object 'teapot'"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1, "lights": {} } ] })").find("animation.keys[0].lights"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "keys": [ { "camera": {} } ] })").find("animation.keys[0].frame"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1 }, { "frame": 1 } ] })").find("two keys for frame 1"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "keys": [] })").find("a.json"), std::string::npos);
+  // The whole loader: a frame of a scene without animation is an error, one with it parses.
+  EXPECT_THROW(parse_scene_json(R"({ "relief": 1 })", "s.json", 3), scene_error);
+  scene_data s = parse_scene_json(scene_with(two_keys).dump(), "s.json", 15);
+  ASSERT_TRUE(s.camera);
+  EXPECT_FLOAT_EQ(s.materials[0].roughness.factor, 0.45f);
+}
+
+TEST(Animation, FrameRangesAndOutputNames) {
+  EXPECT_EQ(parse_frame_range("3..7").first, 3);
+  EXPECT_EQ(parse_frame_range("3..7").last, 7);
+  EXPECT_EQ(parse_frame_range("12").last, 12);
+  EXPECT_THROW(parse_frame_range("7..3"), std::runtime_error);
+  EXPECT_THROW(parse_frame_range("a..b"), std::runtime_error);
+  EXPECT_THROW(parse_frame_range("3..7x"), std::runtime_error);
+  EXPECT_EQ(frame_output_path("out/t_####.exr", 7), "out/t_0007.exr");
+  EXPECT_EQ(frame_output_path("out/t_#.exr", 12), "out/t_12.exr");
+  EXPECT_EQ(frame_output_path("out/t.exr", 7), "out/t_0007.exr");
+}
