@@ -33,22 +33,7 @@ using threaded_cache = Bfr::SurfaceFactoryCacheThreaded<std::shared_mutex, std::
 using surface_factory = Bfr::RefinerSurfaceFactory<threaded_cache>;
 using surface = Bfr::Surface<float>;
 
-// Per-thread buffers, reused from face to face: no allocation per evaluated vertex.
-struct face_scratch {
-  surface position_surface, uv_surface;
-  std::vector<float> patch_points, uv_patch_points, coords;
-  std::vector<int> facets, boundary_ids, rates;
-  std::vector<char> owns;  // whether this face evaluates each of its boundary points
-};
-
 constexpr int no_face = std::numeric_limits<int>::max();
-
-// The edge's interior points are stored from its lower-numbered vertex to its higher one; a face
-// that walks the edge the other way reads them backwards.
-bool edge_runs_forward(Far::ConstIndexArray face_vertices, int edge_in_face) {
-  int next = edge_in_face + 1 == face_vertices.size() ? 0 : edge_in_face + 1;
-  return face_vertices[edge_in_face] < face_vertices[next];
-}
 
 vec3 limit_normal(const surface& s, const std::vector<float>& patch, const float uv[2], vec3 du, vec3 dv) {
   vec3 n = glm::cross(du, dv);
@@ -104,8 +89,8 @@ float projected_length_px(const camera_model& camera, const vec3* points, int co
 
 namespace {
 
-// Position, derivatives, normal and UV of the limit surface at a patch coordinate, optionally
-// displaced: one place for the pieces every pass needs.
+// Position, derivatives, normal and UV of the surface at a patch coordinate, optionally displaced:
+// one place for the pieces every pass needs, whatever the surface.
 struct limit_sample {
   vec3 p, dpdu, dpdv, n;
   vec2 uv = {0, 0};
@@ -113,29 +98,22 @@ struct limit_sample {
   glm::vec4 tangent = {0, 0, 0, 0};  // UV-aligned (dP/ds), w = sign of the bitangent; 0 without UVs
 };
 
-limit_sample evaluate_limit(const face_scratch& s, bool uv_ok, const float coord[2], const displacement_settings& d,
-                            float micro_step) {
+limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const displacement_settings& d, float micro_step) {
+  patch_sample q;
+  e.evaluate(coord, bool(d.displace), q);
   limit_sample out;
-  float p[3], du[3], dv[3], duu[3], duv[3], dvv[3];
-  if (d.displace) s.position_surface.Evaluate(coord, s.patch_points.data(), 3, p, du, dv, duu, duv, dvv);
-  else s.position_surface.Evaluate(coord, s.patch_points.data(), 3, p, du, dv);
-  out.p = {p[0], p[1], p[2]};
-  out.dpdu = {du[0], du[1], du[2]};
-  out.dpdv = {dv[0], dv[1], dv[2]};
-  out.n = limit_normal(s.position_surface, s.patch_points, coord, out.dpdu, out.dpdv);
-  vec2 duv_du(1, 0), duv_dv(0, 1);
-  if (uv_ok) {
-    float st[2], sdu[2], sdv[2];
-    s.uv_surface.Evaluate(coord, s.uv_patch_points.data(), 2, st, sdu, sdv);
-    out.uv = {st[0], st[1]};
-    duv_du = {sdu[0], sdu[1]};
-    duv_dv = {sdv[0], sdv[1]};
-    out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, duv_du, duv_dv);
+  out.p = q.p;
+  out.dpdu = q.dpdu;
+  out.dpdv = q.dpdv;
+  out.n = q.n;
+  if (q.has_uv) {
+    out.uv = q.uv;
+    out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, q.duv_du, q.duv_dv);
   }
   if (!d.displace) return out;
-  displacement_input in = limit_displacement_input(out.p, out.n, out.dpdu, out.dpdv, vec3(duu[0], duu[1], duu[2]),
-                                                   vec3(duv[0], duv[1], duv[2]), vec3(dvv[0], dvv[1], dvv[2]), out.uv,
-                                                   duv_du, duv_dv, micro_step);  // the micro-triangle filters the height
+  displacement_input in = limit_displacement_input(out.p, out.n, out.dpdu, out.dpdv, q.dpduu, q.dpduv, q.dpdvv, out.uv,
+                                                   q.has_uv ? q.duv_du : vec2(1, 0), q.has_uv ? q.duv_dv : vec2(0, 1),
+                                                   micro_step);  // the micro-triangle filters the height
   displacement_output moved = d.displace(in);
   out.p = moved.p;
   out.displacement = moved.amount;
@@ -146,13 +124,9 @@ limit_sample evaluate_limit(const face_scratch& s, bool uv_ok, const float coord
   }
   out.dpdu = moved.dpdu;
   out.dpdv = moved.dpdv;
-  if (uv_ok) out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, duv_du, duv_dv);
+  if (q.has_uv) out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, q.duv_du, q.duv_dv);
   return out;
 }
-
-}  // namespace
-
-namespace {
 
 // What every use of an object's limit surface starts from: its refiner, the Bfr factories (with the
 // bilinear fallback), and the cage's points and UVs as flat arrays.
@@ -161,9 +135,58 @@ struct surface_setup {
   std::unique_ptr<surface_factory> smooth_factory, bilinear_factory;
   std::vector<char> bilinear_face;
   std::vector<float> cage_points, cage_uvs;
-  std::vector<int> face_offset;  // first face corner of each face
   bool has_uv = false;
   const surface_factory& factory_for(int f) const { return bilinear_face[f] ? *bilinear_factory : *smooth_factory; }
+};
+
+// A cage face's limit surface through Bfr, per thread.
+class subdivision_evaluator : public patch_evaluator {
+ public:
+  explicit subdivision_evaluator(const surface_setup& setup) : setup_(setup) {}
+  bool begin_face(int f, bool with_uv) override {
+    const surface_factory& factory = setup_.factory_for(f);
+    if (!factory.InitVertexSurface(f, &position_surface_)) return false;
+    patch_points_.resize(size_t(position_surface_.GetNumPatchPoints()) * 3);
+    position_surface_.PreparePatchPoints(setup_.cage_points.data(), 3, patch_points_.data(), 3);
+    uv_ok_ = with_uv && setup_.has_uv && factory.InitFaceVaryingSurface(f, &uv_surface_);
+    if (uv_ok_) {
+      uv_patch_points_.resize(size_t(uv_surface_.GetNumPatchPoints()) * 2);
+      uv_surface_.PreparePatchPoints(setup_.cage_uvs.data(), 2, uv_patch_points_.data(), 2);
+    }
+    return true;
+  }
+  Bfr::Parameterization parameterization() const override { return position_surface_.GetParameterization(); }
+  vec3 position(const float coord[2]) override {
+    float q[3];
+    position_surface_.Evaluate(coord, patch_points_.data(), 3, q);
+    return {q[0], q[1], q[2]};
+  }
+  void evaluate(const float coord[2], bool second_derivatives, patch_sample& out) override {
+    float p[3], du[3], dv[3], duu[3] = {0, 0, 0}, duv[3] = {0, 0, 0}, dvv[3] = {0, 0, 0};
+    if (second_derivatives) position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv, duu, duv, dvv);
+    else position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv);
+    out.p = {p[0], p[1], p[2]};
+    out.dpdu = {du[0], du[1], du[2]};
+    out.dpdv = {dv[0], dv[1], dv[2]};
+    out.dpduu = {duu[0], duu[1], duu[2]};
+    out.dpduv = {duv[0], duv[1], duv[2]};
+    out.dpdvv = {dvv[0], dvv[1], dvv[2]};
+    out.n = limit_normal(position_surface_, patch_points_, coord, out.dpdu, out.dpdv);
+    out.has_uv = uv_ok_;
+    if (uv_ok_) {
+      float st[2], sdu[2], sdv[2];
+      uv_surface_.Evaluate(coord, uv_patch_points_.data(), 2, st, sdu, sdv);
+      out.uv = {st[0], st[1]};
+      out.duv_du = {sdu[0], sdu[1]};
+      out.duv_dv = {sdv[0], sdv[1]};
+    }
+  }
+
+ private:
+  const surface_setup& setup_;
+  surface position_surface_, uv_surface_;
+  std::vector<float> patch_points_, uv_patch_points_;
+  bool uv_ok_ = false;
 };
 
 surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_settings& settings, const std::string& object_name) {
@@ -203,45 +226,69 @@ surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_set
     for (int k = 0; k < 3; ++k) setup.cage_points[3 * i + k] = cage.positions[i][k];
   setup.cage_uvs.resize(2 * cage.uvs.size());
   for (size_t i = 0; i < cage.uvs.size(); ++i) setup.cage_uvs[2 * i] = cage.uvs[i].x, setup.cage_uvs[2 * i + 1] = cage.uvs[i].y;
-  setup.face_offset.assign(face_count + 1, 0);
-  for (int f = 0; f < face_count; ++f) setup.face_offset[f + 1] = setup.face_offset[f] + base.GetFaceVertices(f).size();
   return setup;
 }
 
-// Which faces have a surface, and one integer rate per cage edge with the face that owns it.
+// The cage as patches for the dicer: its faces, edges and vertices from the refiner's base level.
+patch_surface subdivision_patches(const surface_setup& setup, const polygon_mesh& cage, const std::string& object_name) {
+  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
+  patch_surface out;
+  out.source = cage.source;
+  out.object_name = object_name;
+  out.vertex_count = base.GetNumVertices();
+  out.edge_count = base.GetNumEdges();
+  out.has_uv = setup.has_uv;
+  const int face_count = base.GetNumFaces();
+  out.face_offset.assign(face_count + 1, 0);
+  for (int f = 0; f < face_count; ++f) {
+    Far::ConstIndexArray vertices = base.GetFaceVertices(f), edges = base.GetFaceEdges(f);
+    for (int i = 0; i < vertices.size(); ++i) out.corner_vertex.push_back(vertices[i]), out.corner_edge.push_back(edges[i]);
+    out.face_offset[f + 1] = int(out.corner_vertex.size());
+  }
+  const Sdc::SchemeType scheme = setup.refiner->GetSchemeType();
+  out.parameterization = [&setup, scheme](int f, int size) {
+    return Bfr::Parameterization(setup.bilinear_face[f] ? Sdc::SCHEME_BILINEAR : scheme, size);
+  };
+  out.make_evaluator = [&setup]() -> std::unique_ptr<patch_evaluator> { return std::make_unique<subdivision_evaluator>(setup); };
+  return out;
+}
+
+// Each thread's evaluator, made on first use, reused from face to face.
+struct evaluators {
+  const patch_surface& patches;
+  tbb::enumerable_thread_specific<std::unique_ptr<patch_evaluator>> per_thread;
+  patch_evaluator& local() {
+    std::unique_ptr<patch_evaluator>& e = per_thread.local();
+    if (!e) e = patches.make_evaluator();
+    return *e;
+  }
+};
+
+// Which faces have a surface, and one integer rate per edge with the face that owns it.
 struct edge_rate_plan {
   std::vector<char> has_surface;
   std::vector<int> edge_owner, vertex_owner, edge_rate;
   std::vector<float> edge_px;  // adaptive: the owner's measured length of each edge on screen, in pixels
 };
 
-edge_rate_plan plan_edge_rates(const surface_setup& setup, const subdivision_settings& settings, const dicing_settings& dicing,
-                               const dicing_view& view, const displacement_settings& displacement,
-                               tbb::enumerable_thread_specific<face_scratch>& scratch) {
-  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
-  const int face_count = base.GetNumFaces(), edge_count = base.GetNumEdges(), vertex_count = base.GetNumVertices();
+edge_rate_plan plan_edge_rates(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                               const dicing_view& view, const displacement_settings& displacement, evaluators& eval) {
+  const int face_count = patches.face_count(), edge_count = patches.edge_count, vertex_count = patches.vertex_count;
   const int max_level = dicing.max_level_override >= 0 ? dicing.max_level_override : settings.max_level;
   const int max_rate = 1 << max_level;
   const bool adaptive = settings.adaptive && view.camera;
   const int uniform_rate = 1 << std::min(settings.level, max_level);
 
-  // Pass 1: which faces have a limit surface, and (adaptive) each face's view of its edges' lengths.
+  // Pass 1: which faces have a surface, and (adaptive) each face's view of its edges' lengths.
   edge_rate_plan plan;
   plan.has_surface.assign(face_count, 0);
-  std::vector<float> face_edge_px(setup.face_offset.back(), 0);
+  std::vector<float> face_edge_px(patches.face_offset.back(), 0);
   tbb::parallel_for(0, face_count, [&](int f) {
-    face_scratch& s = scratch.local();
-    if (!setup.factory_for(f).InitVertexSurface(f, &s.position_surface)) return;
+    patch_evaluator& e = eval.local();
+    if (!e.begin_face(f, bool(displacement.displace))) return;
     plan.has_surface[f] = 1;
     if (!adaptive) return;
-    s.patch_points.resize(size_t(s.position_surface.GetNumPatchPoints()) * 3);
-    s.position_surface.PreparePatchPoints(setup.cage_points.data(), 3, s.patch_points.data(), 3);
-    bool uv_ok = displacement.displace && setup.has_uv && setup.factory_for(f).InitFaceVaryingSurface(f, &s.uv_surface);
-    if (uv_ok) {
-      s.uv_patch_points.resize(size_t(s.uv_surface.GetNumPatchPoints()) * 2);
-      s.uv_surface.PreparePatchPoints(setup.cage_uvs.data(), 2, s.uv_patch_points.data(), 2);
-    }
-    Bfr::Parameterization param = s.position_surface.GetParameterization();
+    Bfr::Parameterization param = e.parameterization();
     int n = param.GetFaceSize();
     for (int i = 0; i < n; ++i) {
       float uv[3][2];
@@ -251,14 +298,10 @@ edge_rate_plan plan_edge_rates(const surface_setup& setup, const subdivision_set
       vec3 world[3];
       for (int k = 0; k < 3; ++k) {
         // Displaced when the material displaces: the dicing sees the displaced size.
-        vec3 p = displacement.displace ? evaluate_limit(s, uv_ok, uv[k], displacement, 0.25f).p : [&] {
-          float q[3];
-          s.position_surface.Evaluate(uv[k], s.patch_points.data(), 3, q);
-          return vec3(q[0], q[1], q[2]);
-        }();
+        vec3 p = displacement.displace ? evaluate_limit(e, uv[k], displacement, 0.25f).p : e.position(uv[k]);
         world[k] = vec3(view.world_from_object * vec4(p, 1));
       }
-      face_edge_px[setup.face_offset[f] + i] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
+      face_edge_px[patches.face_offset[f] + i] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
     }
   });
 
@@ -268,109 +311,101 @@ edge_rate_plan plan_edge_rates(const surface_setup& setup, const subdivision_set
   plan.vertex_owner.assign(vertex_count, no_face);
   plan.edge_rate.assign(edge_count, 1);
   plan.edge_px.assign(edge_count, 0);
-  for (int e = 0; e < edge_count; ++e) {
-    Far::ConstIndexArray faces = base.GetEdgeFaces(e);
-    Far::ConstLocalIndexArray local = base.GetEdgeFaceLocalIndices(e);
-    for (int i = 0; i < faces.size(); ++i)
-      if (plan.has_surface[faces[i]] && faces[i] < plan.edge_owner[e]) {
-        plan.edge_owner[e] = faces[i];
-        if (adaptive) {
-          float px = face_edge_px[setup.face_offset[faces[i]] + local[i]];
-          plan.edge_px[e] = px;
-          float rate = std::ceil(px / dicing.dicing_rate);
-          plan.edge_rate[e] = std::isfinite(rate) ? int(std::clamp(rate, 1.0f, float(max_rate))) : 1;
-        } else {
-          plan.edge_rate[e] = uniform_rate;
-        }
+  for (int f = 0; f < face_count; ++f) {
+    if (!plan.has_surface[f]) continue;
+    for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c) {
+      int e = patches.corner_edge[c], v = patches.corner_vertex[c];
+      plan.vertex_owner[v] = std::min(plan.vertex_owner[v], f);
+      if (plan.edge_owner[e] != no_face) continue;
+      plan.edge_owner[e] = f;
+      if (adaptive) {
+        float px = face_edge_px[c];
+        plan.edge_px[e] = px;
+        float rate = std::ceil(px / dicing.dicing_rate);
+        plan.edge_rate[e] = std::isfinite(rate) ? int(std::clamp(rate, 1.0f, float(max_rate))) : 1;
+      } else {
+        plan.edge_rate[e] = uniform_rate;
       }
+    }
   }
-  for (int v = 0; v < vertex_count; ++v)
-    for (Far::Index f : base.GetVertexFaces(v))
-      if (plan.has_surface[f]) plan.vertex_owner[v] = std::min(plan.vertex_owner[v], int(f));
   return plan;
+}
+
+std::vector<int> face_rates(const patch_surface& patches, const edge_rate_plan& plan, int f) {
+  std::vector<int> rates;
+  for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c) rates.push_back(plan.edge_rate[patches.corner_edge[c]]);
+  return rates;
 }
 
 }  // namespace
 
-std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivision_settings& settings,
-                                        const dicing_settings& dicing, const dicing_view& view,
-                                        const std::string& object_name, const displacement_settings& displacement,
-                                        std::vector<float>* corner_px) {
-  surface_setup setup = make_surface_setup(cage, settings, object_name);
-  tbb::enumerable_thread_specific<face_scratch> scratch;
-  edge_rate_plan plan = plan_edge_rates(setup, settings, dicing, view, displacement, scratch);
-  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
-  std::vector<int> rates(setup.face_offset.back(), 1);
+std::vector<int> patch_edge_rates(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                                  const dicing_view& view, const displacement_settings& displacement,
+                                  std::vector<float>* corner_px) {
+  evaluators eval{patches, {}};
+  edge_rate_plan plan = plan_edge_rates(patches, settings, dicing, view, displacement, eval);
+  std::vector<int> rates(patches.corner_edge.size(), 1);
   if (corner_px) corner_px->assign(rates.size(), 0);
-  for (int f = 0; f < base.GetNumFaces(); ++f) {
-    Far::ConstIndexArray edges = base.GetFaceEdges(f);
-    for (int i = 0; i < edges.size(); ++i) {
-      rates[setup.face_offset[f] + i] = plan.edge_rate[edges[i]];
-      if (corner_px) (*corner_px)[setup.face_offset[f] + i] = plan.edge_px[edges[i]];
-    }
+  for (size_t c = 0; c < rates.size(); ++c) {
+    rates[c] = plan.edge_rate[patches.corner_edge[c]];
+    if (corner_px) (*corner_px)[c] = plan.edge_px[patches.corner_edge[c]];
   }
   return rates;
 }
 
-uint64_t count_tessellation_triangles(const polygon_mesh& cage, const subdivision_settings& settings,
-                                      const dicing_settings& dicing, const dicing_view& view,
-                                      const std::string& object_name, const displacement_settings& displacement) {
-  surface_setup setup = make_surface_setup(cage, settings, object_name);
-  tbb::enumerable_thread_specific<face_scratch> scratch;
-  edge_rate_plan plan = plan_edge_rates(setup, settings, dicing, view, displacement, scratch);
-  const Far::TopologyLevel& base = setup.refiner->GetLevel(0);
+uint64_t count_patch_triangles(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                               const dicing_view& view, const displacement_settings& displacement) {
+  evaluators eval{patches, {}};
+  edge_rate_plan plan = plan_edge_rates(patches, settings, dicing, view, displacement, eval);
   Bfr::Tessellation::Options options;
   options.SetFacetSize(3);
-  const Sdc::SchemeType scheme = setup.refiner->GetSchemeType();
   uint64_t triangles = 0;
-  std::vector<int> rates;
-  for (int f = 0; f < base.GetNumFaces(); ++f) {
+  for (int f = 0; f < patches.face_count(); ++f) {
     if (!plan.has_surface[f]) continue;
-    Far::ConstIndexArray edges = base.GetFaceEdges(f);
-    rates.resize(edges.size());
-    for (int i = 0; i < edges.size(); ++i) rates[i] = plan.edge_rate[edges[i]];
-    Bfr::Parameterization param(setup.bilinear_face[f] ? Sdc::SCHEME_BILINEAR : scheme, edges.size());
-    triangles += uint64_t(Bfr::Tessellation(param, edges.size(), rates.data(), options).GetNumFacets());
+    std::vector<int> rates = face_rates(patches, plan, f);
+    Bfr::Parameterization param = patches.parameterization(f, int(rates.size()));
+    triangles += uint64_t(Bfr::Tessellation(param, int(rates.size()), rates.data(), options).GetNumFacets());
   }
   return triangles;
 }
 
-triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
-                                     const dicing_settings& dicing, const dicing_view& view,
-                                     const std::string& object_name, tessellation_stats* stats,
-                                     const displacement_settings& displacement) {
-  auto start = std::chrono::steady_clock::now();
-  surface_setup setup = make_surface_setup(cage, settings, object_name);
-  const Far::TopologyRefiner* refiner = setup.refiner.get();
-  const Far::TopologyLevel& base = refiner->GetLevel(0);
-  const int face_count = base.GetNumFaces(), edge_count = base.GetNumEdges(), vertex_count = base.GetNumVertices();
-  const bool has_uv = setup.has_uv;
-  const std::vector<char>& bilinear_face = setup.bilinear_face;
-  auto factory_for = [&](int f) -> const surface_factory& { return setup.factory_for(f); };
-  const std::vector<float>& cage_points = setup.cage_points;
-  const std::vector<float>& cage_uvs = setup.cage_uvs;
+namespace {
 
-  tbb::enumerable_thread_specific<face_scratch> scratch;
-  edge_rate_plan plan = plan_edge_rates(setup, settings, dicing, view, displacement, scratch);
+// Per-thread buffers of the dicer, reused from face to face: no allocation per evaluated vertex.
+struct dice_scratch {
+  std::vector<float> coords;
+  std::vector<int> facets, boundary_ids, rates;
+  std::vector<char> owns;  // whether this face evaluates each of its boundary points
+};
+
+}  // namespace
+
+triangle_mesh dice_patches(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                           const dicing_view& view, tessellation_stats* stats, const displacement_settings& displacement) {
+  auto start = std::chrono::steady_clock::now();
+  const int face_count = patches.face_count(), edge_count = patches.edge_count, vertex_count = patches.vertex_count;
+  const bool has_uv = patches.has_uv;
+
+  evaluators eval{patches, {}};
+  edge_rate_plan plan = plan_edge_rates(patches, settings, dicing, view, displacement, eval);
   const std::vector<char>& has_surface = plan.has_surface;
   const std::vector<int>& edge_owner = plan.edge_owner;
   const std::vector<int>& vertex_owner = plan.vertex_owner;
   const std::vector<int>& edge_rate = plan.edge_rate;
+  tbb::enumerable_thread_specific<dice_scratch> scratch;
 
   // Pass 3: sizes of every face's tessellation, then prefix sums give each face and edge its ranges.
   Bfr::Tessellation::Options tess_options;
   tess_options.SetFacetSize(3);
-  const Sdc::SchemeType scheme = refiner->GetSchemeType();
   std::vector<int> face_coords(face_count, 0), face_interior(face_count, 0), face_facets(face_count, 0);
   tbb::parallel_for(0, face_count, [&](int f) {
     if (!has_surface[f]) return;
-    face_scratch& s = scratch.local();
-    Far::ConstIndexArray edges = base.GetFaceEdges(f);
-    s.rates.resize(edges.size());
-    for (int i = 0; i < edges.size(); ++i) s.rates[i] = edge_rate[edges[i]];
+    dice_scratch& s = scratch.local();
+    const int n = patches.face_offset[f + 1] - patches.face_offset[f];
+    s.rates.resize(n);
+    for (int i = 0; i < n; ++i) s.rates[i] = edge_rate[patches.corner_edge[patches.face_offset[f] + i]];
     // The same parameterization pass 4 will use: bilinear fallback faces have their own.
-    Bfr::Parameterization param(bilinear_face[f] ? Sdc::SCHEME_BILINEAR : scheme, edges.size());
-    Bfr::Tessellation pattern(param, edges.size(), s.rates.data(), tess_options);
+    Bfr::Tessellation pattern(patches.parameterization(f, n), n, s.rates.data(), tess_options);
     face_coords[f] = pattern.GetNumCoords();
     face_interior[f] = pattern.GetNumInteriorCoords();
     face_facets[f] = pattern.GetNumFacets();
@@ -385,7 +420,7 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
     vertex_base[f] = uint32_t(total_vertices), total_vertices += uint64_t(face_coords[f]);
     triangle_base[f] = uint32_t(total_triangles), total_triangles += uint64_t(face_facets[f]);
     if (total_points > UINT32_MAX || total_vertices > UINT32_MAX || total_triangles > UINT32_MAX)
-      throw scene_error(cage.source, "object '" + object_name + "'",
+      throw scene_error(patches.source, "object '" + patches.object_name + "'",
                         "the tessellation would exceed 4 billion vertices or triangles; lower the level, max_level or "
                         "raise dicing_rate");
   }
@@ -408,27 +443,22 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
   // every output value has exactly one writer, whatever the thread count.
   tbb::parallel_for(0, face_count, [&](int f) {
     if (!has_surface[f]) return;
-    face_scratch& s = scratch.local();
-    const surface_factory& factory = factory_for(f);
-    factory.InitVertexSurface(f, &s.position_surface);
-    bool uv_ok = has_uv && factory.InitFaceVaryingSurface(f, &s.uv_surface);
-    Far::ConstIndexArray face_vertices = base.GetFaceVertices(f);
-    Far::ConstIndexArray edges = base.GetFaceEdges(f);
-    int n = edges.size();
+    dice_scratch& s = scratch.local();
+    patch_evaluator& e = eval.local();
+    e.begin_face(f, true);
+    const int first = patches.face_offset[f], n = patches.face_offset[f + 1] - first;
+    const int* face_vertices = &patches.corner_vertex[first];
+    const int* edges = &patches.corner_edge[first];
     s.rates.resize(n);
     for (int i = 0; i < n; ++i) s.rates[i] = edge_rate[edges[i]];
-    Bfr::Tessellation pattern(s.position_surface.GetParameterization(), n, s.rates.data(), tess_options);
+    Bfr::Tessellation pattern(e.parameterization(), n, s.rates.data(), tess_options);
     int coord_count = pattern.GetNumCoords();
     s.coords.resize(2 * size_t(coord_count));
     pattern.GetCoords(s.coords.data());
-    s.patch_points.resize(size_t(s.position_surface.GetNumPatchPoints()) * 3);
-    s.position_surface.PreparePatchPoints(cage_points.data(), 3, s.patch_points.data(), 3);
-    if (uv_ok) {
-      s.uv_patch_points.resize(size_t(s.uv_surface.GetNumPatchPoints()) * 2);
-      s.uv_surface.PreparePatchPoints(cage_uvs.data(), 2, s.uv_patch_points.data(), 2);
-    }
 
-    // The shared point behind each boundary coord: vertex 0, edge 0's points, vertex 1, ...
+    // The shared point behind each boundary coord: vertex 0, edge 0's points, vertex 1, ... An edge's
+    // interior points are stored from its lower-numbered vertex to its higher one; a face that walks
+    // the edge the other way reads them backwards.
     s.boundary_ids.resize(pattern.GetNumBoundaryCoords());
     std::vector<char>& owns = s.owns;
     owns.assign(s.boundary_ids.size(), 0);
@@ -437,7 +467,7 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
       owns[b] = vertex_owner[face_vertices[i]] == f;
       s.boundary_ids[b++] = uint32_t(face_vertices[i]);
       int interior = edge_rate[edges[i]] - 1;
-      bool forward = edge_runs_forward(face_vertices, i);
+      bool forward = face_vertices[i] < face_vertices[(i + 1) % n];
       for (int j = 0; j < interior; ++j) {
         owns[b] = edge_owner[edges[i]] == f;
         s.boundary_ids[b++] = int(edge_point_base[edges[i]] + uint32_t(forward ? j : interior - 1 - j));
@@ -450,7 +480,7 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
     float micro_step = 1 / std::max(mean_rate, 1.0f);
     for (int k = 0; k < coord_count; ++k) {
       const float* uv = &s.coords[2 * size_t(k)];
-      limit_sample sample = evaluate_limit(s, uv_ok, uv, displacement, micro_step);
+      limit_sample sample = evaluate_limit(e, uv, displacement, micro_step);
       uint32_t vertex = vertex_base[f] + uint32_t(k);
       bool boundary = k < int(s.boundary_ids.size());
       uint32_t point = boundary ? uint32_t(s.boundary_ids[k]) : interior_point_base[f] + uint32_t(k - s.boundary_ids.size());
@@ -460,7 +490,7 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
       mesh.dpdv[vertex] = sample.dpdv;
       mesh.normals[vertex] = sample.n;
       mesh.patch_coords[vertex] = {uv[0], uv[1]};
-      if (uv_ok) mesh.uvs[vertex] = sample.uv, mesh.tangents[vertex] = sample.tangent;
+      if (has_uv) mesh.uvs[vertex] = sample.uv, mesh.tangents[vertex] = sample.tangent;
       if (displacement.displace) mesh.displacement[vertex] = sample.displacement;
     }
 
@@ -506,6 +536,32 @@ triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision
     stats->median_rate = used.empty() ? 0 : used[used.size() / 2];
     stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
+  return mesh;
+}
+
+std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivision_settings& settings,
+                                        const dicing_settings& dicing, const dicing_view& view,
+                                        const std::string& object_name, const displacement_settings& displacement,
+                                        std::vector<float>* corner_px) {
+  surface_setup setup = make_surface_setup(cage, settings, object_name);
+  return patch_edge_rates(subdivision_patches(setup, cage, object_name), settings, dicing, view, displacement, corner_px);
+}
+
+uint64_t count_tessellation_triangles(const polygon_mesh& cage, const subdivision_settings& settings,
+                                      const dicing_settings& dicing, const dicing_view& view,
+                                      const std::string& object_name, const displacement_settings& displacement) {
+  surface_setup setup = make_surface_setup(cage, settings, object_name);
+  return count_patch_triangles(subdivision_patches(setup, cage, object_name), settings, dicing, view, displacement);
+}
+
+triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
+                                     const dicing_settings& dicing, const dicing_view& view,
+                                     const std::string& object_name, tessellation_stats* stats,
+                                     const displacement_settings& displacement) {
+  auto start = std::chrono::steady_clock::now();
+  surface_setup setup = make_surface_setup(cage, settings, object_name);
+  triangle_mesh mesh = dice_patches(subdivision_patches(setup, cage, object_name), settings, dicing, view, stats, displacement);
+  if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return mesh;
 }
 

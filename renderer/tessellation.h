@@ -1,4 +1,4 @@
-// Tessellation of a subdivision object's limit surface with OpenSubdiv Bfr, uniform (rate 2^level)
+// Tessellation of a surface made of faces (dice_patches), and of a subdivision object's limit surface with OpenSubdiv Bfr, uniform (rate 2^level)
 // or adaptive to the view (a rate per cage EDGE from its projected length on screen, divided by the
 // dicing rate). Every cage vertex and every edge's interior points are evaluated once, by an owner
 // face, and reused by the other faces, so the mesh is watertight bit for bit; faces are processed
@@ -12,7 +12,10 @@
 #include "render_mesh.h"
 #include "scene.h"
 
+#include <opensubdiv/bfr/parameterization.h>
+
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace relief {
@@ -45,6 +48,57 @@ struct displacement_settings {
   displacement_function displace;  // empty: no displacement
   displaced_normals normals = displaced_normals::analytic;
 };
+
+// ---- the dicer: any surface made of faces ----
+
+// A surface at a patch coordinate, before displacement.
+struct patch_sample {
+  vec3 p, dpdu, dpdv;
+  vec3 dpduu = {0, 0, 0}, dpduv = {0, 0, 0}, dpdvv = {0, 0, 0};  // when asked for (displacement)
+  vec3 n;  // unit; where dP/du x dP/dv vanishes (poles, collapsed edges) the surface's own choice
+  bool has_uv = false;
+  vec2 uv = {0, 0}, duv_du = {1, 0}, duv_dv = {0, 1};
+};
+
+// Evaluates one face at a time; one per thread, reused from face to face.
+class patch_evaluator {
+ public:
+  virtual ~patch_evaluator() = default;
+  // Readies face `f`; false when it has no surface (a hole). `with_uv`: UVs will be wanted.
+  virtual bool begin_face(int f, bool with_uv) = 0;
+  virtual OpenSubdiv::Bfr::Parameterization parameterization() const = 0;
+  virtual vec3 position(const float coord[2]) = 0;
+  virtual void evaluate(const float coord[2], bool second_derivatives, patch_sample& out) = 0;
+};
+
+// What the dicer needs of a surface made of faces (the faces of a subdivision cage, Bezier patches,
+// the faces of a parametric shape's domain): which vertex and which edge each face corner has (edge k
+// runs from corner k to k+1; faces that share an edge or a vertex name the same one), and per face
+// its parameterization (Bfr's: a quad, a triangle or a quadrangulated n-gon) and its evaluation.
+struct patch_surface {
+  std::string source, object_name;  // for messages
+  std::vector<int> face_offset = {0};  // first corner of each face, and the corner count last
+  std::vector<int> corner_vertex, corner_edge;
+  int vertex_count = 0, edge_count = 0;
+  bool has_uv = false;
+  std::function<OpenSubdiv::Bfr::Parameterization(int face, int size)> parameterization;
+  std::function<std::unique_ptr<patch_evaluator>()> make_evaluator;
+  int face_count() const { return int(face_offset.size()) - 1; }
+};
+
+// The tessellation of any patch_surface: uniform (rate 2^level) or one rate per shared edge from its
+// projected length; shared vertices and edge points are evaluated once, by their lowest-numbered
+// face, so faces meet bit for bit. `settings` gives adaptive, level and max_level.
+triangle_mesh dice_patches(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                           const dicing_view& view, tessellation_stats* stats = nullptr,
+                           const displacement_settings& displacement = {});
+std::vector<int> patch_edge_rates(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                                  const dicing_view& view, const displacement_settings& displacement = {},
+                                  std::vector<float>* corner_px = nullptr);
+uint64_t count_patch_triangles(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                               const dicing_view& view, const displacement_settings& displacement = {});
+
+// ---- subdivision surfaces ----
 
 triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
                                      const dicing_settings& dicing, const dicing_view& view,
