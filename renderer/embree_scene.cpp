@@ -124,6 +124,8 @@ struct embree_scene::subdivision_record {
 };
 
 embree_scene::~embree_scene() {
+  for (RTCGeometry g : curves_)
+    if (g) rtcReleaseGeometry(g);
   for (auto& record : subdivisions_)
     if (record) rtcReleaseGeometry(record->geometry);
   for (RTCScene s : object_scenes_) rtcReleaseScene(s);
@@ -157,7 +159,42 @@ void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_
   }
   rtcCommitScene(object_scene);
   subdivisions_.push_back(nullptr);
+  curves_.push_back(nullptr);
   add_instance(object_scene, world_from_object);
+}
+
+void embree_scene::add_curve_object(const std::vector<glm::vec4>& points, const std::vector<uint32_t>& segments,
+                                    const mat4& world_from_object) {
+  RTCScene object_scene = rtcNewScene(device_);
+  object_scenes_.push_back(object_scene);
+  RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE);
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                                               4 * sizeof(float), points.size()));
+  for (size_t i = 0; i < points.size(); ++i)
+    for (int k = 0; k < 4; ++k) vertices[4 * i + k] = points[i][k];
+  auto* indices = static_cast<uint32_t*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, sizeof(uint32_t), segments.size()));
+  std::copy(segments.begin(), segments.end(), indices);
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometryByID(object_scene, geometry, 0);
+  rtcCommitScene(object_scene);
+  subdivisions_.push_back(nullptr);
+  curves_.push_back(geometry);  // kept for rtcInterpolate
+  add_instance(object_scene, world_from_object);
+}
+
+void embree_scene::evaluate_curve(int object, unsigned segment, float u, glm::vec4& p, glm::vec4& dp_du) const {
+  RTCInterpolateArguments args{};
+  args.geometry = curves_[size_t(object)];
+  args.primID = segment;
+  args.u = u;
+  args.v = 0;
+  args.bufferType = RTC_BUFFER_TYPE_VERTEX;
+  args.bufferSlot = 0;
+  args.P = &p[0];
+  args.dPdu = &dp_du[0];
+  args.valueCount = 4;
+  rtcInterpolate(&args);
 }
 
 void embree_scene::add_instance(RTCScene object_scene, const mat4& world_from_object) {
@@ -285,6 +322,7 @@ void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, c
   rtcRetainGeometry(geometry);  // the record keeps it for rtcInterpolate at hits
   rtcReleaseGeometry(geometry);
   subdivisions_.push_back(std::move(record));
+  curves_.push_back(nullptr);
   add_instance(object_scene, world_from_object);
 }
 

@@ -58,7 +58,14 @@ class embree_scene {
   // Adds an object rendered by Embree's subdivision geometry, optionally displaced.
   void add_subdivision_object(const embree_subdivision_cage& cage, const mat4& world_from_object,
                               subdivision_displacement displace = {});
+  // Adds an object of round cubic B-spline curves (Embree's RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE):
+  // control points (x, y, z, radius) and, per segment, the index of its first control point.
+  void add_curve_object(const std::vector<glm::vec4>& points, const std::vector<uint32_t>& segments,
+                        const mat4& world_from_object);
   void commit();
+
+  // A curve object's centre line and radius on `segment` at u, and their derivative (rtcInterpolate).
+  void evaluate_curve(int object, unsigned segment, float u, glm::vec4& p, glm::vec4& dp_du) const;
 
   // Object `object` must have been added by add_subdivision_object.
   subdivision_point evaluate_subdivision(int object, unsigned face, float u, float v) const;
@@ -76,6 +83,7 @@ class embree_scene {
   std::vector<RTCScene> object_scenes_;
   struct subdivision_record;
   std::vector<std::unique_ptr<subdivision_record>> subdivisions_;  // per object; null for triangle meshes
+  std::vector<RTCGeometry> curves_;  // per object; null but for curve objects
   void add_instance(RTCScene object_scene, const mat4& world_from_object);
 };
 

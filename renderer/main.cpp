@@ -345,6 +345,9 @@ int run_bake(const bake_command& cmd) {
                                                                     : "no object named '" + cmd.object + "'"));
   const object_data& object = scene.objects[size_t(index)];
   if (object.material < 0) throw std::runtime_error(cmd.scene + ": object '" + object.name + "' has no material to bake");
+  if (object.shape != shape_type::mesh)
+    throw std::runtime_error(cmd.scene + ": object '" + object.name + "' is a " + enum_to_name(object.shape) +
+                             "; bake-normal bakes subdivision cages");
   normal_bake_settings settings;
   settings.resolution = cmd.resolution;
   settings.convention = *enum_from_name<normal_map_convention>(cmd.convention);

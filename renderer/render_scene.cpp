@@ -1,5 +1,7 @@
 #include "render_scene.h"
 
+#include "parametric.h"
+
 #include "log.h"
 #include "normal_bake.h"
 #include "scene_error.h"
@@ -14,6 +16,15 @@
 #include <map>
 
 namespace relief {
+
+// The tessellator's bookkeeping (patch derivatives and coordinates, shared-point ids) is for tests and
+// tools; shading interpolates the rest. 36 bytes a vertex back before rendering.
+static void release_tessellation_bookkeeping(triangle_mesh& mesh) {
+  std::vector<vec3>().swap(mesh.dpdu);
+  std::vector<vec3>().swap(mesh.dpdv);
+  std::vector<vec2>().swap(mesh.patch_coords);
+  std::vector<uint32_t>().swap(mesh.point_ids);
+}
 
 static material_data default_material() {
   material_data m;
@@ -172,7 +183,22 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     ro.material = object.material >= 0 ? object.material : default_id;
     const material_data& material = rs->materials[ro.material];
     ro.detail = resolve_detail(material, options.detail);
-    const polygon_mesh& cage = scene.meshes[object.mesh];
+    ro.shape = object.shape;
+    if (object.shape == shape_type::bspline_curves) {
+      for (const bspline_curve& curve : object.curves) {
+        const uint32_t first = uint32_t(ro.curve_points.size()), segments = uint32_t(curve.points.size() - 3);
+        for (size_t k = 0; k < curve.points.size(); ++k) ro.curve_points.push_back(glm::vec4(curve.points[k], curve.radii[k]));
+        for (uint32_t k = 0; k < segments; ++k)
+          ro.curve_segments.push_back(first + k), ro.segment_along.push_back({float(k), float(segments)});
+      }
+      if (ro.detail != detail_mode::none)
+        log_warning("object '" + object.name + "': curves take no surface detail; its material's detail is ignored");
+      ro.detail = detail_mode::none;
+      rs->objects.push_back(std::move(ro));
+      continue;
+    }
+    static const polygon_mesh no_cage;
+    const polygon_mesh& cage = object.shape == shape_type::mesh ? scene.meshes[object.mesh] : no_cage;
     subdivision_settings subdivision = object.subdivision;
     displacement_settings displacement;
     if (ro.detail == detail_mode::displacement) {
@@ -188,10 +214,10 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       // A plain mesh is displaced on its own flat patches: a bilinear "subdivision" diced for the view.
       if (subdivision.scheme == subdivision_scheme::none) subdivision.scheme = subdivision_scheme::bilinear;
     }
-    ro.subdivided = subdivision.scheme != subdivision_scheme::none;
-    ro.cage = &cage;
+    ro.subdivided = subdivision.scheme != subdivision_scheme::none || object.shape != shape_type::mesh;
+    ro.cage = object.shape == shape_type::mesh ? &cage : nullptr;
     ro.subdivision = subdivision;
-    bool wants_embree = ro.subdivided && object.subdivision.scheme != subdivision_scheme::none &&
+    bool wants_embree = ro.cage && ro.subdivided && object.subdivision.scheme != subdivision_scheme::none &&
                         options.backend == subdivision_backend::embree;
     if (wants_embree) {
       std::string refusal = embree_refusal(cage, subdivision, material);
@@ -213,6 +239,9 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       const render_object& ro = rs->objects[i];
       if (!ro.subdivided || ro.subdivision.method == subdivision_method::lecture) return uint64_t(0);
       displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
+      if (!ro.cage)
+        return count_patch_triangles(object_patches(scene, scene.objects[i]), ro.subdivision, dicing[i],
+                                     {&rs->camera, scene.objects[i].world_from_object}, displacement);
       return count_tessellation_triangles(*ro.cage, ro.subdivision, dicing[i], {&rs->camera, scene.objects[i].world_from_object},
                                           ro.name, displacement);
     };
@@ -251,9 +280,20 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   for (size_t i = 0; i < rs->objects.size(); ++i) {
     render_object& ro = rs->objects[i];
     const object_data& object = scene.objects[i];
-    const polygon_mesh& cage = *ro.cage;
     const subdivision_settings& subdivision = ro.subdivision;
     displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
+    ro.normal_world_from_object = glm::transpose(glm::inverse(glm::mat3(object.world_from_object)));
+    if (ro.shape == shape_type::bspline_curves) continue;
+    if (!ro.cage) {
+      ro.mesh = dice_patches(object_patches(scene, object), subdivision, dicing[i], {&rs->camera, object.world_from_object},
+                             &ro.tessellation, displacement);
+      release_tessellation_bookkeeping(ro.mesh);
+      if (ro.detail == detail_mode::normal && ro.mesh.tangents.empty() && !ro.mesh.uvs.empty())
+        ro.mesh.tangents = generate_tangents(ro.mesh.positions, ro.mesh.normals, ro.mesh.uvs, ro.mesh.triangles);
+      rs->triangle_count += ro.mesh.triangles.size();
+      continue;
+    }
+    const polygon_mesh& cage = *ro.cage;
     if (ro.embree_subdivision) {
       // The same view-dependent edge rates as the OpenSubdiv path, handed to Embree's level buffer.
       auto start = std::chrono::steady_clock::now();
@@ -286,16 +326,10 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     else if (ro.subdivided) {
       ro.mesh = tessellate_subdivision(cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
                                        object.name, &ro.tessellation, displacement);
-      // The tessellator's bookkeeping (patch derivatives and coordinates, shared-point ids) is for
-      // tests and tools; shading interpolates the rest. 36 bytes a vertex back before rendering.
-      std::vector<vec3>().swap(ro.mesh.dpdu);
-      std::vector<vec3>().swap(ro.mesh.dpdv);
-      std::vector<vec2>().swap(ro.mesh.patch_coords);
-      std::vector<uint32_t>().swap(ro.mesh.point_ids);
+      release_tessellation_bookkeeping(ro.mesh);
     }
     else
       ro.mesh = triangulate_polygons(cage, subdivision.holes);
-    ro.normal_world_from_object = glm::transpose(glm::inverse(glm::mat3(object.world_from_object)));
     // Normal maps need tangents: the file's (glTF TANGENT) or generated, MikkTSpace-like.
     triangle_mesh& m = ro.mesh;
     if (ro.detail == detail_mode::normal && m.tangents.empty() && !m.uvs.empty() && !m.normals.empty())
@@ -306,12 +340,19 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   // Normal mode without a normal map: each object gets a bake of its own displaced surface.
   for (render_object& ro : rs->objects) {
     const material_data& material = rs->materials[size_t(ro.material)];
-    if (ro.detail == detail_mode::normal && material.normal_map.texture < 0 && displaces(material) && !ro.cage->face_uvs.empty())
-      ro.baked_normal_map = baked_normal_map(*rs, ro, material);
+    if (ro.detail != detail_mode::normal || material.normal_map.texture >= 0 || !displaces(material)) continue;
+    if (ro.cage && !ro.cage->face_uvs.empty()) ro.baked_normal_map = baked_normal_map(*rs, ro, material);
+    else if (!ro.cage && ro.shape != shape_type::bspline_curves)
+      log_warning("object '" + ro.name + "': normal mode bakes subdivision cages only; give the material a normal_map "
+                  "(relief bake-normal) or use bump");
   }
 
   for (size_t i = 0; i < rs->objects.size(); ++i) {
     const render_object& ro = rs->objects[i];
+    if (ro.shape == shape_type::bspline_curves) {
+      rs->embree->add_curve_object(ro.curve_points, ro.curve_segments, ro.world_from_object);
+      continue;
+    }
     if (!ro.embree_subdivision) {
       rs->embree->add_object(ro.mesh, ro.world_from_object);
       continue;
@@ -385,9 +426,30 @@ static surface_point embree_surface_point(const render_scene& rs, const ray_hit&
   return sp;
 }
 
+// A hit on a round curve: Embree's normal of the tube, u along the curve, the tangent as dP/du.
+static surface_point curve_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
+  const render_object& object = rs.objects[hit.object];
+  surface_point sp;
+  sp.object = hit.object;
+  sp.triangle = hit.triangle;
+  sp.material = object.material;
+  sp.position = origin + direction * hit.t;
+  vec3 ng = object.normal_world_from_object * hit.ng;
+  float length = glm::length(ng);
+  sp.geometric_normal = sp.shading_normal = length > 0 && std::isfinite(length) ? ng / length : -direction;
+  glm::vec4 p, dp;
+  rs.embree->evaluate_curve(hit.object, unsigned(hit.triangle), hit.b1, p, dp);
+  const vec2 along = object.segment_along[size_t(hit.triangle)];
+  sp.uv = {(along.x + hit.b1) / along.y, hit.b2};
+  sp.dp_du = glm::mat3(object.world_from_object) * vec3(dp) * along.y;
+  sp.barycentric = {1 - hit.b1, hit.b1, 0};
+  return sp;
+}
+
 surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
   const render_object& object = rs.objects[hit.object];
   if (object.embree_subdivision) return embree_surface_point(rs, hit, origin, direction);
+  if (object.shape == shape_type::bspline_curves) return curve_surface_point(rs, hit, origin, direction);
   const triangle_mesh& mesh = object.mesh;
   const glm::uvec3& tri = mesh.triangles[hit.triangle];
   float b0 = 1 - hit.b1 - hit.b2;
@@ -467,6 +529,7 @@ texture_footprint footprint_at(const surface_point& sp, vec3 direction, float wi
 float triangle_dicing_px(const render_scene& rs, const ray_hit& hit) {
   const render_object& object = rs.objects[hit.object];
   if (object.embree_subdivision) return object.face_dicing_px[size_t(hit.triangle)];
+  if (object.shape == shape_type::bspline_curves) return 0;  // not diced
   const glm::uvec3& tri = object.mesh.triangles[hit.triangle];
   vec3 world[4];
   for (int k = 0; k < 3; ++k) world[k] = vec3(object.world_from_object * vec4(object.mesh.positions[tri[k]], 1));

@@ -22,7 +22,13 @@ struct render_object {
   glm::mat3 normal_world_from_object = glm::mat3(1);  // inverse transpose
   int material = 0;  // index into render_scene::materials (never -1)
   detail_mode detail = detail_mode::none;  // how its material's detail is realised
-  bool subdivided = false;
+  bool subdivided = false;  // tessellated by the dicer: subdivision cages, parametric shapes, Bezier patches
+  shape_type shape = shape_type::mesh;
+  // B-spline curve objects: Embree's round curves; per segment, its first control point and, for
+  // the UVs, where it starts along its curve and the curve's segment count.
+  std::vector<glm::vec4> curve_points;  // x, y, z, radius
+  std::vector<uint32_t> curve_segments;
+  std::vector<glm::vec2> segment_along;  // (index in its curve, segments in its curve)
   tessellation_stats tessellation;  // subdivided objects only
   // Rendered by Embree's own subdivision geometry (render.subdivision "embree"): `mesh` stays empty and
   // hits are evaluated on the limit surface at Embree's (face, u, v).

@@ -10,6 +10,7 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -221,9 +222,48 @@ struct subdivision_settings {
   std::vector<int> holes;
 };
 
+// ---- smooth shapes besides cages: parametric surfaces, Bezier patches, B-spline curves ----
+
+enum class shape_type { mesh, sphere, torus, cylinder, bezier_patches, bspline_curves };
+template <> struct enum_table<shape_type> {
+  static constexpr enum_name<shape_type> entries[] = {
+      {shape_type::mesh, "mesh"},         {shape_type::sphere, "sphere"},
+      {shape_type::torus, "torus"},       {shape_type::cylinder, "cylinder"},
+      {shape_type::bezier_patches, "bezier_patches"}, {shape_type::bspline_curves, "bspline_curves"}};
+};
+
+// The lecture's p(u, v) shapes, about the object's origin with +Y as their axis; u, v in [0, 1] are
+// also their texture coordinates (u around the axis, v from -Y to +Y; around the tube for a torus).
+struct parametric_shape {
+  float radius = 1;          // sphere, cylinder; torus: from the axis to the tube's centre
+  float minor_radius = 0.25f;  // torus: the tube's radius
+  float height = 2;          // cylinder: open, from y = -height/2 to +height/2
+};
+
+// A bicubic Bezier patch: 4 rows of 4 control points, points[4 * row + column]; u runs along a row,
+// v down the rows; the patch's UVs are (u, v).
+struct bezier_patch {
+  std::array<vec3, 16> points;
+};
+
+struct bezier_patch_set {
+  std::string source;  // file or scene the patches came from, for messages
+  std::vector<bezier_patch> patches;
+};
+
+// A uniform cubic B-spline curve: control points and a radius at each (Embree's round curves).
+struct bspline_curve {
+  std::vector<vec3> points;
+  std::vector<float> radii;
+};
+
 struct object_data {
   std::string name;
-  int mesh = -1;
+  shape_type shape = shape_type::mesh;
+  parametric_shape parametric;  // sphere, torus, cylinder
+  int patches = -1;             // bezier_patches: index into scene_data::patch_sets
+  std::vector<bspline_curve> curves;  // bspline_curves
+  int mesh = -1;  // the cage (shape mesh only)
   int material = -1;  // -1: the default material
   mat4 world_from_object = mat4(1);
   subdivision_settings subdivision;
@@ -262,6 +302,7 @@ struct scene_data {
   std::vector<texture_data> textures;
   std::vector<material_data> materials;
   std::vector<polygon_mesh> meshes;
+  std::vector<bezier_patch_set> patch_sets;
   std::vector<object_data> objects;
   std::vector<light_data> lights;
   environment_data environment;

@@ -47,12 +47,12 @@ size_t mesh_bytes(const triangle_mesh& m) {
 
 static nlohmann::json object_json(const scene_data& scene, const render_object& ro, size_t index) {
   const object_data& object = scene.objects[index];
-  cage_stats c = compute_cage_stats(scene.meshes[object.mesh], object.subdivision);
+  cage_stats c = object.shape == shape_type::mesh ? compute_cage_stats(scene.meshes[object.mesh], object.subdivision) : cage_stats{};
   nlohmann::json faces = nlohmann::json::object();
   for (const auto& [arity, count] : c.faces_by_arity) faces[std::to_string(arity)] = count;
   nlohmann::json j = {
       {"name", ro.name},
-      {"scheme", enum_to_name(object.subdivision.scheme)},
+      {"scheme", object.shape == shape_type::mesh ? enum_to_name(object.subdivision.scheme) : enum_to_name(object.shape)},
       {"cage", {{"vertices", c.vertices}, {"faces_by_arity", faces}, {"edges", c.edges},
                 {"boundary_edges", c.boundary_edges}, {"nonmanifold_edges", c.nonmanifold_edges},
                 {"extraordinary_vertices", c.extraordinary_vertices}, {"creases", c.creases},

@@ -5,6 +5,7 @@
 #include "gltf_loader.h"
 #include "log.h"
 #include "obj_loader.h"
+#include "parametric.h"
 #include "scene_error.h"
 #include "texture_loader.h"
 
@@ -429,6 +430,97 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
   return l;
 }
 
+// The tessellation block of a shape or patch object: how the dicer refines it.
+void read_tessellation(const json_reader& r, const json& j, const std::string& path, subdivision_settings& s) {
+  r.check_keys(j, path, {"adaptive", "level", "max_level"});
+  if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
+  if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
+  if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
+}
+
+// sphere / torus / cylinder / bezier_patches / bspline_curves: the object's shape instead of a mesh.
+void read_shape(const json_reader& r, const json& o, const std::string& op, object_data& object, scene_data& scene) {
+  const char* kinds[] = {"sphere", "torus", "cylinder", "bezier_patches", "bspline_curves"};
+  const shape_type types[] = {shape_type::sphere, shape_type::torus, shape_type::cylinder, shape_type::bezier_patches,
+                              shape_type::bspline_curves};
+  for (int k = 0; k < 5; ++k) {
+    if (!o.contains(kinds[k])) continue;
+    const std::string path = op + "." + kinds[k];
+    const json& j = o[kinds[k]];
+    object.shape = types[k];
+    parametric_shape& p = object.parametric;
+    switch (object.shape) {
+      case shape_type::sphere:
+        r.check_keys(j, path, {"radius"});
+        if (j.contains("radius")) p.radius = r.number_in(j["radius"], path + ".radius", 1e-6, 1e9);
+        break;
+      case shape_type::torus:
+        r.check_keys(j, path, {"radius", "minor_radius"});
+        if (j.contains("radius")) p.radius = r.number_in(j["radius"], path + ".radius", 1e-6, 1e9);
+        if (j.contains("minor_radius")) p.minor_radius = r.number_in(j["minor_radius"], path + ".minor_radius", 1e-6, 1e9);
+        break;
+      case shape_type::cylinder:
+        r.check_keys(j, path, {"radius", "height"});
+        if (j.contains("radius")) p.radius = r.number_in(j["radius"], path + ".radius", 1e-6, 1e9);
+        if (j.contains("height")) p.height = r.number_in(j["height"], path + ".height", 1e-6, 1e9);
+        break;
+      case shape_type::bezier_patches: {
+        bezier_patch_set set;
+        if (j.is_string()) {
+          std::string file = r.resolve(j.get<std::string>());
+          if (!fs::exists(file)) r.fail(path, "Bezier patch file not found: " + file);
+          set = load_bpt(file);
+        } else {
+          r.check_keys(j, path, {"patches"});
+          if (!j.contains("patches")) r.fail(path, "expected a .bpt file name or { \"patches\": [...] }");
+          const json& patches = r.array(j["patches"], path + ".patches");
+          if (patches.empty()) r.fail(path + ".patches", "expected at least one patch");
+          set.source = r.file;
+          for (size_t i = 0; i < patches.size(); ++i) {
+            std::string pp = json_reader::index_path(path + ".patches", i);
+            if (!patches[i].is_array() || patches[i].size() != 16) r.fail(pp, "expected 16 control points (4 rows of 4)");
+            bezier_patch patch;
+            for (size_t c = 0; c < 16; ++c) patch.points[c] = r.vector<3>(patches[i][c], json_reader::index_path(pp, c));
+            set.patches.push_back(patch);
+          }
+        }
+        object.patches = int(scene.patch_sets.size());
+        scene.patch_sets.push_back(std::move(set));
+        break;
+      }
+      case shape_type::bspline_curves: {
+        r.check_keys(j, path, {"curves"});
+        if (!j.contains("curves")) r.fail(path, "missing key 'curves'");
+        const json& curves = r.array(j["curves"], path + ".curves");
+        if (curves.empty()) r.fail(path + ".curves", "expected at least one curve");
+        for (size_t i = 0; i < curves.size(); ++i) {
+          std::string cp = json_reader::index_path(path + ".curves", i);
+          r.check_keys(curves[i], cp, {"points", "radius"});
+          if (!curves[i].contains("points")) r.fail(cp, "missing key 'points'");
+          const json& points = r.array(curves[i]["points"], cp + ".points");
+          if (points.size() < 4) r.fail(cp + ".points", "a cubic B-spline needs at least 4 control points");
+          bspline_curve curve;
+          for (size_t k = 0; k < points.size(); ++k) curve.points.push_back(r.vector<3>(points[k], json_reader::index_path(cp + ".points", k)));
+          const json radius = curves[i].contains("radius") ? curves[i]["radius"] : json(0.05);
+          if (radius.is_array()) {
+            if (radius.size() != points.size()) r.fail(cp + ".radius", "expected one radius per control point");
+            for (size_t k = 0; k < radius.size(); ++k) curve.radii.push_back(r.number_in(radius[k], json_reader::index_path(cp + ".radius", k), 0, 1e9));
+          } else {
+            curve.radii.assign(points.size(), r.number_in(radius, cp + ".radius", 0, 1e9));
+          }
+          object.curves.push_back(std::move(curve));
+        }
+        break;
+      }
+      default: break;
+    }
+  }
+  if (o.contains("tessellation")) {
+    if (object.shape == shape_type::bspline_curves) r.fail(op + ".tessellation", "curves are not tessellated (Embree traces them)");
+    read_tessellation(r, o["tessellation"], op + ".tessellation", object.subdivision);
+  }
+}
+
 }  // namespace
 
 // The mesh file's own tags are the starting point; the scene's keys override them (or add, for lists).
@@ -506,7 +598,8 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
     for (size_t i = 0; i < objects.size(); ++i) {
       std::string op = json_reader::index_path("objects", i);
       const json& o = objects[i];
-      r.check_keys(o, op, {"name", "mesh", "material", "transform", "subdivision"});
+      r.check_keys(o, op, {"name", "mesh", "material", "transform", "subdivision", "sphere", "torus", "cylinder",
+                           "bezier_patches", "bspline_curves", "tessellation"});
       object_data object;
       object.name = o.contains("name") ? r.string(o["name"], op + ".name") : "object" + std::to_string(i);
       if (o.contains("material")) {
@@ -516,7 +609,17 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
         object.material = it->second;
       }
       if (o.contains("transform")) object.world_from_object = read_transform(r, o["transform"], op + ".transform");
-      if (!o.contains("mesh")) r.fail(op, "missing key 'mesh'");
+      int shapes = 0;
+      for (const char* key : {"mesh", "sphere", "torus", "cylinder", "bezier_patches", "bspline_curves"}) shapes += o.contains(key);
+      if (shapes > 1) r.fail(op, "give one of mesh, sphere, torus, cylinder, bezier_patches, bspline_curves");
+      if (shapes == 1 && !o.contains("mesh")) {
+        if (o.contains("subdivision")) r.fail(op + ".subdivision", "only meshes are subdivided (shapes take 'tessellation')");
+        read_shape(r, o, op, object, scene);
+        scene.objects.push_back(std::move(object));
+        continue;
+      }
+      if (o.contains("tessellation")) r.fail(op + ".tessellation", "meshes take 'subdivision'");
+      if (!o.contains("mesh")) r.fail(op, "missing key 'mesh' (or a shape: sphere, torus, cylinder, bezier_patches, bspline_curves)");
       const json& mesh_json = o["mesh"];
       const json empty_block = json::object();
       const json& subdivision = o.contains("subdivision") ? o["subdivision"] : empty_block;
@@ -594,10 +697,14 @@ void scene_bounds(const scene_data& scene, vec3& lo, vec3& hi) {
   lo = vec3(std::numeric_limits<float>::max());
   hi = -lo;
   for (const auto& object : scene.objects)
-    for (const vec3& p : scene.meshes[object.mesh].positions) {
-      vec3 w = vec3(object.world_from_object * vec4(p, 1));
-      lo = glm::min(lo, w);
-      hi = glm::max(hi, w);
+    if (object.shape != shape_type::mesh) {
+      shape_bounds(scene, object, lo, hi);
+    } else {
+      for (const vec3& p : scene.meshes[object.mesh].positions) {
+        vec3 w = vec3(object.world_from_object * vec4(p, 1));
+        lo = glm::min(lo, w);
+        hi = glm::max(hi, w);
+      }
     }
   if (lo.x > hi.x) lo = vec3(-1), hi = vec3(1);
 }
