@@ -61,6 +61,8 @@ static nlohmann::json object_json(const scene_data& scene, const render_object& 
       {"vertices", ro.mesh.positions.size()},
       {"triangles", ro.embree_subdivision ? ro.tessellation.triangles : ro.mesh.triangles.size()},
       {"memory_bytes", mesh_bytes(ro.mesh)}};
+  if (object.shape == shape_type::bezier_patches) j["patches"] = scene.patch_sets[size_t(object.patches)].patches.size();
+  if (object.shape == shape_type::bspline_curves) j["curves"] = object.curves.size(), j["curve_segments"] = ro.curve_segments.size();
   if (ro.subdivided) {
     const tessellation_stats& t = ro.tessellation;
     j["tessellation"] = {{"adaptive", object.subdivision.adaptive}, {"level", object.subdivision.level},
@@ -97,10 +99,15 @@ std::string scene_info_text(const scene_data& scene, const render_scene& rs, dou
   for (const auto& o : j["objects"]) {
     const auto& c = o["cage"];
     out << "  " << o["name"].get<std::string>() << " (" << o["scheme"].get<std::string>() << ")\n";
-    out << "    cage: " << c["vertices"] << " vertices, faces";
-    for (const auto& [arity, count] : c["faces_by_arity"].items()) out << " " << count << "x" << arity;
-    out << ", " << c["extraordinary_vertices"] << " extraordinary, " << c["boundary_edges"] << " boundary edges, "
-        << c["creases"] << " creases, " << c["corners"] << " corners, " << c["holes"] << " holes\n";
+    if (o.contains("patches")) out << "    " << o["patches"] << " patches\n";
+    if (o.contains("curves")) out << "    " << o["curves"] << " curves, " << o["curve_segments"] << " segments (Embree round curves)\n";
+    if (c["vertices"] != 0) {
+      out << "    cage: " << c["vertices"] << " vertices, faces";
+      for (const auto& [arity, count] : c["faces_by_arity"].items()) out << " " << count << "x" << arity;
+      out << ", " << c["extraordinary_vertices"] << " extraordinary, " << c["boundary_edges"] << " boundary edges, "
+          << c["creases"] << " creases, " << c["corners"] << " corners, " << c["holes"] << " holes\n";
+    }
+    if (o.contains("curves")) continue;
     if (o["backend"] == "embree")
       out << "    Embree subdivision geometry: ~" << o["triangles"] << " triangles in its grids (estimated)";
     else
