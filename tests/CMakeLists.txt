@@ -87,3 +87,7 @@ relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/
 add_test(NAME cli.frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/frames_test.sh $<TARGET_FILE:relief> ${out})
 relief_cli_test(bad_frames 1 "--frames 9..3: expected A..B"
                 render scenes/tests/turntable.json --frames 9..3 -o ${out}/bad_frames.exr)
+# A one-node Slurm cluster on localhost (munged, slurmctld, slurmd): 4 tile tasks + merge, resume,
+# frames; fails when the cluster cannot start.
+add_test(NAME cli.slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh $<TARGET_FILE:relief> ${out})
+set_tests_properties(cli.slurm PROPERTIES TIMEOUT 300)
