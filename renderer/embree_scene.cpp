@@ -144,15 +144,21 @@ void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_
   if (mesh.triangles.size() > compact_triangles) rtcSetSceneFlags(object_scene, RTC_SCENE_FLAG_COMPACT);
   if (!mesh.triangles.empty()) {
     RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    // Embree may read 16 bytes past the last vertex with SSE loads: copy into its own padded buffers.
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
-    for (size_t i = 0; i < mesh.positions.size(); ++i)
-      for (int k = 0; k < 3; ++k) vertices[3 * i + k] = mesh.positions[i][k];
-    auto* indices = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), mesh.triangles.size()));
-    for (size_t i = 0; i < mesh.triangles.size(); ++i)
-      for (int k = 0; k < 3; ++k) indices[3 * i + k] = mesh.triangles[i][k];
+    static_assert(sizeof(vec3) == 3 * sizeof(float) && sizeof(glm::uvec3) == 3 * sizeof(uint32_t), "packed vectors");
+    // The mesh's own arrays, shared rather than copied (24 bytes a triangle less at the BVH build's
+    // peak), when the vertex array has room for the 4 bytes Embree's SSE loads may read past its end;
+    // otherwise a padded copy.
+    if (mesh.positions.capacity() > mesh.positions.size()) {
+      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.positions.data(), 0,
+                                 sizeof(vec3), mesh.positions.size());
+    } else {
+      auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+          geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+      for (size_t i = 0; i < mesh.positions.size(); ++i)
+        for (int k = 0; k < 3; ++k) vertices[3 * i + k] = mesh.positions[i][k];
+    }
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh.triangles.data(), 0,
+                               sizeof(glm::uvec3), mesh.triangles.size());
     rtcCommitGeometry(geometry);
     rtcAttachGeometryByID(object_scene, geometry, 0);
     rtcReleaseGeometry(geometry);

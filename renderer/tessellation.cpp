@@ -428,6 +428,7 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
 
   triangle_mesh mesh;
   std::vector<vec3> limit_points(points, vec3(0));
+  mesh.positions.reserve(size_t(vertices) + 1);  // room for Embree's over-read: it shares the array
   mesh.positions.resize(vertices);
   mesh.normals.resize(vertices);
   mesh.dpdu.resize(vertices);
