@@ -13,6 +13,7 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <chrono>
@@ -427,18 +428,25 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
   const uint32_t points = uint32_t(total_points), vertices = uint32_t(total_vertices), triangles = uint32_t(total_triangles);
 
   triangle_mesh mesh;
-  std::vector<vec3> limit_points(points, vec3(0));
-  mesh.positions.reserve(size_t(vertices) + 1);  // room for Embree's over-read: it shares the array
-  mesh.positions.resize(vertices);
-  mesh.normals.resize(vertices);
-  mesh.dpdu.resize(vertices);
-  mesh.dpdv.resize(vertices);
-  mesh.patch_coords.resize(vertices);
-  mesh.point_ids.resize(vertices);
-  if (has_uv) mesh.uvs.resize(vertices), mesh.tangents.resize(vertices);
-  if (displacement.displace) mesh.displacement.resize(vertices);
-  mesh.triangles.resize(triangles);
-  mesh.triangle_faces.resize(triangles);
+  std::vector<vec3> limit_points;
+  // Resizing zero-fills (and page-faults) each array on the calling thread: one array per task, so
+  // the threads share that work instead of it running alone before pass 4.
+  const bool patch_data = dicing.patch_data;
+  tbb::parallel_invoke(
+      [&] { limit_points.resize(points); },
+      [&] {
+        mesh.positions.reserve(size_t(vertices) + 1);  // room for Embree's over-read: it shares the array
+        mesh.positions.resize(vertices);
+      },
+      [&] { mesh.normals.resize(vertices); }, [&] { mesh.point_ids.resize(vertices); },
+      [&] { if (patch_data) mesh.dpdu.resize(vertices); }, [&] { if (patch_data) mesh.dpdv.resize(vertices); },
+      [&] { if (patch_data) mesh.patch_coords.resize(vertices); }, [&] { if (has_uv) mesh.uvs.resize(vertices); },
+      [&] { if (has_uv) mesh.tangents.resize(vertices); },
+      [&] {
+        if (displacement.displace) mesh.displacement.resize(vertices);
+        mesh.triangle_faces.resize(triangles);
+      },
+      [&] { mesh.triangles.resize(triangles); });
 
   // Pass 4: evaluate. Each face writes its own vertices and triangles, and the shared points it owns:
   // every output value has exactly one writer, whatever the thread count.
@@ -487,10 +495,8 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
       uint32_t point = boundary ? uint32_t(s.boundary_ids[k]) : interior_point_base[f] + uint32_t(k - s.boundary_ids.size());
       if (!boundary || owns[k]) limit_points[point] = sample.p;
       mesh.point_ids[vertex] = point;
-      mesh.dpdu[vertex] = sample.dpdu;
-      mesh.dpdv[vertex] = sample.dpdv;
       mesh.normals[vertex] = sample.n;
-      mesh.patch_coords[vertex] = {uv[0], uv[1]};
+      if (patch_data) mesh.dpdu[vertex] = sample.dpdu, mesh.dpdv[vertex] = sample.dpdv, mesh.patch_coords[vertex] = {uv[0], uv[1]};
       if (has_uv) mesh.uvs[vertex] = sample.uv, mesh.tangents[vertex] = sample.tangent;
       if (displacement.displace) mesh.displacement[vertex] = sample.displacement;
     }
