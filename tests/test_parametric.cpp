@@ -43,7 +43,9 @@ void expect_derivatives(const std::function<void(float, float, patch_sample&)>& 
   EXPECT_LT(glm::length((vp.dpdu - vm.dpdu) / (2 * h) - s.dpduv), 3e-3f * second) << what << " d2P/dudv";
   EXPECT_LT(glm::length((vp.dpdv - vm.dpdv) / (2 * h) - s.dpdvv), 3e-3f * second) << what << " d2P/dv2";
   vec3 n = glm::cross(s.dpdu, s.dpdv);
-  if (glm::length(n) > 1e-4f) EXPECT_GT(glm::dot(glm::normalize(n), s.n), 0.99999f) << what << ": n is t_u x t_v";
+  if (glm::length(n) > 1e-4f) {
+    EXPECT_GT(glm::dot(glm::normalize(n), s.n), 0.99999f) << what << ": n is t_u x t_v";
+  }
 }
 
 }  // namespace
@@ -62,7 +64,9 @@ TEST(Parametric, ExactDerivativesAndOutwardNormals) {
         vec3 axis_point = type == shape_type::sphere ? vec3(0) : type == shape_type::cylinder ? vec3(0, s.p.y, 0)
                           : shape.radius * glm::normalize(vec3(s.p.x, 0, s.p.z));
         EXPECT_GT(glm::dot(s.n, s.p - axis_point), 0) << enum_to_name(type);
-        if (type == shape_type::sphere) EXPECT_NEAR(glm::length(s.p), shape.radius, 1e-6f);
+        if (type == shape_type::sphere) {
+          EXPECT_NEAR(glm::length(s.p), shape.radius, 1e-6f);
+        }
       }
   bezier_patch_set teapot = load_bpt(teapot_file);
   ASSERT_EQ(teapot.patches.size(), 32u);
@@ -255,7 +259,9 @@ TEST(Parametric, BsplineSubdivisionConvergesToEmbreesCurve) {
     // The same curve: evaluating the refined polygon gives the original curve.
     EXPECT_LT(glm::length(evaluate_bspline(points, 0.5f * knots) - embree_at(0.5f)), 1e-5f);
     std::printf("level %d: %zu points, largest distance to Embree's curve %.3g\n", level, points.size(), worst);
-    if (level > 1) EXPECT_GT(previous / worst, 3.5f) << "the distance should drop about 4x a step";
+    if (level > 1) {
+      EXPECT_GT(previous / worst, 3.5f) << "the distance should drop about 4x a step";
+    }
     previous = worst;
   }
   EXPECT_LT(previous, 1e-4f);
