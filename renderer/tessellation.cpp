@@ -107,11 +107,11 @@ limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const disp
   out.dpdu = q.dpdu;
   out.dpdv = q.dpdv;
   out.n = q.n;
-  if (q.has_uv) {
-    out.uv = q.uv;
-    out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, q.duv_du, q.duv_dv);
+  if (q.has_uv) out.uv = q.uv;
+  if (!d.displace) {
+    if (q.has_uv) out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, q.duv_du, q.duv_dv);
+    return out;
   }
-  if (!d.displace) return out;
   displacement_input in = limit_displacement_input(out.p, out.n, out.dpdu, out.dpdv, q.dpduu, q.dpduv, q.dpdvv, out.uv,
                                                    q.has_uv ? q.duv_du : vec2(1, 0), q.has_uv ? q.duv_dv : vec2(0, 1),
                                                    micro_step);  // the micro-triangle filters the height
