@@ -41,6 +41,13 @@ bench_result run_bench(const std::string& path, int threads, int spp) {
   if (spp > 0) scene.render.spp = spp;
   r.width = scene.film.width, r.height = scene.film.height, r.spp = scene.render.spp;
 
+  {
+    // Tessellation on one thread first, for its scaling (released before the timed preparation).
+    tbb::task_arena one(1);
+    std::unique_ptr<render_scene> single;
+    one.execute([&] { single = prepare_render_scene(scene, scene.film.width, scene.film.height); });
+    for (const render_object& o : single->objects) r.tessellation_one_thread_seconds += o.tessellation.seconds;
+  }
   std::unique_ptr<render_scene> rs;
   start = std::chrono::steady_clock::now();
   arena.execute([&] { rs = prepare_render_scene(scene, scene.film.width, scene.film.height); });
@@ -101,14 +108,16 @@ std::string bench_table(const std::vector<bench_result>& results) {
                   "  load %.3f s, tessellation %.3f s (%.2f M triangles/s), BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
-                  "  1 thread %.3f s: scaling x%.2f on %d threads\n"
+                  "  1 thread: render %.3f s, scaling x%.2f on %d threads; tessellation %.3f s, scaling x%.2f\n"
                   "  peak memory %.0f MiB, meshes %.0f bytes per triangle\n",
                   r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.load_seconds, r.tessellation_seconds,
                   r.tessellation_seconds > 0 ? r.triangles / r.tessellation_seconds * 1e-6 : 0.0, r.build_seconds,
                   r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6, rays / r.render_seconds * 1e-6,
                   r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6, r.replay_seconds,
                   100 * r.replay_seconds / r.render_seconds, r.render_one_thread_seconds,
-                  r.render_one_thread_seconds / r.render_seconds, r.threads, r.peak_mib, r.mesh_bytes_per_triangle);
+                  r.render_one_thread_seconds / r.render_seconds, r.threads, r.tessellation_one_thread_seconds,
+                  r.tessellation_seconds > 0 ? r.tessellation_one_thread_seconds / r.tessellation_seconds : 0.0, r.peak_mib,
+                  r.mesh_bytes_per_triangle);
     out << line;
   }
   return out.str();
@@ -128,6 +137,7 @@ std::string bench_json(const std::vector<bench_result>& results) {
                    {"triangles", r.triangles},
                    {"render_seconds", r.render_seconds},
                    {"render_one_thread_seconds", r.render_one_thread_seconds},
+                   {"tessellation_one_thread_seconds", r.tessellation_one_thread_seconds},
                    {"camera_rays", r.camera_rays},
                    {"bounce_rays", r.bounce_rays},
                    {"shadow_rays", r.shadow_rays},

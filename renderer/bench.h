@@ -14,6 +14,7 @@ struct bench_result {
   int width = 0, height = 0, spp = 0, threads = 0;
   double load_seconds = 0, tessellation_seconds = 0, build_seconds = 0;
   double render_seconds = 0, render_one_thread_seconds = 0;
+  double tessellation_one_thread_seconds = 0;
   unsigned long long camera_rays = 0, bounce_rays = 0, shadow_rays = 0;
   double replay_seconds = 0;  // the same rays through bare Embree, same thread count
   size_t triangles = 0;
