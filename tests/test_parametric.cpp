@@ -2,7 +2,9 @@
 // patches diced by the subdivision surfaces' edge-rate code (watertight where patches share edges),
 // Catmull-Clark on a regular grid equal to its B-spline/Bezier patches, and the B-spline curve
 // subdivision rule converging to Embree's round curve.
+#include "bump.h"
 #include "camera.h"
+#include "displacement.h"
 #include "embree_scene.h"
 #include "parametric.h"
 #include "render_scene.h"
@@ -115,6 +117,67 @@ TEST(Parametric, SphereHitsAndNormalsMatchTheAnalyticSphere) {
     EXPECT_LT(worst_position, 1e-5f);
     EXPECT_LT(worst_normal, 1e-5f);
   }
+}
+
+TEST(Parametric, DetailOnTheSphereHasTheAnalyticNormals) {
+  // The known answer for detail on a curved surface: a sphere displaced along its normal by
+  // d(u) = scale/2 sin(2 pi k u) is P' = P + d N, with N = P / r, so dP'/du = (1 + d/r) dP/du + d' N
+  // and dP'/dv = (1 + d/r) dP/dv. The tessellated displaced normals and the bump normals must be
+  // its normal, and the displaced points at distance r + d.
+  const int width = 2048, k = 3;
+  auto image = std::make_shared<texture_image>();
+  image->width = width;
+  image->height = 4;
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < width; ++x) {
+      float h = 0.5f + 0.5f * std::sin(2 * float(M_PI) * k * (x + 0.5f) / width);
+      image->texels.push_back(glm::vec4(h, h, h, 1));
+    }
+  std::vector<texture_binding> textures(1);
+  textures[0].image = image.get();
+  textures[0].width = width;
+  textures[0].height = 4;
+  material_data m;
+  const float scale = 0.02f, r = 1;
+  m.height = {0, scale, 0.5f};
+  parametric_shape shape;
+  shape.radius = r;
+  auto exact_normal = [&](float u, float v) {
+    patch_sample s;
+    evaluate_parametric(shape_type::sphere, shape, u, v, s);
+    float d = 0.5f * scale * std::sin(2 * float(M_PI) * k * u), dd = 0.5f * scale * 2 * float(M_PI) * k * std::cos(2 * float(M_PI) * k * u);
+    return glm::normalize(glm::cross((1 + d / r) * s.dpdu + dd * s.n, (1 + d / r) * s.dpdv));
+  };
+  subdivision_settings settings;
+  settings.adaptive = false;
+  settings.level = 6;
+  displacement_settings displacement;
+  displacement.displace = [&](const displacement_input& in) { return displace(m, textures, in); };
+  triangle_mesh mesh = dice_patches(parametric_patches(shape_type::sphere, shape, "test", "ball"), settings, dicing_settings{}, {},
+                                    nullptr, displacement);
+  double worst_normal = 0, worst_radius = 0, worst_bump = 0;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    float u = mesh.uvs[i].x, v = mesh.uvs[i].y;
+    if (v < 0.1f || v > 0.9f) continue;  // near the poles u is degenerate (dP/du -> 0)
+    worst_normal = std::max(worst_normal, double(glm::length(mesh.normals[i] - exact_normal(u, v))));
+    float d = 0.5f * scale * std::sin(2 * float(M_PI) * k * u);
+    worst_radius = std::max(worst_radius, double(std::abs(glm::length(mesh.positions[i]) - (r + d))));
+    patch_sample s;
+    evaluate_parametric(shape_type::sphere, shape, u, v, s);
+    bump_input b;
+    b.n = s.n;
+    b.dpdu = s.dpdu;
+    b.dpdv = s.dpdv;
+    b.dndu = s.dpdu / r;  // N = P / r
+    b.dndv = s.dpdv / r;
+    b.uv = {u, v};
+    worst_bump = std::max(worst_bump, double(glm::length(bump_normal(m, textures, b) - exact_normal(u, v))));
+  }
+  std::printf("sine-displaced sphere: worst normal error, displaced %.2e, bump %.2e; worst radius error %.2e\n", worst_normal,
+              worst_bump, worst_radius);
+  EXPECT_LT(worst_normal, 1e-4);  // measured 1.1e-5 for both
+  EXPECT_LT(worst_bump, 1e-4);
+  EXPECT_LT(worst_radius, 1e-5);
 }
 
 TEST(Parametric, CatmullClarkOnARegularGridIsItsBicubicPatches) {
