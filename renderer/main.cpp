@@ -421,7 +421,9 @@ int run_merge(const merge_command& cmd) {
 }
 
 struct bench_command {
-  std::vector<std::string> scenes = {"scenes/default.json", "scenes/tests/materials.json"};
+  // The showcase scenes (the default scene is the stone cow) and a plain-triangle scene.
+  std::vector<std::string> scenes = {"scenes/default.json", "scenes/showcase/wall.json", "scenes/showcase/closeup.json",
+                                     "scenes/tests/materials.json"};
   std::string json, scaling;
   int threads = 0, spp = 0;
 };
@@ -528,7 +530,7 @@ int main(int argc, char** argv) {
   bench_command bench;
   CLI::App* bench_app = app.add_subcommand(
       "bench", "Measure each stage, ray rates by kind, thread scaling, and the ratio to bare Embree on the same rays");
-  bench_app->add_option("scenes", bench.scenes, "Scenes (default: the default scene and a plain-triangle scene)");
+  bench_app->add_option("scenes", bench.scenes, "Scenes (default: the showcase scenes and a plain-triangle scene)");
   bench_app->add_option("--json", bench.json, "Also write the figures as JSON here");
   bench_app->add_option("--scaling", bench.scaling,
                         "Instead: measure how cost grows (pixels x spp, dicing rate, cage size) and write the tables here (markdown)");
