@@ -197,8 +197,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       rs->objects.push_back(std::move(ro));
       continue;
     }
-    static const polygon_mesh no_cage;
-    const polygon_mesh& cage = object.shape == shape_type::mesh ? scene.meshes[object.mesh] : no_cage;
+    const polygon_mesh* cage = object.shape == shape_type::mesh ? &scene.meshes[object.mesh] : nullptr;  // shapes: none
     subdivision_settings subdivision = object.subdivision;
     displacement_settings displacement;
     if (ro.detail == detail_mode::displacement) {
@@ -215,12 +214,12 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       if (subdivision.scheme == subdivision_scheme::none) subdivision.scheme = subdivision_scheme::bilinear;
     }
     ro.subdivided = subdivision.scheme != subdivision_scheme::none || object.shape != shape_type::mesh;
-    ro.cage = object.shape == shape_type::mesh ? &cage : nullptr;
+    ro.cage = cage;
     ro.subdivision = subdivision;
     bool wants_embree = ro.cage && ro.subdivided && object.subdivision.scheme != subdivision_scheme::none &&
                         options.backend == subdivision_backend::embree;
     if (wants_embree) {
-      std::string refusal = embree_refusal(cage, subdivision, material);
+      std::string refusal = embree_refusal(*cage, subdivision, material);
       if (refusal.empty()) ro.embree_subdivision = true;
       else log_warning("object '" + object.name + "': " + refusal + "; it is tessellated by OpenSubdiv instead");
     }
