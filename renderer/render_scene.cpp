@@ -383,16 +383,23 @@ displacement_input embree_displacement_input(const render_object& object, unsign
                                   q.has_uv ? q.duv_du : vec2(1, 0), q.has_uv ? q.duv_dv : vec2(0, 1), step);
 }
 
+// What every kind of hit starts from: which object, primitive and material, and the position from
+// the ray (exact along the ray; the barycentric or limit-surface point can drift off it).
+static surface_point hit_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
+  surface_point sp;
+  sp.object = hit.object;
+  sp.triangle = hit.triangle;
+  sp.material = rs.objects[hit.object].material;
+  sp.position = origin + direction * hit.t;
+  return sp;
+}
+
 // A hit on an Embree subdivision object: everything from the limit surface at Embree's (face, u, v).
 // rtcInterpolate knows nothing of displacement, so displaced objects run the displacement shader again
 // for the displaced surface's derivatives, and shade with its analytic normal.
 static surface_point embree_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
   const render_object& object = rs.objects[hit.object];
-  surface_point sp;
-  sp.object = hit.object;
-  sp.triangle = hit.triangle;
-  sp.material = object.material;
-  sp.position = origin + direction * hit.t;
+  surface_point sp = hit_point(rs, hit, origin, direction);
   subdivision_point q = rs.embree->evaluate_subdivision(hit.object, unsigned(hit.triangle), hit.b1, hit.b2);
   displacement_input in = embree_displacement_input(object, unsigned(hit.triangle), q);
   vec3 n = in.n, dpdu = q.dpdu, dpdv = q.dpdv;
@@ -429,11 +436,7 @@ static surface_point embree_surface_point(const render_scene& rs, const ray_hit&
 // A hit on a round curve: Embree's normal of the tube, u along the curve, the tangent as dP/du.
 static surface_point curve_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
   const render_object& object = rs.objects[hit.object];
-  surface_point sp;
-  sp.object = hit.object;
-  sp.triangle = hit.triangle;
-  sp.material = object.material;
-  sp.position = origin + direction * hit.t;
+  surface_point sp = hit_point(rs, hit, origin, direction);
   vec3 ng = object.normal_world_from_object * hit.ng;
   float length = glm::length(ng);
   sp.geometric_normal = sp.shading_normal = length > 0 && std::isfinite(length) ? ng / length : -direction;
@@ -453,12 +456,7 @@ surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec
   const triangle_mesh& mesh = object.mesh;
   const glm::uvec3& tri = mesh.triangles[hit.triangle];
   float b0 = 1 - hit.b1 - hit.b2;
-  surface_point sp;
-  sp.object = hit.object;
-  sp.triangle = hit.triangle;
-  sp.material = object.material;
-  // The hit position from the ray: exact along the ray; the barycentric point can drift off it.
-  sp.position = origin + direction * hit.t;
+  surface_point sp = hit_point(rs, hit, origin, direction);
   vec3 p0 = mesh.positions[tri[0]], p1 = mesh.positions[tri[1]], p2 = mesh.positions[tri[2]];
   vec3 ng = object.normal_world_from_object * glm::cross(p1 - p0, p2 - p0);
   float length = glm::length(ng);
