@@ -284,17 +284,12 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
     ro.normal_world_from_object = glm::transpose(glm::inverse(glm::mat3(object.world_from_object)));
     if (ro.shape == shape_type::bspline_curves) continue;
-    if (!ro.cage) {
+    if (!ro.cage) {  // a parametric shape or Bezier patches
       ro.mesh = dice_patches(object_patches(scene, object), subdivision, dicing[i], {&rs->camera, object.world_from_object},
                              &ro.tessellation, displacement);
       release_tessellation_bookkeeping(ro.mesh);
-      if (ro.detail == detail_mode::normal && ro.mesh.tangents.empty() && !ro.mesh.uvs.empty())
-        ro.mesh.tangents = generate_tangents(ro.mesh.positions, ro.mesh.normals, ro.mesh.uvs, ro.mesh.triangles);
-      rs->triangle_count += ro.mesh.triangles.size();
-      continue;
-    }
-    const polygon_mesh& cage = *ro.cage;
-    if (ro.embree_subdivision) {
+    } else if (ro.embree_subdivision) {
+      const polygon_mesh& cage = *ro.cage;
       // The same view-dependent edge rates as the OpenSubdiv path, handed to Embree's level buffer.
       auto start = std::chrono::steady_clock::now();
       std::vector<float> corner_px;
@@ -322,14 +317,14 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       rs->embree_grid_triangles += ro.tessellation.triangles;
       ro.tessellation.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
-      ro.mesh = subdivide_lecture(cage, subdivision, object.name);
+      ro.mesh = subdivide_lecture(*ro.cage, subdivision, object.name);
     else if (ro.subdivided) {
-      ro.mesh = tessellate_subdivision(cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
+      ro.mesh = tessellate_subdivision(*ro.cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
                                        object.name, &ro.tessellation, displacement);
       release_tessellation_bookkeeping(ro.mesh);
     }
     else
-      ro.mesh = triangulate_polygons(cage, subdivision.holes);
+      ro.mesh = triangulate_polygons(*ro.cage, subdivision.holes);
     // Normal maps need tangents: the file's (glTF TANGENT) or generated, MikkTSpace-like.
     triangle_mesh& m = ro.mesh;
     if (ro.detail == detail_mode::normal && m.tangents.empty() && !m.uvs.empty() && !m.normals.empty())

@@ -330,6 +330,13 @@ polygon_mesh read_inline_mesh(const json_reader& r, const json& j, const std::st
   return mesh;
 }
 
+// How finely an object is refined: the keys a subdivision block and a shape's tessellation block share.
+void read_refinement(const json_reader& r, const json& j, const std::string& path, subdivision_settings& s) {
+  if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
+  if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
+  if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
+}
+
 void read_subdivision(const json_reader& r, const json& j, const std::string& path, const polygon_mesh& mesh,
                       subdivision_settings& s) {
   r.check_keys(j, path, {"scheme", "method", "adaptive", "level", "max_level", "boundary", "crease_method",
@@ -339,9 +346,7 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
   if (j.contains("method")) s.method = r.enumeration<subdivision_method>(j["method"], path + ".method");
   if (s.method == subdivision_method::lecture && s.scheme != subdivision_scheme::catmull_clark)
     r.fail(path + ".method", "the lecture's method is Catmull-Clark only");
-  if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
-  if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
-  if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
+  read_refinement(r, j, path, s);
   if (j.contains("boundary")) s.boundary = r.enumeration<boundary_interpolation>(j["boundary"], path + ".boundary");
   if (j.contains("crease_method")) s.creasing = r.enumeration<crease_method>(j["crease_method"], path + ".crease_method");
   if (j.contains("triangle_subdivision"))
@@ -433,9 +438,7 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
 // The tessellation block of a shape or patch object: how the dicer refines it.
 void read_tessellation(const json_reader& r, const json& j, const std::string& path, subdivision_settings& s) {
   r.check_keys(j, path, {"adaptive", "level", "max_level"});
-  if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
-  if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
-  if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
+  read_refinement(r, j, path, s);
 }
 
 // sphere / torus / cylinder / bezier_patches / bspline_curves: the object's shape instead of a mesh.
