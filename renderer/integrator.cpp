@@ -184,7 +184,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       aov.geometric_normal = glm::dot(ng, wo) >= 0 ? ng : -ng;
       aov.displacement = sp.displacement;
       aov.depth = hit.t * glm::dot(direction, rs.camera.forward);
-      aov.dicing = triangle_dicing_px(rs, hit);
+      aov.object = hit.object, aov.triangle = hit.triangle;
     }
     if (depth > max_bounces) break;
 
@@ -310,6 +310,8 @@ film render_image(const render_scene& rs, const render_options& options, render_
         double dicing = 0, displacement_sum = 0;
         glm::dvec3 ng_sum(0);
         int hits = 0;
+        int dicing_object = -1, dicing_triangle = -1;  // neighbouring samples mostly hit the same triangle
+        float triangle_dicing = 0;
         for (int s = 0; s < options.spp; ++s) {
           pixel_sampler sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s));
           glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();  // 1-pixel box filter
@@ -326,7 +328,13 @@ film render_image(const render_scene& rs, const render_options& options, render_
           normal += glm::dvec3(aov.normal);
           ng_sum += glm::dvec3(aov.geometric_normal);
           displacement_sum += aov.displacement;
-          if (aov.hit) depth = std::min(depth, aov.depth), dicing += aov.dicing, ++hits;
+          if (aov.hit) {
+            if (aov.object != dicing_object || aov.triangle != dicing_triangle) {
+              dicing_object = aov.object, dicing_triangle = aov.triangle;
+              triangle_dicing = triangle_dicing_px(rs, aov.object, aov.triangle);
+            }
+            depth = std::min(depth, aov.depth), dicing += triangle_dicing, ++hits;
+          }
         }
         size_t i = size_t(y) * camera.width + x;
         out.geometric_normal[i] = glm::length(ng_sum) > 0 ? vec3(glm::normalize(ng_sum)) : vec3(0);

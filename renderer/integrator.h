@@ -68,7 +68,7 @@ struct first_hit {
   vec3 albedo = {0, 0, 0};
   vec3 normal = {0, 0, 0};
   float depth = background_depth;
-  float dicing = 0;  // mean projected edge length in pixels of the triangle hit
+  int object = -1, triangle = -1;  // what was hit, for the dicing AOV (the caller measures it once per triangle)
   vec3 geometric_normal = {0, 0, 0};
   float displacement = 0;
 };

@@ -519,11 +519,11 @@ texture_footprint footprint_at(const surface_point& sp, vec3 direction, float wi
   return f;
 }
 
-float triangle_dicing_px(const render_scene& rs, const ray_hit& hit) {
-  const render_object& object = rs.objects[hit.object];
-  if (object.embree_subdivision) return object.face_dicing_px[size_t(hit.triangle)];
+float triangle_dicing_px(const render_scene& rs, int object_index, int triangle) {
+  const render_object& object = rs.objects[size_t(object_index)];
+  if (object.embree_subdivision) return object.face_dicing_px[size_t(triangle)];
   if (object.shape == shape_type::bspline_curves) return 0;  // not diced
-  const glm::uvec3& tri = object.mesh.triangles[hit.triangle];
+  const glm::uvec3& tri = object.mesh.triangles[size_t(triangle)];
   vec3 world[4];
   for (int k = 0; k < 3; ++k) world[k] = vec3(object.world_from_object * vec4(object.mesh.positions[tri[k]], 1));
   world[3] = world[0];

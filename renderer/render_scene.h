@@ -102,6 +102,6 @@ surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec
 texture_footprint footprint_at(const surface_point& sp, vec3 direction, float width);
 
 // The `dicing` AOV: mean projected length, in pixels, of the edges of the triangle hit.
-float triangle_dicing_px(const render_scene& rs, const ray_hit& hit);
+float triangle_dicing_px(const render_scene& rs, int object_index, int triangle);
 
 }  // namespace relief
