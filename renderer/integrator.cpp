@@ -191,11 +191,12 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     frame shading = make_frame(microfacet ? n_base : ns);
     vec3 wo_local = shading.to_local(wo);
     vec3 wp = microfacet ? shading.to_local(ns) : vec3(0, 0, 1);  // the detail normal, in that frame
+    const bsdf_closure closure = microfacet ? bsdf_closure{} : prepare_bsdf(bsdf, wo_local);
     auto eval_f = [&](vec3 wi_local) {
-      return microfacet ? eval_microfacet_normals(bsdf, wp, wo_local, wi_local) : eval_bsdf(bsdf, wo_local, wi_local);
+      return microfacet ? eval_microfacet_normals(bsdf, wp, wo_local, wi_local) : eval_bsdf(closure, wi_local);
     };
     auto pdf_f = [&](vec3 wi_local) {
-      return microfacet ? pdf_microfacet_normals(bsdf, wp, wo_local, wi_local) : pdf_bsdf(bsdf, wo_local, wi_local);
+      return microfacet ? pdf_microfacet_normals(bsdf, wp, wo_local, wi_local) : pdf_bsdf(closure, wi_local);
     };
     bool conty = perturbed && options.bump_shadowing && !microfacet;  // the microsurface shadows itself
 
@@ -245,7 +246,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       random_stream walk{sampler.next_bits()};
       bs = sample_microfacet_normals(bsdf, wp, wo_local, walk);  // pdf = inf: not covered by light sampling
     } else {
-      bs = sample_bsdf(bsdf, wo_local, u_lobe, u_bsdf);
+      bs = sample_bsdf(closure, u_lobe, u_bsdf);
     }
     if (!(bs.pdf > 0)) break;
     vec3 wi = shading.to_world(bs.wi);

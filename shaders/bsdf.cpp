@@ -347,34 +347,15 @@ float energy_lobe(float a_o, float a_i, float avg) {
 //   glass   = (Schlick GGX reflection + base colour (1 - Schlick) GGX refraction) / E_glass(wo).
 // glTF's fresnel_mix is linear in its base, so this is its mix(diffuse, btdf, transmission).
 
-// What the mixture needs that depends on wo alone. When the ray is inside the solid, both directions
-// are mirrored to the upper hemisphere: the interface looks the same from there with eta inverted.
-struct shading_context {
-  bool inside = false;   // wo.z < 0
-  glm::vec3 wo;          // wo, mirrored up when inside
-  float eta = 1;         // n(other side) / n(wo side)
-  float alpha = 1;
-  float f0 = 0.04f;      // dielectric F0
-  float metallic = 0, transmission = 0;
-  float transmissive = 0;  // (1 - metallic) transmission: the glass part
-  float glass_scale = 1;   // 1 / E_glass(wo)
-  // Energy compensation of reflection, outside only.
-  float e_o = 1, e_avg = 1;           // F = 1 single-scattering albedo at wo, and its average
-  glm::vec3 metal_ms_tint{0};
-  float dielectric_ms_tint = 0;
-  float layer_o = 0, layer_avg = 0;   // albedo of the plastic's specular layer (single + multiple)
-  float microfacet_probability = 1;   // the sampler's chance of the GGX lobes over the cosine lobe
-};
-
 glm::vec3 mirror(glm::vec3 w) { return {w.x, w.y, -w.z}; }
 
 // The plastic's specular layer's total albedo (single scattering with Fresnel plus its compensation).
-float layer_albedo(const shading_context& c, albedo a) {
+float layer_albedo(const bsdf_context& c, albedo a) {
   return c.f0 * a.e + (1 - c.f0) * a.e_schlick + c.dielectric_ms_tint * (1 - a.e);
 }
 
-shading_context make_context(const bsdf_params& p, glm::vec3 wo) {
-  shading_context c;
+bsdf_context make_context(const bsdf_params& p, glm::vec3 wo) {
+  bsdf_context c;
   float ior = std::max(p.ior, min_ior);
   c.inside = wo.z < 0;
   c.wo = c.inside ? mirror(wo) : wo;
@@ -411,7 +392,7 @@ shading_context make_context(const bsdf_params& p, glm::vec3 wo) {
 
 // Within the GGX lobes, the chance that the microfacet h reflects rather than refracts, from the
 // reflected and transmitted fractions there. cos_h = wo.h.
-float reflect_probability(const shading_context& c, const bsdf_params& p, float cos_h) {
+float reflect_probability(const bsdf_context& c, const bsdf_params& p, float cos_h) {
   float f = fresnel_dielectric(cos_h, c.eta, c.f0);
   float transmitted = (1 - f) * luminance(p.base_color);
   if (c.inside) return f + transmitted > 0 ? f / (f + transmitted) : 1;
@@ -422,7 +403,7 @@ float reflect_probability(const shading_context& c, const bsdf_params& p, float 
 }
 
 // f(wo, wi) with wo and wi in the context's (possibly mirrored) frame.
-glm::vec3 eval_context(const shading_context& c, const bsdf_params& p, glm::vec3 wi) {
+glm::vec3 eval_context(const bsdf_context& c, const bsdf_params& p, glm::vec3 wi) {
   glm::vec3 wo = c.wo;
   if (wi.z > 0) {
     glm::vec3 h = glm::normalize(wo + wi);
@@ -446,7 +427,7 @@ glm::vec3 eval_context(const shading_context& c, const bsdf_params& p, glm::vec3
   return p.base_color * (c.transmissive * c.glass_scale * (1 - f) * ggx_transmission(wo, wi, h, c.eta, c.alpha));
 }
 
-float pdf_context(const shading_context& c, const bsdf_params& p, glm::vec3 wi) {
+float pdf_context(const bsdf_context& c, const bsdf_params& p, glm::vec3 wi) {
   if (c.inside && c.transmissive <= 0) return 0;
   float ps = c.microfacet_probability;
   float pdf = 0;
@@ -472,24 +453,37 @@ float ggx_albedo(float roughness, float mu) { return lookup_albedo(roughness, mu
 float ggx_average_albedo(float roughness) { return lookup_average(roughness).e; }
 float glass_albedo(float roughness, float mu, float eta) { return lookup_glass(roughness, mu, std::max(eta, 1e-3f)); }
 
-glm::vec3 eval_bsdf(const bsdf_params& p, glm::vec3 wo, glm::vec3 wi) {
-  if (p.lambert_only) return wo.z > 0 && wi.z > 0 ? p.base_color * inv_pi : glm::vec3(0);
-  if (wo.z == 0 || (wo.z < 0 && !bsdf_transmits(p))) return glm::vec3(0);
-  shading_context c = make_context(p, wo);
+bsdf_closure prepare_bsdf(const bsdf_params& p, glm::vec3 wo) {
+  bsdf_closure b;
+  b.params = p;
+  b.wo = wo;
+  if (p.lambert_only || wo.z == 0 || (wo.z < 0 && !bsdf_transmits(p))) return b;
+  b.context = make_context(p, wo);
+  b.has_context = true;
+  return b;
+}
+
+glm::vec3 eval_bsdf(const bsdf_closure& b, glm::vec3 wi) {
+  const bsdf_params& p = b.params;
+  if (p.lambert_only) return b.wo.z > 0 && wi.z > 0 ? p.base_color * inv_pi : glm::vec3(0);
+  if (!b.has_context) return glm::vec3(0);
+  const bsdf_context& c = b.context;
   return eval_context(c, p, c.inside ? mirror(wi) : wi);
 }
 
-float pdf_bsdf(const bsdf_params& p, glm::vec3 wo, glm::vec3 wi) {
-  if (p.lambert_only) return wo.z > 0 ? cosine_hemisphere_pdf(wi.z) : 0;
-  if (wo.z == 0 || (wo.z < 0 && !bsdf_transmits(p))) return 0;
-  shading_context c = make_context(p, wo);
+float pdf_bsdf(const bsdf_closure& b, glm::vec3 wi) {
+  const bsdf_params& p = b.params;
+  if (p.lambert_only) return b.wo.z > 0 ? cosine_hemisphere_pdf(wi.z) : 0;
+  if (!b.has_context) return 0;
+  const bsdf_context& c = b.context;
   return pdf_context(c, p, c.inside ? mirror(wi) : wi);
 }
 
-bsdf_sample sample_bsdf(const bsdf_params& p, glm::vec3 wo, float u_lobe, glm::vec2 u) {
+bsdf_sample sample_bsdf(const bsdf_closure& b, float u_lobe, glm::vec2 u) {
+  const bsdf_params& p = b.params;
   bsdf_sample s;
   if (p.lambert_only) {
-    if (wo.z <= 0) return s;
+    if (b.wo.z <= 0) return s;
     s.wi = sample_cosine_hemisphere(u);
     s.pdf = cosine_hemisphere_pdf(s.wi.z);
     if (!(s.pdf > 0)) return bsdf_sample{};
@@ -497,8 +491,8 @@ bsdf_sample sample_bsdf(const bsdf_params& p, glm::vec3 wo, float u_lobe, glm::v
     s.spread = 1;
     return s;
   }
-  if (wo.z == 0 || (wo.z < 0 && !bsdf_transmits(p))) return s;
-  shading_context c = make_context(p, wo);
+  if (!b.has_context) return s;
+  const bsdf_context& c = b.context;
   glm::vec3 wi;
   if (u_lobe < c.microfacet_probability) {
     glm::vec3 h = sample_ggx_visible_normal(c.wo, c.alpha, u);
@@ -524,6 +518,12 @@ bsdf_sample sample_bsdf(const bsdf_params& p, glm::vec3 wo, float u_lobe, glm::v
   s.weight = eval_context(c, p, wi) * (std::abs(wi.z) / pdf);
   s.wi = c.inside ? mirror(wi) : wi;
   return s;
+}
+
+glm::vec3 eval_bsdf(const bsdf_params& p, glm::vec3 wo, glm::vec3 wi) { return eval_bsdf(prepare_bsdf(p, wo), wi); }
+float pdf_bsdf(const bsdf_params& p, glm::vec3 wo, glm::vec3 wi) { return pdf_bsdf(prepare_bsdf(p, wo), wi); }
+bsdf_sample sample_bsdf(const bsdf_params& p, glm::vec3 wo, float u_lobe, glm::vec2 u) {
+  return sample_bsdf(prepare_bsdf(p, wo), u_lobe, u);
 }
 
 }  // namespace relief

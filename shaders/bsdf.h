@@ -33,6 +33,39 @@ struct bsdf_sample {
   float eta = 1;                 // n(wi side) / n(wo side) when the sample refracted, else 1
 };
 
+// What the mixture needs that depends on wo alone. When the ray is inside the solid, both directions
+// are mirrored to the upper hemisphere: the interface looks the same from there with eta inverted.
+struct bsdf_context {
+  bool inside = false;   // wo.z < 0
+  glm::vec3 wo;          // wo, mirrored up when inside
+  float eta = 1;         // n(other side) / n(wo side)
+  float alpha = 1;
+  float f0 = 0.04f;      // dielectric F0
+  float metallic = 0, transmission = 0;
+  float transmissive = 0;  // (1 - metallic) transmission: the glass part
+  float glass_scale = 1;   // 1 / E_glass(wo)
+  // Energy compensation of reflection, outside only.
+  float e_o = 1, e_avg = 1;           // F = 1 single-scattering albedo at wo, and its average
+  glm::vec3 metal_ms_tint{0};
+  float dielectric_ms_tint = 0;
+  float layer_o = 0, layer_avg = 0;   // albedo of the plastic's specular layer (single + multiple)
+  float microfacet_probability = 1;   // the sampler's chance of the GGX lobes over the cosine lobe
+};
+
+// The BSDF at one shading point with wo fixed: the albedo-table lookups and lobe probabilities that
+// evaluation, pdf and sampling share, computed once for all three (a path vertex needs each).
+struct bsdf_closure {
+  bsdf_params params;
+  glm::vec3 wo = {0, 0, 1};
+  bsdf_context context;
+  bool has_context = false;  // false for Lambert, and where the BSDF is zero whatever wi
+};
+bsdf_closure prepare_bsdf(const bsdf_params& p, glm::vec3 wo);
+glm::vec3 eval_bsdf(const bsdf_closure& b, glm::vec3 wi);
+float pdf_bsdf(const bsdf_closure& b, glm::vec3 wi);
+bsdf_sample sample_bsdf(const bsdf_closure& b, float u_lobe, glm::vec2 u);
+
+// The same for a single query.
 glm::vec3 eval_bsdf(const bsdf_params& p, glm::vec3 wo, glm::vec3 wi);
 float pdf_bsdf(const bsdf_params& p, glm::vec3 wo, glm::vec3 wi);
 // `u_lobe` picks a lobe, `u` places the direction in it.
