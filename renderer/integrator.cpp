@@ -43,20 +43,32 @@ static bool lifts_rays(const render_scene& rs, const surface_point& sp, bool tra
 
 // Where shadow and bounce rays start on smooth-shaded triangles: lifted to that smooth surface, so
 // coarse meshes lose the hard shadow terminator; then moved off the facet on the viewer's side.
-static vec3 ray_origin(const render_scene& rs, const surface_point& sp, vec3 ng, vec3 wo, vec3 wi, bool lift) {
-  if (!lift) return offset_origin(sp.position, ng, wi);
-  const triangle_mesh& mesh = rs.objects[sp.object].mesh;
-  const render_object& object = rs.objects[sp.object];
-  const glm::uvec3& tri = mesh.triangles[sp.triangle];
-  float side = glm::dot(sp.geometric_normal, wo) >= 0 ? 1.0f : -1.0f;  // normals of the side we are on
-  vec3 positions[3], normals[3];
-  for (int k = 0; k < 3; ++k) {
-    positions[k] = vec3(object.world_from_object * vec4(mesh.positions[tri[k]], 1));
-    normals[k] = side * glm::normalize(object.normal_world_from_object * mesh.normals[tri[k]]);
+// The lifted origin depends on the vertex alone, so a path vertex computes it once for both rays.
+struct ray_origins {
+  ray_origins(const render_scene& rs, const surface_point& sp, vec3 ng, vec3 wo) : rs(rs), sp(sp), ng(ng), wo(wo) {}
+  const render_scene& rs;
+  const surface_point& sp;
+  vec3 ng, wo;
+  bool has_lifted = false;
+  vec3 lifted{0};
+  vec3 operator()(vec3 wi, bool lift) {
+    if (!lift) return offset_origin(sp.position, ng, wi);
+    if (!has_lifted) lifted = lifted_origin(), has_lifted = true;
+    return lifted;
   }
-  vec3 lifted = hanika_shadow_origin(sp.position, sp.barycentric, positions, normals);
-  return offset_origin(lifted, ng, wo);
-}
+  vec3 lifted_origin() const {
+    const render_object& object = rs.objects[sp.object];
+    const triangle_mesh& mesh = object.mesh;
+    const glm::uvec3& tri = mesh.triangles[sp.triangle];
+    float side = glm::dot(sp.geometric_normal, wo) >= 0 ? 1.0f : -1.0f;  // normals of the side we are on
+    vec3 positions[3], normals[3];
+    for (int k = 0; k < 3; ++k) {
+      positions[k] = vec3(object.world_from_object * vec4(mesh.positions[tri[k]], 1));
+      normals[k] = side * glm::normalize(object.normal_world_from_object * mesh.normals[tri[k]]);
+    }
+    return offset_origin(hanika_shadow_origin(sp.position, sp.barycentric, positions, normals), ng, wo);
+  }
+};
 
 // The fraction of light a shadow ray carries to `tmax`: 0 when opaque geometry is in the way.
 // Cut-out surfaces (glTF MASK and BLEND) let their transparent part through.
@@ -143,8 +155,10 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       break;
     }
 
+    const material_data& material = rs.materials[rs.objects[hit.object].material];
+    // Past the last bounce a hit only adds what it emits: a plain surface there needs no shading.
+    if (depth > max_bounces && !is_emissive(material) && !has_cutout(material)) break;
     surface_point sp = make_surface_point(rs, hit, origin, direction);
-    const material_data& material = rs.materials[sp.material];
     float width = cone_width + cone_spread * hit.t;
     shading_uv at{sp.uv, pixel_spread > 0 ? footprint_at(sp, direction, width) : texture_footprint{}, sp.color};
     // Cut-outs: the transparent part lets the ray through, without counting a bounce.
@@ -199,6 +213,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       return microfacet ? pdf_microfacet_normals(bsdf, wp, wo_local, wi_local) : pdf_bsdf(closure, wi_local);
     };
     bool conty = perturbed && options.bump_shadowing && !microfacet;  // the microsurface shadows itself
+    ray_origins origins(rs, sp, ng, wo);
 
     // Next-event estimation.
     float u_select = sampler.next_1d();
@@ -217,7 +232,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       vec3 f = consistent ? eval_f(wi_local) : vec3(0);
       if (conty && wi_local.z > 0) f *= conty_shadowing(facing_ng(ng, wo), facing, ls.wi);
       if (glm::any(glm::greaterThan(f, vec3(0)))) {
-        vec3 shadow_origin = ray_origin(rs, sp, ng, wo, ls.wi, lift);
+        vec3 shadow_origin = origins(ls.wi, lift);
         vec3 shadow_direction = ls.wi;
         float tmax = infinity;
         if (std::isfinite(ls.distance)) {
@@ -260,7 +275,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     previous_pdf = bs.pdf;
     crossed = 0;
     previous_normal = facing;  // the normal the light sampler used here, so MIS pdfs agree
-    origin = ray_origin(rs, sp, ng, wo, wi, lift && bs.wi.z > 0);
+    origin = origins(wi, lift && bs.wi.z > 0);
     direction = wi;
 
     if (depth >= 3) {  // Russian roulette, unbiased: survivors are reweighted
