@@ -30,33 +30,41 @@ static double peak_mib() {
   return usage.ru_maxrss / 1024.0;
 }
 
-bench_result run_bench(const std::string& path, int threads, int spp) {
+bench_result run_bench(const std::string& path, int threads, int spp, int repeat) {
   bench_result r;
   r.scene = path;
   r.threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  r.repeat = std::max(1, repeat);
   tbb::task_arena arena(r.threads);
   auto start = std::chrono::steady_clock::now();
   scene_data scene = load_scene(path);
   r.load_seconds = seconds_since(start);
   if (spp > 0) scene.render.spp = spp;
   r.width = scene.film.width, r.height = scene.film.height, r.spp = scene.render.spp;
+  // Every timed stage runs `repeat` times and keeps its fastest: a shared machine's interruptions
+  // only ever add time.
+  auto keep_fastest = [](double& best, double seconds) { best = best > 0 ? std::min(best, seconds) : seconds; };
 
-  {
+  for (int i = 0; i < r.repeat; ++i) {
     // Tessellation on one thread first, for its scaling (released before the timed preparation).
     tbb::task_arena one(1);
     std::unique_ptr<render_scene> single;
     one.execute([&] { single = prepare_render_scene(scene, scene.film.width, scene.film.height); });
-    for (const render_object& o : single->objects) r.tessellation_one_thread_seconds += o.tessellation.seconds;
+    double seconds = 0;
+    for (const render_object& o : single->objects) seconds += o.tessellation.seconds;
+    keep_fastest(r.tessellation_one_thread_seconds, seconds);
   }
   std::unique_ptr<render_scene> rs;
-  start = std::chrono::steady_clock::now();
-  arena.execute([&] { rs = prepare_render_scene(scene, scene.film.width, scene.film.height); });
-  double prepare = seconds_since(start);
-  for (const render_object& o : rs->objects) {
-    r.tessellation_seconds += o.tessellation.seconds;
-    r.mesh_bytes_per_triangle += double(mesh_bytes(o.mesh));
+  for (int i = 0; i < r.repeat; ++i) {
+    rs.reset();
+    start = std::chrono::steady_clock::now();
+    arena.execute([&] { rs = prepare_render_scene(scene, scene.film.width, scene.film.height); });
+    double prepare = seconds_since(start), tessellation = 0;
+    for (const render_object& o : rs->objects) tessellation += o.tessellation.seconds;
+    keep_fastest(r.tessellation_seconds, tessellation);
+    keep_fastest(r.build_seconds, std::max(0.0, prepare - tessellation));
   }
-  r.build_seconds = std::max(0.0, prepare - r.tessellation_seconds);
+  for (const render_object& o : rs->objects) r.mesh_bytes_per_triangle += double(mesh_bytes(o.mesh));
   r.triangles = rs->triangle_count;
   r.mesh_bytes_per_triangle /= std::max<size_t>(1, r.triangles);
 
@@ -71,28 +79,31 @@ bench_result run_bench(const std::string& path, int threads, int spp) {
   render_stats stats;
   render_image(*rs, options, stats);  // records the rays (recording costs time: not the timed run)
   options.record_rays = nullptr;
-  render_image(*rs, options, stats);
-  r.render_seconds = stats.seconds;
   r.camera_rays = stats.camera_rays, r.bounce_rays = stats.bounce_rays, r.shadow_rays = stats.shadow_rays;
-  options.threads = 1;
-  render_image(*rs, options, stats);
-  r.render_one_thread_seconds = stats.seconds;
+  for (int i = 0; i < r.repeat; ++i) {
+    options.threads = r.threads;
+    render_image(*rs, options, stats);
+    keep_fastest(r.render_seconds, stats.seconds);
+    options.threads = 1;
+    render_image(*rs, options, stats);
+    keep_fastest(r.render_one_thread_seconds, stats.seconds);
 
-  // The yardstick: the same rays through bare Embree, in chunks over the same number of threads.
-  start = std::chrono::steady_clock::now();
-  std::atomic<uint64_t> sink{0};
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), (rays.size() + 4095) / 4096, [&](size_t chunk) {
-      uint64_t local = 0;
-      for (size_t i = chunk * 4096; i < std::min(rays.size(), (chunk + 1) * 4096); ++i) {
-        const recorded_ray& ray = rays[i];
-        if (ray.occlusion) local += rs->embree->occluded(ray.origin, ray.direction, 0, ray.tmax);
-        else local += uint64_t(rs->embree->intersect(ray.origin, ray.direction, 0, ray.tmax).object + 1);
-      }
-      sink += local;  // keeps the compiler from dropping the work
+    // The yardstick: the same rays through bare Embree, in chunks over the same number of threads.
+    start = std::chrono::steady_clock::now();
+    std::atomic<uint64_t> sink{0};
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), (rays.size() + 4095) / 4096, [&](size_t chunk) {
+        uint64_t local = 0;
+        for (size_t i = chunk * 4096; i < std::min(rays.size(), (chunk + 1) * 4096); ++i) {
+          const recorded_ray& ray = rays[i];
+          if (ray.occlusion) local += rs->embree->occluded(ray.origin, ray.direction, 0, ray.tmax);
+          else local += uint64_t(rs->embree->intersect(ray.origin, ray.direction, 0, ray.tmax).object + 1);
+        }
+        sink += local;  // keeps the compiler from dropping the work
+      });
     });
-  });
-  r.replay_seconds = seconds_since(start);
+    keep_fastest(r.replay_seconds, seconds_since(start));
+  }
   r.peak_mib = peak_mib();
   return r;
 }
@@ -104,13 +115,13 @@ std::string bench_table(const std::vector<bench_result>& results) {
     double rays = double(r.camera_rays + r.bounce_rays + r.shadow_rays);
     double samples = double(r.width) * r.height * r.spp;
     std::snprintf(line, sizeof line,
-                  "%s: %dx%d, %d spp, %d threads\n"
+                  "%s: %dx%d, %d spp, %d threads, times the fastest of %d runs\n"
                   "  load %.3f s, tessellation %.3f s (%.2f M triangles/s), BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
                   "  1 thread: render %.3f s, scaling x%.2f on %d threads; tessellation %.3f s, scaling x%.2f\n"
                   "  peak memory %.0f MiB, meshes %.0f bytes per triangle\n",
-                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.load_seconds, r.tessellation_seconds,
+                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.repeat, r.load_seconds, r.tessellation_seconds,
                   r.tessellation_seconds > 0 ? r.triangles / r.tessellation_seconds * 1e-6 : 0.0, r.build_seconds,
                   r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6, rays / r.render_seconds * 1e-6,
                   r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6, r.replay_seconds,
@@ -131,6 +142,7 @@ std::string bench_json(const std::vector<bench_result>& results) {
                    {"height", r.height},
                    {"spp", r.spp},
                    {"threads", r.threads},
+                   {"repeat", r.repeat},
                    {"load_seconds", r.load_seconds},
                    {"tessellation_seconds", r.tessellation_seconds},
                    {"build_seconds", r.build_seconds},

@@ -12,6 +12,7 @@ namespace relief {
 struct bench_result {
   std::string scene;
   int width = 0, height = 0, spp = 0, threads = 0;
+  int repeat = 1;  // timed stages: the fastest of this many runs
   double load_seconds = 0, tessellation_seconds = 0, build_seconds = 0;
   double render_seconds = 0, render_one_thread_seconds = 0;
   double tessellation_one_thread_seconds = 0;
@@ -22,7 +23,7 @@ struct bench_result {
   double mesh_bytes_per_triangle = 0;
 };
 
-bench_result run_bench(const std::string& scene, int threads, int spp);
+bench_result run_bench(const std::string& scene, int threads, int spp, int repeat = 3);
 std::string bench_table(const std::vector<bench_result>& results);
 std::string bench_json(const std::vector<bench_result>& results);
 

@@ -425,7 +425,7 @@ struct bench_command {
   std::vector<std::string> scenes = {"scenes/default.json", "scenes/showcase/wall.json", "scenes/showcase/closeup.json",
                                      "scenes/tests/materials.json"};
   std::string json, scaling;
-  int threads = 0, spp = 0;
+  int threads = 0, spp = 0, repeat = 3;
 };
 
 int run_bench_command(const bench_command& cmd) {
@@ -444,7 +444,7 @@ int run_bench_command(const bench_command& cmd) {
   std::vector<bench_result> results;
   for (const std::string& scene : cmd.scenes) {
     std::fprintf(stderr, "relief: benchmarking %s\n", scene.c_str());
-    results.push_back(run_bench(scene, cmd.threads, cmd.spp));
+    results.push_back(run_bench(scene, cmd.threads, cmd.spp, cmd.repeat));
   }
   std::printf("%s", bench_table(results).c_str());
   if (!cmd.json.empty()) {
@@ -536,6 +536,9 @@ int main(int argc, char** argv) {
                         "Instead: measure how cost grows (pixels x spp, dicing rate, cage size) and write the tables here (markdown)");
   bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
   bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
+  bench_app->add_option("--repeat", bench.repeat, "Run each timed stage this many times and keep the fastest")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
 
   compare_command compare;
   CLI::App* compare_app = app.add_subcommand(
