@@ -12,6 +12,7 @@
 #include <opensubdiv/bfr/tessellation.h>
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
@@ -372,6 +373,9 @@ uint64_t count_patch_triangles(const patch_surface& patches, const subdivision_s
 
 namespace {
 
+// Faces with this many tessellated vertices or more are evaluated by all threads together.
+constexpr int parallel_face_coords = 8192;
+
 // Per-thread buffers of the dicer, reused from face to face: no allocation per evaluated vertex.
 struct dice_scratch {
   std::vector<float> coords;
@@ -487,18 +491,38 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
     float mean_rate = 0;
     for (int r : s.rates) mean_rate += float(r) / n;
     float micro_step = 1 / std::max(mean_rate, 1.0f);
-    for (int k = 0; k < coord_count; ++k) {
-      const float* uv = &s.coords[2 * size_t(k)];
-      limit_sample sample = evaluate_limit(e, uv, displacement, micro_step);
-      uint32_t vertex = vertex_base[f] + uint32_t(k);
-      bool boundary = k < int(s.boundary_ids.size());
-      uint32_t point = boundary ? uint32_t(s.boundary_ids[k]) : interior_point_base[f] + uint32_t(k - s.boundary_ids.size());
-      if (!boundary || owns[k]) limit_points[point] = sample.p;
-      mesh.point_ids[vertex] = point;
-      mesh.normals[vertex] = sample.n;
-      if (patch_data) mesh.dpdu[vertex] = sample.dpdu, mesh.dpdv[vertex] = sample.dpdv, mesh.patch_coords[vertex] = {uv[0], uv[1]};
-      if (has_uv) mesh.uvs[vertex] = sample.uv, mesh.tangents[vertex] = sample.tangent;
-      if (displacement.displace) mesh.displacement[vertex] = sample.displacement;
+    auto evaluate = [&](patch_evaluator& ev, const float* coords, const int* boundary_ids, const char* own,
+                        int boundary_count, int k0, int k1) {
+      for (int k = k0; k < k1; ++k) {
+        const float* uv = &coords[2 * size_t(k)];
+        limit_sample sample = evaluate_limit(ev, uv, displacement, micro_step);
+        uint32_t vertex = vertex_base[f] + uint32_t(k);
+        bool boundary = k < boundary_count;
+        uint32_t point = boundary ? uint32_t(boundary_ids[k]) : interior_point_base[f] + uint32_t(k - boundary_count);
+        if (!boundary || own[k]) limit_points[point] = sample.p;
+        mesh.point_ids[vertex] = point;
+        mesh.normals[vertex] = sample.n;
+        if (patch_data) mesh.dpdu[vertex] = sample.dpdu, mesh.dpdv[vertex] = sample.dpdv, mesh.patch_coords[vertex] = {uv[0], uv[1]};
+        if (has_uv) mesh.uvs[vertex] = sample.uv, mesh.tangents[vertex] = sample.tangent;
+        if (displacement.displace) mesh.displacement[vertex] = sample.displacement;
+      }
+    };
+    const int boundary_count = int(s.boundary_ids.size());
+    if (coord_count < parallel_face_coords) {
+      evaluate(e, s.coords.data(), s.boundary_ids.data(), owns.data(), boundary_count, 0, coord_count);
+    } else {
+      // A big face (one displaced quad diced to a million triangles) is shared out among the threads
+      // too, or a cage of few faces would tessellate on one core. A thread waiting here may start
+      // another face with its scratch and evaluator: this face keeps its own copies of the arrays,
+      // and each chunk sets up its thread's evaluator for this face.
+      const std::vector<float> coords = s.coords;
+      const std::vector<int> ids = s.boundary_ids;
+      const std::vector<char> own = owns;
+      tbb::parallel_for(tbb::blocked_range<int>(0, coord_count, parallel_face_coords / 4), [&](const tbb::blocked_range<int>& r) {
+        patch_evaluator& ev = eval.local();
+        ev.begin_face(f, true);
+        evaluate(ev, coords.data(), ids.data(), own.data(), boundary_count, r.begin(), r.end());
+      });
     }
 
     s.facets.resize(3 * size_t(pattern.GetNumFacets()));

@@ -335,6 +335,36 @@ TEST(Tessellation, SameBitsForAnyThreadCount) {
   EXPECT_EQ(std::memcmp(one.triangles.data(), two.triangles.data(), one.triangles.size() * sizeof(glm::uvec3)), 0);
 }
 
+TEST(Tessellation, BigFacesAreSharedOutWithTheSameBits) {
+  // Six faces diced 128 x 128: each face has more vertices than the dicer gives one thread, so the
+  // threads evaluate parts of one face, each setting up its own evaluator (7 threads on this
+  // machine's 2 cores: a thread waiting for its face's parts starts another face meanwhile).
+  polygon_mesh cage = load_obj(shapes + "catmark_cube.obj");
+  subdivision_settings s = settings_for(cage, subdivision_scheme::catmull_clark);
+  s.adaptive = false;
+  s.level = s.max_level = 7;
+  auto run = [&](int threads) {
+    tbb::task_arena arena(threads);
+    triangle_mesh m;
+    arena.execute([&] { m = tessellate_subdivision(cage, s, dicing_settings{}, {}, "cube"); });
+    return m;
+  };
+  triangle_mesh one = run(1);
+  ASSERT_EQ(one.triangles.size(), 6u * 128 * 128 * 2);
+  edge_counts edges = count_edges(one);
+  EXPECT_EQ(edges.boundary, 0u);
+  EXPECT_EQ(edges.nonmanifold, 0u);
+  for (int threads : {2, 7}) {
+    triangle_mesh many = run(threads);
+    ASSERT_EQ(one.positions.size(), many.positions.size());
+    EXPECT_EQ(std::memcmp(one.positions.data(), many.positions.data(), one.positions.size() * sizeof(vec3)), 0) << threads;
+    EXPECT_EQ(std::memcmp(one.normals.data(), many.normals.data(), one.normals.size() * sizeof(vec3)), 0) << threads;
+    EXPECT_EQ(std::memcmp(one.uvs.data(), many.uvs.data(), one.uvs.size() * sizeof(vec2)), 0) << threads;
+    EXPECT_EQ(std::memcmp(one.triangles.data(), many.triangles.data(), one.triangles.size() * sizeof(glm::uvec3)), 0)
+        << threads;
+  }
+}
+
 TEST(Tessellation, ValenceTwoInteriorVerticesDoNotCrash) {
   // OpenSubdiv 3.5.0's Bfr crashed here about every other run (a valence-2 interior vertex next to
   // a boundary and semi-sharp creases); those faces are tessellated bilinearly instead.
