@@ -292,17 +292,21 @@ edge_rate_plan plan_edge_rates(const patch_surface& patches, const subdivision_s
     if (!adaptive) return;
     Bfr::Parameterization param = e.parameterization();
     int n = param.GetFaceSize();
+    // Displaced when the material displaces: the dicing sees the displaced size.
+    auto world_at = [&](const float uv[2]) {
+      vec3 p = displacement.displace ? evaluate_limit(e, uv, displacement, 0.25f).p : e.position(uv);
+      return vec3(view.world_from_object * vec4(p, 1));
+    };
+    std::vector<vec3> corners(static_cast<size_t>(n));  // each corner once, for both its edges
     for (int i = 0; i < n; ++i) {
-      float uv[3][2];
-      param.GetVertexCoord(i, uv[0]);
-      param.GetEdgeCoord(i, 0.5f, uv[1]);
-      param.GetVertexCoord((i + 1) % n, uv[2]);
-      vec3 world[3];
-      for (int k = 0; k < 3; ++k) {
-        // Displaced when the material displaces: the dicing sees the displaced size.
-        vec3 p = displacement.displace ? evaluate_limit(e, uv[k], displacement, 0.25f).p : e.position(uv[k]);
-        world[k] = vec3(view.world_from_object * vec4(p, 1));
-      }
+      float uv[2];
+      param.GetVertexCoord(i, uv);
+      corners[size_t(i)] = world_at(uv);
+    }
+    for (int i = 0; i < n; ++i) {
+      float middle[2];
+      param.GetEdgeCoord(i, 0.5f, middle);
+      vec3 world[3] = {corners[size_t(i)], world_at(middle), corners[size_t((i + 1) % n)]};
       face_edge_px[patches.face_offset[f] + i] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
     }
   });
