@@ -383,6 +383,36 @@ ray_hit embree_scene::intersect(vec3 origin, vec3 direction, float tmin, float t
   return hit;
 }
 
+void embree_scene::intersect8(int count, const vec3* origins, const vec3* directions, float tmax, ray_hit* hits) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(32) RTCRayHit8 query;
+  alignas(32) int valid[8];
+  for (int k = 0; k < 8; ++k) {
+    bool active = k < count;
+    valid[k] = active ? -1 : 0;
+    vec3 o = active ? origins[k] : vec3(0), d = active ? directions[k] : vec3(0, 0, 1);
+    query.ray.org_x[k] = o.x, query.ray.org_y[k] = o.y, query.ray.org_z[k] = o.z;
+    query.ray.dir_x[k] = d.x, query.ray.dir_y[k] = d.y, query.ray.dir_z[k] = d.z;
+    query.ray.tnear[k] = 0, query.ray.tfar[k] = tmax, query.ray.time[k] = 0;
+    query.ray.mask[k] = ~0u, query.ray.id[k] = unsigned(k), query.ray.flags[k] = 0;
+    query.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID, query.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect8(valid, scene_, &context, &query);
+  for (int k = 0; k < count; ++k) {
+    ray_hit& hit = hits[k];
+    hit = ray_hit{};
+    if (query.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+    hit.t = query.ray.tfar[k];
+    hit.object = int(query.hit.instID[0][k]);
+    hit.triangle = int(query.hit.primID[k]);
+    hit.b1 = query.hit.u[k];
+    hit.b2 = query.hit.v[k];
+    hit.ng = {query.hit.Ng_x[k], query.hit.Ng_y[k], query.hit.Ng_z[k]};
+  }
+}
+
 bool embree_scene::occluded(vec3 origin, vec3 direction, float tmin, float tmax) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);

@@ -13,6 +13,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <mutex>
 #include <chrono>
@@ -23,6 +24,8 @@ namespace relief {
 
 constexpr float infinity = std::numeric_limits<float>::infinity();
 constexpr int tile_size = 16;
+constexpr int packet_size = 8;  // camera rays per rtcIntersect8
+constexpr int min_packet = 4;   // fewer go one by one: as a packet, 1-3 spp closeup renders took 2-4% longer
 
 // Moves a ray origin off the surface along the geometric normal, to the side the ray leaves by.
 static vec3 offset_origin(vec3 p, vec3 ng, vec3 direction) {
@@ -126,7 +129,7 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
 }
 
 vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sampler& sampler, const render_options& options,
-                float pixel_spread, first_hit& aov, ray_counts& rays) {
+                float pixel_spread, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit) {
   const int max_bounces = options.max_bounces;
   float cone_width = 0, cone_spread = pixel_spread;
   vec3 radiance(0), throughput(1);
@@ -138,7 +141,8 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
   int crossings = 0;    // passes through cut-out surfaces, which are not bounces
   for (int depth = 0;; ++depth) {
     bool camera = depth == 0;
-    ray_hit hit = rs.embree->intersect(origin, direction, 0, infinity);
+    ray_hit hit = camera_hit ? *camera_hit : rs.embree->intersect(origin, direction, 0, infinity);
+    camera_hit = nullptr;  // only the first ray was traced by the caller
     rays.trace(origin, direction, infinity, camera && crossings == 0 ? ray_kind::camera : ray_kind::bounce, false);
     // Rect and sphere lights are not in the Embree scene and are invisible to camera rays, as in Cycles.
     if (!camera) {
@@ -328,13 +332,31 @@ film render_image(const render_scene& rs, const render_options& options, render_
         int hits = 0;
         int dicing_object = -1, dicing_triangle = -1;  // neighbouring samples mostly hit the same triangle
         float triangle_dicing = 0;
+        // Camera rays go to Embree eight at a time: one pixel's samples are coherent rays, which a
+        // packet traverses about 3x faster. Paths then continue one by one, in sample order.
+        std::array<pixel_sampler, packet_size> samplers;
+        std::array<ray_data, packet_size> rays;
+        std::array<ray_hit, packet_size> first_hits;
         for (int s = 0; s < options.spp; ++s) {
-          pixel_sampler sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s));
-          glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();  // 1-pixel box filter
-          glm::vec2 lens = sampler.next_2d();
-          ray_data ray = generate_camera_ray(camera, film_position, lens);
+          const int lane = s % packet_size;
+          if (lane == 0) {
+            const int count = std::min(packet_size, options.spp - s);
+            std::array<vec3, packet_size> origins, directions;
+            for (int k = 0; k < count; ++k) {
+              pixel_sampler& sampler = samplers[size_t(k)] = pixel_sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s + k));
+              glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();  // 1-pixel box filter
+              glm::vec2 lens = sampler.next_2d();
+              rays[size_t(k)] = generate_camera_ray(camera, film_position, lens);
+              origins[size_t(k)] = rays[size_t(k)].origin, directions[size_t(k)] = rays[size_t(k)].direction;
+            }
+            if (count >= min_packet) rs.embree->intersect8(count, origins.data(), directions.data(), infinity, first_hits.data());
+            else
+              for (int k = 0; k < count; ++k)
+                first_hits[size_t(k)] = rs.embree->intersect(origins[size_t(k)], directions[size_t(k)], 0, infinity);
+          }
           first_hit aov;
-          vec3 L = trace_path(rs, ray, sampler, options, pixel_spread, aov, tile_rays);
+          vec3 L = trace_path(rs, rays[size_t(lane)], samplers[size_t(lane)], options, pixel_spread, aov, tile_rays,
+                              &first_hits[size_t(lane)]);
           if (!is_finite(L)) {
             ++tile_nonfinite;
             L = vec3(0);

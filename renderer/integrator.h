@@ -74,9 +74,10 @@ struct first_hit {
 };
 class pixel_sampler;
 // `pixel_spread` is the camera ray cone's spread angle (radians per unit distance) that sizes texture
-// footprints; 0 turns filtering off.
+// footprints; 0 turns filtering off. `camera_hit`: the camera ray's hit, when the caller traced it
+// already (with other camera rays in a packet).
 vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sampler& sampler, const render_options& options,
-                float pixel_spread, first_hit& aov, ray_counts& rays);
+                float pixel_spread, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit = nullptr);
 
 // The shading normal at a hit after the material's bump or normal map (unit, on the side of
 // sp.shading_normal); sp.shading_normal itself when the object's detail is neither.

@@ -16,6 +16,7 @@ inline uint64_t mix64(uint64_t z) {  // SplitMix64's finalizer: a good 64-bit bi
 
 class pixel_sampler {
  public:
+  pixel_sampler() = default;
   pixel_sampler(uint32_t seed, uint32_t x, uint32_t y, uint32_t sample_index)
       : stream_(mix64(mix64(mix64(uint64_t(seed) + 0x9e3779b97f4a7c15ULL) ^ (uint64_t(x) << 32 | y)) ^
                       sample_index)) {}
@@ -31,7 +32,7 @@ class pixel_sampler {
   }
 
  private:
-  uint64_t stream_;
+  uint64_t stream_ = 0;
   uint64_t dimension_ = 0;
 };
 

@@ -12,10 +12,12 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 using namespace relief;
 
@@ -305,6 +307,40 @@ TEST(Render, BitIdenticalForAnyThreadCount) {
   options.seed = 2;
   film other = render_image(*rs, options, stats);
   EXPECT_NE(std::memcmp(one.color.data(), other.color.data(), one.color.size() * sizeof(vec3)), 0);
+}
+
+TEST(Render, CameraRayPacketsHitWhatSingleRaysHit) {
+  // The renderer traces each pixel's camera rays eight at a time (rtcIntersect8): the hits must be
+  // intersect()'s, but for which of two triangles a ray exactly through their shared edge finds.
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/subdiv_creases.json");
+  const int width = 96, height = 64;
+  auto rs = prepare_render_scene(s, width, height);
+  size_t rays = 0, same = 0, edge_ties = 0, hits = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      vec3 origins[8], directions[8];
+      ray_hit packet[8];
+      for (int k = 0; k < 8; ++k) {
+        ray_data r = generate_camera_ray(rs->camera, {x + (k + 0.5f) / 8, y + ((k * 5) % 8 + 0.5f) / 8}, {0.5f, 0.5f});
+        origins[k] = r.origin, directions[k] = r.direction;
+      }
+      const int count = 3 + (x + y) % 6;  // partly filled packets too
+      rs->embree->intersect8(count, origins, directions, std::numeric_limits<float>::infinity(), packet);
+      for (int k = 0; k < count; ++k, ++rays) {
+        ray_hit single = rs->embree->intersect(origins[k], directions[k], 0, std::numeric_limits<float>::infinity());
+        hits += single.object >= 0;
+        if (std::memcmp(&single, &packet[k], sizeof single) == 0) {
+          ++same;
+        } else if (single.object == packet[k].object && std::abs(single.t - packet[k].t) <= 1e-5f * single.t &&
+                   std::min({single.b1, single.b2, 1 - single.b1 - single.b2}) < 1e-3f) {
+          ++edge_ties;  // the same point, on the edge both triangles share
+        }
+      }
+    }
+  std::printf("%zu camera rays (%zu hits): %zu hit the same, %zu tie on an edge\n", rays, hits, same, edge_ties);
+  EXPECT_GT(hits, rays / 4) << "the rays see the object";
+  EXPECT_EQ(same + edge_ties, rays);
+  EXPECT_LE(edge_ties, rays / 10000 + 2);
 }
 
 TEST(Render, RectLightSeenOnlyFromItsFront) {
