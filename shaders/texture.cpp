@@ -1,6 +1,9 @@
 #include "texture.h"
 
+#include <algorithm>
 #include <cmath>
+#include <thread>
+#include <unordered_map>
 
 namespace relief {
 
@@ -60,6 +63,46 @@ static OIIO::TextureOpt::Wrap oiio_wrap(texture_wrap wrap) {
   }
 }
 
+// Each thread looks textures up in a TextureSystem of its own. With one shared system every lookup
+// writes to tiles all threads read (OIIO marks each tile a lookup uses), and the cache lines bounce:
+// two threads replaying the dicer's height lookups ran x1.28 as fast as one, with a system each x1.68
+// (the default scene's tessellation scaled x1.48-1.68, then x1.89-1.99). The price is a tile cache
+// per thread; each gets an equal share of the shared system's memory budget.
+namespace {
+struct thread_textures {
+  OIIO::TextureSystem* system = nullptr;
+  OIIO::TextureSystem::Perthread* perthread = nullptr;
+  std::unordered_map<OIIO::TextureSystem::TextureHandle*, OIIO::TextureSystem::TextureHandle*> handles;  // shared -> own
+  ~thread_textures() {
+    if (system) OIIO::TextureSystem::destroy(system);
+  }
+};
+
+struct thread_lookup {
+  OIIO::TextureSystem* system;
+  OIIO::TextureSystem::TextureHandle* handle;
+  OIIO::TextureSystem::Perthread* perthread;
+};
+
+thread_lookup for_this_thread(const texture_binding& texture) {
+  thread_local thread_textures local;
+  if (!local.system) {
+    float budget_mb = 1024;
+    int autotile = 0;
+    texture.system->getattribute("max_memory_MB", budget_mb);
+    texture.system->getattribute("autotile", autotile);
+    local.system = OIIO::TextureSystem::create(false);
+    local.system->attribute("max_memory_MB", std::max(64.0f, budget_mb / std::max(1u, std::thread::hardware_concurrency())));
+    local.system->attribute("autotile", autotile);
+    local.perthread = local.system->get_perthread_info();
+  }
+  auto found = local.handles.find(texture.handle);
+  if (found == local.handles.end())
+    found = local.handles.emplace(texture.handle, local.system->get_texture_handle(texture.system->filename_from_handle(texture.handle))).first;
+  return {local.system, found->second, local.perthread};
+}
+}  // namespace
+
 // One TextureSystem lookup of `channels` channels from `first`, at uv with its footprint; optionally
 // with the derivatives with respect to (s, t) in OIIO's orientation (t down).
 static bool filtered_lookup(const texture_binding& texture, glm::vec2 uv, const texture_footprint& footprint, int first,
@@ -74,8 +117,9 @@ static bool filtered_lookup(const texture_binding& texture, glm::vec2 uv, const 
   options.interpmode = OIIO::TextureOpt::InterpBilinear;  // the same kernel as the unfiltered path
   options.firstchannel = first;
   options.fill = 1;
+  thread_lookup local = for_this_thread(texture);
   // OIIO's t runs down the image; Relief's v runs up.
-  return texture.system->texture(texture.handle, nullptr, options, st.x, 1 - st.y, dx.x, -dx.y, dy.x, -dy.y, channels,
+  return local.system->texture(local.handle, local.perthread, options, st.x, 1 - st.y, dx.x, -dx.y, dy.x, -dy.y, channels,
                                  result, ds, dt);
 }
 

@@ -11,6 +11,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -341,6 +342,29 @@ TEST(Render, CameraRayPacketsHitWhatSingleRaysHit) {
   EXPECT_GT(hits, rays / 4) << "the rays see the object";
   EXPECT_EQ(same + edge_ties, rays);
   EXPECT_LE(edge_ties, rays / 10000 + 2);
+}
+
+TEST(Render, TexturedAndDisplacedBitIdenticalForAnyThreadCount) {
+  // Every thread looks textures up in a TextureSystem of its own (texture.cpp): the filtered
+  // lookups, the displaced tessellation and the image must not depend on which thread did what.
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/shapes.json");
+  auto render_with = [&](int threads) {
+    tbb::task_arena arena(threads);
+    std::unique_ptr<render_scene> rs;
+    arena.execute([&] { rs = prepare_render_scene(s, 64, 48); });
+    render_options options;
+    options.spp = 8;
+    options.quiet = true;
+    options.threads = threads;
+    render_stats stats;
+    return render_image(*rs, options, stats);
+  };
+  film one = render_with(1), three = render_with(3);
+  ASSERT_EQ(one.color.size(), three.color.size());
+  EXPECT_EQ(std::memcmp(one.color.data(), three.color.data(), one.color.size() * sizeof(vec3)), 0);
+  EXPECT_EQ(std::memcmp(one.normal.data(), three.normal.data(), one.normal.size() * sizeof(vec3)), 0);
+  EXPECT_EQ(std::memcmp(one.displacement.data(), three.displacement.data(), one.displacement.size() * sizeof(float)), 0);
+  EXPECT_GT(mean_color(one), 0.01) << "the scene is lit";
 }
 
 TEST(Render, RectLightSeenOnlyFromItsFront) {
