@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <thread>
 #include <unordered_map>
+#include <vector>
 
 namespace relief {
 
@@ -66,15 +68,27 @@ static OIIO::TextureOpt::Wrap oiio_wrap(texture_wrap wrap) {
 // Each thread looks textures up in a TextureSystem of its own. With one shared system every lookup
 // writes to tiles all threads read (OIIO marks each tile a lookup uses), and the cache lines bounce:
 // two threads replaying the dicer's height lookups ran x1.28 as fast as one, with a system each x1.68
-// (the default scene's tessellation scaled x1.48-1.68, then x1.89-1.99). The price is a tile cache
+// (the default scene's tessellation scaled x1.48-1.68, then x1.90-2.00). The price is a tile cache
 // per thread; each gets an equal share of the shared system's memory budget.
 namespace {
-struct thread_textures {
+struct private_textures {
   OIIO::TextureSystem* system = nullptr;
-  OIIO::TextureSystem::Perthread* perthread = nullptr;
   std::unordered_map<OIIO::TextureSystem::TextureHandle*, OIIO::TextureSystem::TextureHandle*> handles;  // shared -> own
+};
+
+// Systems pass from threads that end to threads that start and are never destroyed: OIIO 2.4's
+// TextureSystem::destroy frees a private system with the wrong size (AddressSanitizer:
+// new-delete-type-mismatch). The pool is never freed either, so the systems stay reachable.
+std::mutex pool_mutex;
+std::vector<private_textures*>* const pool = new std::vector<private_textures*>;
+
+struct thread_textures {
+  private_textures* textures = nullptr;
+  OIIO::TextureSystem::Perthread* perthread = nullptr;
   ~thread_textures() {
-    if (system) OIIO::TextureSystem::destroy(system);
+    if (!textures) return;
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    pool->push_back(textures);
   }
 };
 
@@ -84,22 +98,37 @@ struct thread_lookup {
   OIIO::TextureSystem::Perthread* perthread;
 };
 
+private_textures* acquire_private_textures(OIIO::TextureSystem* shared) {
+  {
+    std::lock_guard<std::mutex> lock(pool_mutex);
+    if (!pool->empty()) {
+      private_textures* reused = pool->back();
+      pool->pop_back();
+      return reused;
+    }
+  }
+  float budget_mb = 1024;
+  int autotile = 0;
+  shared->getattribute("max_memory_MB", budget_mb);
+  shared->getattribute("autotile", autotile);
+  auto* made = new private_textures;
+  made->system = OIIO::TextureSystem::create(false);
+  made->system->attribute("max_memory_MB", std::max(64.0f, budget_mb / std::max(1u, std::thread::hardware_concurrency())));
+  made->system->attribute("autotile", autotile);
+  return made;
+}
+
 thread_lookup for_this_thread(const texture_binding& texture) {
   thread_local thread_textures local;
-  if (!local.system) {
-    float budget_mb = 1024;
-    int autotile = 0;
-    texture.system->getattribute("max_memory_MB", budget_mb);
-    texture.system->getattribute("autotile", autotile);
-    local.system = OIIO::TextureSystem::create(false);
-    local.system->attribute("max_memory_MB", std::max(64.0f, budget_mb / std::max(1u, std::thread::hardware_concurrency())));
-    local.system->attribute("autotile", autotile);
-    local.perthread = local.system->get_perthread_info();
+  if (!local.textures) {
+    local.textures = acquire_private_textures(texture.system);
+    local.perthread = local.textures->system->get_perthread_info();  // this thread's, in that system
   }
-  auto found = local.handles.find(texture.handle);
-  if (found == local.handles.end())
-    found = local.handles.emplace(texture.handle, local.system->get_texture_handle(texture.system->filename_from_handle(texture.handle))).first;
-  return {local.system, found->second, local.perthread};
+  private_textures& own = *local.textures;
+  auto found = own.handles.find(texture.handle);
+  if (found == own.handles.end())
+    found = own.handles.emplace(texture.handle, own.system->get_texture_handle(texture.system->filename_from_handle(texture.handle))).first;
+  return {own.system, found->second, local.perthread};
 }
 }  // namespace
 
