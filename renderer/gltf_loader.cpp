@@ -104,6 +104,36 @@ std::string first_line_trimmed(const std::string& text) {
   return out;
 }
 
+// tinygltf's own file reading opens a folder as a file and takes its size for the length: a buffer
+// URI naming a folder asked for 2^63 bytes (found by the glTF fuzzer). Relief reads regular files only.
+bool regular_file_exists(const std::string& path, void*) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
+bool read_regular_file(std::vector<unsigned char>* out, std::string* error, const std::string& path, void*) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    if (error) *error += "not a file: " + path + "\n";
+    return false;
+  }
+  uintmax_t size = fs::file_size(path, ec);
+  std::ifstream in(path, std::ios::binary);
+  if (ec || !in) {
+    if (error) *error += "cannot read " + path + "\n";
+    return false;
+  }
+  out->resize(size_t(size));
+  in.read(reinterpret_cast<char*>(out->data()), std::streamsize(size));
+  if (in.gcount() != std::streamsize(size)) {
+    if (error) *error += "cannot read all of " + path + "\n";
+    return false;
+  }
+  return true;
+}
+
+std::string unexpanded_path(const std::string& path, void*) { return path; }  // URIs are paths, not shell words
+
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   std::string extension = lowercase(fs::path(path).extension().string());
@@ -129,6 +159,7 @@ tinygltf::Model load_model(const std::string& path) {
   }
 
   tinygltf::TinyGLTF loader;
+  loader.SetFsCallbacks({regular_file_exists, unexpanded_path, read_regular_file, tinygltf::WriteWholeFile, nullptr});
   tinygltf::Model model;
   std::string error, warning;
   bool ok = false;
