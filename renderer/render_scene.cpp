@@ -232,7 +232,10 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   // is over, coarsen the dicing of the adaptive objects that make the excess (those above a fair
   // share of the budget), rather than exhaust memory.
   std::vector<dicing_settings> dicing(rs->objects.size(), options.dicing);
-  for (dicing_settings& d : dicing) d.patch_data = false;  // rendering interpolates only the rest
+  for (size_t i = 0; i < dicing.size(); ++i) {
+    dicing[i].patch_data = false;  // rendering interpolates only the rest
+    dicing[i].tangents = rs->objects[i].detail == detail_mode::normal;
+  }
   {
     std::vector<uint64_t> counts(rs->objects.size(), 0);
     auto count = [&](size_t i) {

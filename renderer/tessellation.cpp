@@ -96,9 +96,16 @@ namespace {
 struct limit_sample {
   vec3 p, dpdu, dpdv, n;
   vec2 uv = {0, 0};
+  vec2 duv_du = {0, 0}, duv_dv = {0, 0};  // the UVs' derivatives; zero without UVs
   float displacement = 0;
-  glm::vec4 tangent = {0, 0, 0, 0};  // UV-aligned (dP/ds), w = sign of the bitangent; 0 without UVs
+  bool has_uv = false;
 };
+
+// UV-aligned (dP/ds), w = the sign of the bitangent; 0 without UVs. Only normal maps need it, so
+// the dicer makes it only when asked.
+glm::vec4 limit_tangent(const limit_sample& s) {
+  return s.has_uv ? uv_aligned_tangent(s.n, s.dpdu, s.dpdv, s.duv_du, s.duv_dv) : glm::vec4(0);
+}
 
 limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const displacement_settings& d, float micro_step) {
   patch_sample q;
@@ -108,11 +115,8 @@ limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const disp
   out.dpdu = q.dpdu;
   out.dpdv = q.dpdv;
   out.n = q.n;
-  if (q.has_uv) out.uv = q.uv;
-  if (!d.displace) {
-    if (q.has_uv) out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, q.duv_du, q.duv_dv);
-    return out;
-  }
+  if (q.has_uv) out.uv = q.uv, out.duv_du = q.duv_du, out.duv_dv = q.duv_dv, out.has_uv = true;
+  if (!d.displace) return out;
   displacement_input in = limit_displacement_input(out.p, out.n, out.dpdu, out.dpdv, q.dpduu, q.dpduv, q.dpdvv, out.uv,
                                                    q.has_uv ? q.duv_du : vec2(1, 0), q.has_uv ? q.duv_dv : vec2(0, 1),
                                                    micro_step);  // the micro-triangle filters the height
@@ -126,7 +130,6 @@ limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const disp
   }
   out.dpdu = moved.dpdu;
   out.dpdv = moved.dpdv;
-  if (q.has_uv) out.tangent = uv_aligned_tangent(out.n, out.dpdu, out.dpdv, q.duv_du, q.duv_dv);
   return out;
 }
 
@@ -439,7 +442,7 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
   std::vector<vec3> limit_points;
   // Resizing zero-fills (and page-faults) each array on the calling thread: one array per task, so
   // the threads share that work instead of it running alone before pass 4.
-  const bool patch_data = dicing.patch_data;
+  const bool patch_data = dicing.patch_data, tangents = has_uv && dicing.tangents;
   tbb::parallel_invoke(
       [&] { limit_points.resize(points); },
       [&] {
@@ -449,7 +452,7 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
       [&] { mesh.normals.resize(vertices); }, [&] { mesh.point_ids.resize(vertices); },
       [&] { if (patch_data) mesh.dpdu.resize(vertices); }, [&] { if (patch_data) mesh.dpdv.resize(vertices); },
       [&] { if (patch_data) mesh.patch_coords.resize(vertices); }, [&] { if (has_uv) mesh.uvs.resize(vertices); },
-      [&] { if (has_uv) mesh.tangents.resize(vertices); },
+      [&] { if (tangents) mesh.tangents.resize(vertices); },
       [&] {
         if (displacement.displace) mesh.displacement.resize(vertices);
         mesh.triangle_faces.resize(triangles);
@@ -507,7 +510,8 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
         mesh.point_ids[vertex] = point;
         mesh.normals[vertex] = sample.n;
         if (patch_data) mesh.dpdu[vertex] = sample.dpdu, mesh.dpdv[vertex] = sample.dpdv, mesh.patch_coords[vertex] = {uv[0], uv[1]};
-        if (has_uv) mesh.uvs[vertex] = sample.uv, mesh.tangents[vertex] = sample.tangent;
+        if (has_uv) mesh.uvs[vertex] = sample.uv;
+        if (tangents) mesh.tangents[vertex] = limit_tangent(sample);
         if (displacement.displace) mesh.displacement[vertex] = sample.displacement;
       }
     };

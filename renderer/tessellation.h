@@ -25,6 +25,7 @@ struct dicing_settings {
   float offscreen_scale = 4;   // off-screen edges are diced this much coarser (as Cycles)
   int max_level_override = -1; // >= 0: replaces every object's max_level (CLI --max-level)
   bool patch_data = true;      // also fill the meshes' dpdu, dpdv and patch_coords (tests, tools)
+  bool tangents = true;        // also fill UV-aligned vertex tangents (only normal maps read them)
 };
 
 struct tessellation_stats {

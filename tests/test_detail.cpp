@@ -317,6 +317,27 @@ TEST(Detail, TriangleBudgetCoarsensACameraPressedAgainstADisplacedWall) {
   EXPECT_EQ(rs->objects[1].mesh.triangles.size(), far_box_alone);  // the light object keeps its dicing
 }
 
+TEST(Detail, OnlyNormalMappedTessellationsCarryTangents) {
+  // Vertex tangents are read by normal maps alone: other tessellations leave them out (16 bytes a
+  // vertex, and a cache miss a hit); a normal-mapped one has the limit surface's UV-aligned dP/ds.
+  auto tessellated = [](detail_mode mode) {
+    scene_data s = sine_scene(0.02f, mode);
+    s.objects[0].subdivision.scheme = subdivision_scheme::catmull_clark;
+    s.materials[0].normal_map.texture = 0;  // any texture: only its presence matters here
+    auto rs = prepare_render_scene(s, 64, 64);
+    return rs->objects[0].mesh;
+  };
+  for (detail_mode mode : {detail_mode::none, detail_mode::bump, detail_mode::displacement})
+    EXPECT_TRUE(tessellated(mode).tangents.empty()) << int(mode);
+  triangle_mesh mapped = tessellated(detail_mode::normal);
+  ASSERT_GT(mapped.positions.size(), 100u);
+  ASSERT_EQ(mapped.tangents.size(), mapped.positions.size());
+  for (const glm::vec4& t : mapped.tangents) {  // u runs along +x on this plane
+    ASSERT_GT(glm::dot(glm::normalize(vec3(t)), vec3(1, 0, 0)), 0.999f);
+    ASSERT_EQ(std::abs(t.w), 1.0f);
+  }
+}
+
 TEST(Detail, MicrofacetNormalsKeepTheFurnaceWhite) {
   // A white plane with steep bumps (slopes up to 62 degrees) under a uniform white sky: the plane
   // should vanish, as it does without bumps. The bare perturbed normal loses the light its facets
