@@ -144,9 +144,7 @@ static normal_map_data baked_normal_map(render_scene& rs, const render_object& r
     auto image = bake_normal_map(*ro.cage, ro.subdivision, material, rs.textures, settings, ro.name);
     file = make_mipmap(*image, key, ro.cage->source);
   }
-  texture_binding b;
-  b.system = shared_texture_system();
-  b.handle = b.system->get_texture_handle(OIIO::ustring(file));
+  texture_binding b = bind_texture_file(file);
   b.width = b.height = settings.resolution;
   rs.textures.push_back(b);
   return {int(rs.textures.size()) - 1, 1, normal_map_convention::opengl};
@@ -161,11 +159,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   rs->materials.push_back(default_material());
   int default_id = int(rs->materials.size()) - 1;
   for (const auto& t : scene.textures) {
-    texture_binding b;
-    if (!t.mipmap_file.empty()) {
-      b.system = shared_texture_system();
-      b.handle = b.system->get_texture_handle(OIIO::ustring(t.mipmap_file));
-    }
+    texture_binding b = t.mipmap_file.empty() ? texture_binding{} : bind_texture_file(t.mipmap_file);
     b.image = t.image.get();
     b.width = t.image ? t.image->width : t.width;
     b.height = t.image ? t.image->height : t.height;

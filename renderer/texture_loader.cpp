@@ -112,10 +112,24 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
   namespace fs = std::filesystem;
   fs::path target = fs::path(texture_cache_folder()) / (key + ".tx");
   if (fs::exists(target)) return target.string();
-  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
-  spec.channelnames = {"R", "G", "B", "A"};
+  // The file keeps only the channels that carry something: grey opaque images one, opaque colour
+  // three. A height map's tiles are then a quarter as big, for the tile caches and the CPU's.
+  bool grey = true, opaque = true;
+  for (const glm::vec4& t : image.texels) {
+    grey = grey && t.r == t.g && t.r == t.b;
+    opaque = opaque && t.a == 1;
+  }
+  const int channels = !opaque ? 4 : grey ? 1 : 3;
+  std::vector<float> values;
+  values.reserve(image.texels.size() * size_t(channels));
+  for (const glm::vec4& t : image.texels)
+    for (int k = 0; k < channels; ++k) values.push_back(t[k]);
+  OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
+  if (channels == 1) spec.channelnames = {"Y"};
+  if (channels == 3) spec.channelnames = {"R", "G", "B"};
+  if (channels == 4) spec.channelnames = {"R", "G", "B", "A"};
   spec.alpha_channel = -1;  // alpha is data here (a cut-out mask), never premultiplied
-  OIIO::ImageBuf buffer(spec, const_cast<glm::vec4*>(image.texels.data()));
+  OIIO::ImageBuf buffer(spec, values.data());
   OIIO::ImageSpec config;
   config.tile_width = config.tile_height = 64;
   config.attribute("maketx:filtername", "box");
@@ -139,6 +153,15 @@ OIIO::TextureSystem* shared_texture_system() {
     return ts;
   }();
   return system;
+}
+
+texture_binding bind_texture_file(const std::string& file) {
+  texture_binding b;
+  b.system = shared_texture_system();
+  b.handle = b.system->get_texture_handle(OIIO::ustring(file));
+  if (!b.system->get_texture_info(b.handle, nullptr, 0, OIIO::ustring("channels"), OIIO::TypeInt, &b.channels))
+    b.channels = 4;  // unreadable: every lookup then fails and says so
+  return b;
 }
 
 }  // namespace relief

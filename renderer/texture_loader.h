@@ -32,6 +32,9 @@ std::string stable_hash(const void* data, size_t size, uint64_t seed = 0xcbf29ce
 // The process-wide TextureSystem that reads those copies.
 OIIO::TextureSystem* shared_texture_system();
 
+// A binding to a MIP-mapped file in the shared TextureSystem, with the channels the file stores.
+texture_binding bind_texture_file(const std::string& file);
+
 // From already decoded 8-bit (or 16-bit when bits == 16) pixels, e.g. a glTF image.
 std::shared_ptr<const texture_image> make_texture_image(const unsigned char* pixels, int width,
                                                         int height, int channels, int bits,

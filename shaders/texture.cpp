@@ -156,8 +156,10 @@ glm::vec4 lookup_texture(const texture_binding& texture, glm::vec2 uv, const tex
   if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0);
   if (texture.handle) {
     float rgba[4] = {0, 0, 0, 1};
-    if (!filtered_lookup(texture, uv, footprint, 0, 4, rgba))
+    if (!filtered_lookup(texture, uv, footprint, 0, std::min(texture.channels, 4), rgba))
       return glm::vec4(1, 0, 1, 1);  // a loud magenta: the texture vanished after loading
+    if (texture.channels == 1) return {rgba[0], rgba[0], rgba[0], 1};
+    if (texture.channels == 3) return {rgba[0], rgba[1], rgba[2], 1};
     return {rgba[0], rgba[1], rgba[2], rgba[3]};
   }
   glm::vec2 st = apply_uv_transform(texture.transform, uv);
@@ -175,6 +177,12 @@ texture_gradient lookup_texture_gradient(const texture_binding& texture, glm::ve
   glm::vec2 jv = apply_uv_transform(texture.transform, uv + glm::vec2(0, 1)) - st;
   glm::vec2 d_dst(0);
   if (texture.handle) {
+    // Grey files hold R = G = B in one channel; files without alpha are opaque.
+    if (texture.channels == 1 && channel < 3) channel = 0;
+    if (channel >= texture.channels) {
+      g.value = 1;
+      return g;
+    }
     float value = 0, ds = 0, dt = 0;
     if (!filtered_lookup(texture, uv, footprint, channel, 1, &value, &ds, &dt)) return g;
     g.value = value;

@@ -39,10 +39,7 @@ std::string write_ramp(const std::string& name, int w, int h, OIIO::TypeDesc typ
 
 texture_binding bind_texture(const std::string& path, texture_colorspace colorspace, texture_wrap wrap = texture_wrap::repeat) {
   auto image = load_texture_image(path, colorspace, "test", "texture");
-  texture_binding b;
-  b.system = shared_texture_system();
-  std::string tx = make_mipmap(*image, stable_hash(image->texels.data(), image->texels.size() * 16), path);
-  b.handle = b.system->get_texture_handle(OIIO::ustring(tx));
+  texture_binding b = bind_texture_file(make_mipmap(*image, stable_hash(image->texels.data(), image->texels.size() * 16), path));
   b.wrap_u = b.wrap_v = wrap;
   return b;
 }
@@ -75,6 +72,38 @@ TEST(Textures, SrgbIsDecodedAndLinearIsNot) {
   ASSERT_TRUE(grey.write(path));
   EXPECT_NEAR(lookup_texture(bind_texture(path, texture_colorspace::srgb), {0.5f, 0.5f}).x, 0.2158f, 1e-3f);
   EXPECT_NEAR(lookup_texture(bind_texture(path, texture_colorspace::linear), {0.5f, 0.5f}).x, 0.502f, 1e-3f);
+}
+
+// MIP-mapped files keep only the channels that carry something, and lookups give back RGBA as the
+// image had it: grey as (v, v, v, 1), opaque colour with alpha 1.
+TEST(Textures, FilesKeepTheChannelsThatCarrySomething) {
+  auto image_of = [](auto texel) {
+    texture_image image;
+    image.width = image.height = 8;
+    for (int y = 0; y < 8; ++y)
+      for (int x = 0; x < 8; ++x) image.texels.push_back(texel(x, y));
+    return image;
+  };
+  const texture_image grey = image_of([](int x, int y) { float v = (x + 8 * y) / 64.0f; return glm::vec4(v, v, v, 1); });
+  const texture_image colour = image_of([](int x, int y) { return glm::vec4(x / 8.0f, y / 8.0f, 0.25f, 1); });
+  const texture_image masked = image_of([](int x, int y) { return glm::vec4(0.5f, 0.5f, 0.5f, (x + y) % 2 ? 1.0f : 0.0f); });
+  struct expectation {
+    const texture_image* image;
+    int channels;
+  };
+  for (const expectation& e : {expectation{&grey, 1}, expectation{&colour, 3}, expectation{&masked, 4}}) {
+    texture_binding b = bind_texture_file(make_mipmap(*e.image, "channels_" + std::to_string(e.channels) + "_" +
+                                                      stable_hash(e.image->texels.data(), e.image->texels.size() * 16), "test"));
+    EXPECT_EQ(b.channels, e.channels);
+    for (glm::vec2 uv : {glm::vec2(2.5f / 8, 1 - 3.5f / 8), glm::vec2(0.3f, 0.71f)}) {
+      glm::vec4 expected = sample_bilinear(*e.image, uv, texture_wrap::repeat, texture_wrap::repeat);
+      glm::vec4 found = lookup_texture(b, uv);
+      for (int k = 0; k < 4; ++k) {
+        EXPECT_NEAR(found[k], expected[k], 1e-6f) << e.channels << " channels, channel " << k;
+        EXPECT_NEAR(lookup_texture_gradient(b, uv, {}, k).value, expected[k], 1e-6f) << e.channels << " channels, channel " << k;
+      }
+    }
+  }
 }
 
 TEST(Textures, WrapModesAndUvTransform) {
