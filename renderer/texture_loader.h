@@ -26,7 +26,7 @@ std::string texture_cache_folder();
 // reused by later runs. Returns its path; throws scene_error naming `source` when it cannot be made.
 std::string make_mipmap(const texture_image& image, const std::string& key, const std::string& source);
 
-// A stable 64-bit FNV-1a hash as hex, for cache keys.
+// A stable 64-bit FNV-1a hash (over 8-byte words) as hex, for cache keys.
 std::string stable_hash(const void* data, size_t size, uint64_t seed = 0xcbf29ce484222325ULL);
 
 // The process-wide TextureSystem that reads those copies.
