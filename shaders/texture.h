@@ -45,7 +45,7 @@ struct texture_binding {
   OIIO::TextureSystem::TextureHandle* handle = nullptr;
   const texture_image* image = nullptr;
   int width = 0, height = 0;  // of the image, for texel-sized steps
-  int channels = 4;           // in the TextureSystem's file: 1 grey, 3 opaque colour, 4 RGBA (texture_channels)
+  int channels = 4;           // in the TextureSystem's file: 1 grey, 3 opaque colour, 4 RGBA (bind_texture_file)
   texture_wrap wrap_u = texture_wrap::repeat;
   texture_wrap wrap_v = texture_wrap::repeat;
   uv_transform transform;
