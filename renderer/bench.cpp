@@ -13,6 +13,7 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
+#include <functional>
 #include <filesystem>
 #include <tuple>
 #include <cstdio>
@@ -194,19 +195,31 @@ timed_render time_scene(const scene_data& scene, int width, int height, int spp,
   return t;
 }
 
+// The fastest of `repeat` runs, stage by stage (the counts are the same every run).
+timed_render fastest_of(int repeat, const std::function<timed_render()>& run) {
+  timed_render best = run();
+  for (int i = 1; i < repeat; ++i) {
+    timed_render t = run();
+    best.prepare = std::min(best.prepare, t.prepare);
+    best.tessellation = std::min(best.tessellation, t.tessellation);
+    best.render = std::min(best.render, t.render);
+  }
+  return best;
+}
+
 }  // namespace
 
-std::string bench_scaling_markdown(int threads) {
+std::string bench_scaling_markdown(int threads, int repeat) {
   threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
   std::ostringstream md;
   char line[320];
   scene_data cow = load_scene("scenes/default.json");
   md << "# How Relief's cost grows\n\nMade by `relief bench --scaling docs/performance.md` (" << threads
-     << " threads, one run each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
+     << " threads, the fastest of " << repeat << " runs each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
 
   md << "## Render time against pixels x spp (should be linear)\n\n| image | spp | samples | render | per million samples |\n|---|---|---|---|---|\n";
   for (auto [w, h, spp] : {std::tuple<int, int, int>{240, 180, 8}, {480, 360, 8}, {480, 360, 32}, {960, 720, 8}}) {
-    timed_render t = time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, true);
+    timed_render t = fastest_of(repeat, [&] { return time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, true); });
     double samples = double(w) * h * spp;
     std::snprintf(line, sizeof line, "| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render, t.render / (samples * 1e-6));
     md << line;
@@ -215,7 +228,7 @@ std::string bench_scaling_markdown(int threads) {
   md << "\n## Tessellation against the dicing rate (480x360, displaced)\n\n"
         "| dicing rate | triangles | tessellation | M triangles/s | mesh memory | bytes per triangle |\n|---|---|---|---|---|---|\n";
   for (float rate : {4.0f, 2.0f, 1.0f, 0.5f, 0.25f}) {
-    timed_render t = time_scene(cow, 480, 360, 1, rate, detail_mode::scene, threads, false);
+    timed_render t = fastest_of(repeat, [&] { return time_scene(cow, 480, 360, 1, rate, detail_mode::scene, threads, false); });
     std::snprintf(line, sizeof line, "| %.2f px | %zu | %.3f s | %.2f | %.1f MiB | %.0f |\n", rate, t.triangles, t.tessellation,
                   t.triangles / std::max(t.tessellation, 1e-9) * 1e-6, t.mesh_bytes / 1048576.0, double(t.mesh_bytes) / std::max<size_t>(t.triangles, 1));
     md << line;
@@ -235,7 +248,7 @@ std::string bench_scaling_markdown(int threads) {
     size_t faces = 0;
     for (const object_data& o : s.objects)
       if (o.name == "spot") faces = s.meshes[size_t(o.mesh)].face_sizes.size();
-    timed_render t = time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, threads, false);
+    timed_render t = fastest_of(repeat, [&] { return time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, threads, false); });
     std::snprintf(line, sizeof line, "| `%s` | %zu | %zu | %.3f s |\n", std::filesystem::path(mesh).filename().c_str(), faces, t.triangles, t.tessellation);
     md << line;
   }

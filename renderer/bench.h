@@ -30,6 +30,6 @@ std::string bench_json(const std::vector<bench_result>& results);
 // How cost grows, as markdown tables (docs/performance.md is made by `relief bench --scaling`): render
 // time against pixels x spp, tessellation time, triangles and memory against the dicing rate, and
 // against the cage's size at the same screen coverage (Spot's 180-face cage and its 2928-quad cage).
-std::string bench_scaling_markdown(int threads);
+std::string bench_scaling_markdown(int threads, int repeat);
 
 }  // namespace relief

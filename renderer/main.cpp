@@ -432,7 +432,7 @@ int run_bench_command(const bench_command& cmd) {
   set_quiet(true);
   if (!cmd.scaling.empty()) {
     check_output_path(cmd.scaling);
-    std::string text = bench_scaling_markdown(cmd.threads);
+    std::string text = bench_scaling_markdown(cmd.threads, cmd.repeat);
     write_atomically(cmd.scaling, [&](const std::string& temporary) {
       std::ofstream file(temporary);
       file << text;
