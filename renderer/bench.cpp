@@ -218,7 +218,8 @@ std::string bench_scaling_markdown(int threads, int repeat) {
      << " threads, the fastest of " << repeat << " runs each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
 
   md << "## Render time against pixels x spp (should be linear)\n\n| image | spp | samples | render | per million samples |\n|---|---|---|---|---|\n";
-  for (auto [w, h, spp] : {std::tuple<int, int, int>{240, 180, 8}, {480, 360, 8}, {480, 360, 32}, {960, 720, 8}}) {
+  for (const auto& size : {std::tuple<int, int, int>{240, 180, 8}, {480, 360, 8}, {480, 360, 32}, {960, 720, 8}}) {
+    const int w = std::get<0>(size), h = std::get<1>(size), spp = std::get<2>(size);  // C++17 lambdas cannot capture bindings
     timed_render t = fastest_of(repeat, [&] { return time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, true); });
     double samples = double(w) * h * spp;
     std::snprintf(line, sizeof line, "| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render, t.render / (samples * 1e-6));
