@@ -230,18 +230,21 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     dicing[i].patch_data = false;  // rendering interpolates only the rest
     dicing[i].tangents = rs->objects[i].detail == detail_mode::normal;
   }
+  // Each diced object is measured once (its edges' lengths on screen); counting and dicing reuse that.
+  std::vector<std::unique_ptr<measured_surface>> measured(rs->objects.size());
+  for (size_t i = 0; i < measured.size(); ++i) {
+    const render_object& ro = rs->objects[i];
+    const object_data& object = scene.objects[i];
+    if (!ro.subdivided || ro.subdivision.method == subdivision_method::lecture || ro.shape == shape_type::bspline_curves) continue;
+    displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
+    const dicing_view view{&rs->camera, object.world_from_object};
+    measured[i] = std::make_unique<measured_surface>(
+        ro.cage ? measure_subdivision(*ro.cage, ro.subdivision, dicing[i], view, ro.name, displacement)
+                : measure_patches(object_patches(scene, object), ro.subdivision, dicing[i], view, displacement));
+  }
   {
     std::vector<uint64_t> counts(rs->objects.size(), 0);
-    auto count = [&](size_t i) {
-      const render_object& ro = rs->objects[i];
-      if (!ro.subdivided || ro.subdivision.method == subdivision_method::lecture) return uint64_t(0);
-      displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
-      if (!ro.cage)
-        return count_patch_triangles(object_patches(scene, scene.objects[i]), ro.subdivision, dicing[i],
-                                     {&rs->camera, scene.objects[i].world_from_object}, displacement);
-      return count_tessellation_triangles(*ro.cage, ro.subdivision, dicing[i], {&rs->camera, scene.objects[i].world_from_object},
-                                          ro.name, displacement);
-    };
+    auto count = [&](size_t i) { return measured[i] ? count_triangles(*measured[i], dicing[i]) : uint64_t(0); };
     uint64_t total = 0;
     for (size_t i = 0; i < counts.size(); ++i) total += counts[i] = count(i);
     const uint64_t budget = scene.render.max_triangles;
@@ -278,20 +281,14 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     render_object& ro = rs->objects[i];
     const object_data& object = scene.objects[i];
     const subdivision_settings& subdivision = ro.subdivision;
-    displacement_settings displacement{ro.displace, ro.smooth_displaced ? displaced_normals::smooth : displaced_normals::analytic};
     ro.normal_world_from_object = glm::transpose(glm::inverse(glm::mat3(object.world_from_object)));
     if (ro.shape == shape_type::bspline_curves) continue;
-    if (!ro.cage) {  // a parametric shape or Bezier patches
-      ro.mesh = dice_patches(object_patches(scene, object), subdivision, dicing[i], {&rs->camera, object.world_from_object},
-                             &ro.tessellation, displacement);
-      release_tessellation_bookkeeping(ro.mesh);
-    } else if (ro.embree_subdivision) {
+    if (ro.embree_subdivision) {
       const polygon_mesh& cage = *ro.cage;
       // The same view-dependent edge rates as the OpenSubdiv path, handed to Embree's level buffer.
       auto start = std::chrono::steady_clock::now();
       std::vector<float> corner_px;
-      std::vector<int> rates = subdivision_edge_rates(cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
-                                                      object.name, displacement, &corner_px);
+      std::vector<int> rates = corner_rates(*measured[i], dicing[i], &corner_px);
       ro.embree_cage = make_embree_cage(cage, subdivision, rates);
       size_t corner = 0;
       double grid_triangles = 0;
@@ -312,14 +309,12 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       if (!sorted.empty())
         ro.tessellation.min_rate = sorted.front(), ro.tessellation.median_rate = sorted[sorted.size() / 2], ro.tessellation.max_rate = sorted.back();
       rs->embree_grid_triangles += ro.tessellation.triangles;
-      ro.tessellation.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      ro.tessellation.seconds = measured[i]->seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    } else if (measured[i]) {  // a subdivision cage, a parametric shape or Bezier patches
+      ro.mesh = dice(*measured[i], dicing[i], &ro.tessellation);
+      release_tessellation_bookkeeping(ro.mesh);
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(*ro.cage, subdivision, object.name);
-    else if (ro.subdivided) {
-      ro.mesh = tessellate_subdivision(*ro.cage, subdivision, dicing[i], {&rs->camera, object.world_from_object},
-                                       object.name, &ro.tessellation, displacement);
-      release_tessellation_bookkeeping(ro.mesh);
-    }
     else
       ro.mesh = triangulate_polygons(*ro.cage, subdivision.holes);
     // Normal maps need tangents: the file's (glTF TANGENT) or generated, MikkTSpace-like.
@@ -327,6 +322,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     if (ro.detail == detail_mode::normal && m.tangents.empty() && !m.uvs.empty() && !m.normals.empty())
       m.tangents = generate_tangents(m.positions, m.normals, m.uvs, m.triangles);
     rs->triangle_count += ro.mesh.triangles.size();
+    measured[i].reset();  // its refiner and Bfr factories are done with
   }
 
   // Normal mode without a normal map: each object gets a bake of its own displaced surface.

@@ -269,30 +269,23 @@ struct evaluators {
   }
 };
 
-// Which faces have a surface, and one integer rate per edge with the face that owns it.
-struct edge_rate_plan {
-  std::vector<char> has_surface;
-  std::vector<int> edge_owner, vertex_owner, edge_rate;
-  std::vector<float> edge_px;  // adaptive: the owner's measured length of each edge on screen, in pixels
-};
-
-edge_rate_plan plan_edge_rates(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
-                               const dicing_view& view, const displacement_settings& displacement, evaluators& eval) {
+// What measured_surface holds (see tessellation.h): passes 1 and 2 of the dicer.
+patch_measure measure_patch_surface(const patch_surface& patches, const subdivision_settings& settings,
+                                    const dicing_settings& dicing, const dicing_view& view,
+                                    const displacement_settings& displacement) {
   const int face_count = patches.face_count(), edge_count = patches.edge_count, vertex_count = patches.vertex_count;
-  const int max_level = dicing.max_level_override >= 0 ? dicing.max_level_override : settings.max_level;
-  const int max_rate = 1 << max_level;
-  const bool adaptive = settings.adaptive && view.camera;
-  const int uniform_rate = 1 << std::min(settings.level, max_level);
+  evaluators eval{patches, {}};
+  patch_measure out;
+  out.adaptive = settings.adaptive && view.camera;
 
   // Pass 1: which faces have a surface, and (adaptive) each face's view of its edges' lengths.
-  edge_rate_plan plan;
-  plan.has_surface.assign(face_count, 0);
+  out.has_surface.assign(face_count, 0);
   std::vector<float> face_edge_px(patches.face_offset.back(), 0);
   tbb::parallel_for(0, face_count, [&](int f) {
     patch_evaluator& e = eval.local();
     if (!e.begin_face(f, bool(displacement.displace))) return;
-    plan.has_surface[f] = 1;
-    if (!adaptive) return;
+    out.has_surface[f] = 1;
+    if (!out.adaptive) return;
     Bfr::Parameterization param = e.parameterization();
     int n = param.GetFaceSize();
     // Displaced when the material displaces: the dicing sees the displaced size.
@@ -314,71 +307,42 @@ edge_rate_plan plan_edge_rates(const patch_surface& patches, const subdivision_s
     }
   });
 
-  // Pass 2: one owner per edge and per vertex, the lowest-numbered face with a surface; the edge's
-  // rate is its owner's measurement, so both faces of an edge use the same integer rate.
-  plan.edge_owner.assign(edge_count, no_face);
-  plan.vertex_owner.assign(vertex_count, no_face);
-  plan.edge_rate.assign(edge_count, 1);
-  plan.edge_px.assign(edge_count, 0);
+  // Pass 2: one owner per edge and per vertex, the lowest-numbered face with a surface; an edge's
+  // length is its owner's measurement, so both faces of an edge will use the same integer rate.
+  out.edge_owner.assign(edge_count, no_face);
+  out.vertex_owner.assign(vertex_count, no_face);
+  out.edge_px.assign(edge_count, 0);
   for (int f = 0; f < face_count; ++f) {
-    if (!plan.has_surface[f]) continue;
+    if (!out.has_surface[f]) continue;
     for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c) {
       int e = patches.corner_edge[c], v = patches.corner_vertex[c];
-      plan.vertex_owner[v] = std::min(plan.vertex_owner[v], f);
-      if (plan.edge_owner[e] != no_face) continue;
-      plan.edge_owner[e] = f;
-      if (adaptive) {
-        float px = face_edge_px[c];
-        plan.edge_px[e] = px;
-        float rate = std::ceil(px / dicing.dicing_rate);
-        plan.edge_rate[e] = std::isfinite(rate) ? int(std::clamp(rate, 1.0f, float(max_rate))) : 1;
-      } else {
-        plan.edge_rate[e] = uniform_rate;
-      }
+      out.vertex_owner[v] = std::min(out.vertex_owner[v], f);
+      if (out.edge_owner[e] != no_face) continue;
+      out.edge_owner[e] = f;
+      out.edge_px[e] = face_edge_px[c];
     }
   }
-  return plan;
+  return out;
 }
 
-std::vector<int> face_rates(const patch_surface& patches, const edge_rate_plan& plan, int f) {
-  std::vector<int> rates;
-  for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c) rates.push_back(plan.edge_rate[patches.corner_edge[c]]);
-  return rates;
-}
-
-}  // namespace
-
-std::vector<int> patch_edge_rates(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
-                                  const dicing_view& view, const displacement_settings& displacement,
-                                  std::vector<float>* corner_px) {
-  evaluators eval{patches, {}};
-  edge_rate_plan plan = plan_edge_rates(patches, settings, dicing, view, displacement, eval);
-  std::vector<int> rates(patches.corner_edge.size(), 1);
-  if (corner_px) corner_px->assign(rates.size(), 0);
-  for (size_t c = 0; c < rates.size(); ++c) {
-    rates[c] = plan.edge_rate[patches.corner_edge[c]];
-    if (corner_px) (*corner_px)[c] = plan.edge_px[patches.corner_edge[c]];
+// One rate per shared edge: uniform 2^level, or (adaptive) its length over the dicing rate; within
+// 2^max_level. Edges of no face with a surface get 1.
+std::vector<int> patch_edge_rates(const patch_measure& measure, const subdivision_settings& settings, const dicing_settings& dicing) {
+  const int max_level = dicing.max_level_override >= 0 ? dicing.max_level_override : settings.max_level;
+  const int max_rate = 1 << max_level;
+  const int uniform_rate = 1 << std::min(settings.level, max_level);
+  std::vector<int> rates(measure.edge_owner.size(), 1);
+  for (size_t e = 0; e < rates.size(); ++e) {
+    if (measure.edge_owner[e] == no_face) continue;
+    if (!measure.adaptive) {
+      rates[e] = uniform_rate;
+      continue;
+    }
+    float rate = std::ceil(measure.edge_px[e] / dicing.dicing_rate);
+    rates[e] = std::isfinite(rate) ? int(std::clamp(rate, 1.0f, float(max_rate))) : 1;
   }
   return rates;
 }
-
-uint64_t count_patch_triangles(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
-                               const dicing_view& view, const displacement_settings& displacement) {
-  evaluators eval{patches, {}};
-  edge_rate_plan plan = plan_edge_rates(patches, settings, dicing, view, displacement, eval);
-  Bfr::Tessellation::Options options;
-  options.SetFacetSize(3);
-  uint64_t triangles = 0;
-  for (int f = 0; f < patches.face_count(); ++f) {
-    if (!plan.has_surface[f]) continue;
-    std::vector<int> rates = face_rates(patches, plan, f);
-    Bfr::Parameterization param = patches.parameterization(f, int(rates.size()));
-    triangles += uint64_t(Bfr::Tessellation(param, int(rates.size()), rates.data(), options).GetNumFacets());
-  }
-  return triangles;
-}
-
-namespace {
 
 // Faces with this many tessellated vertices or more are evaluated by all threads together.
 constexpr int parallel_face_coords = 8192;
@@ -392,18 +356,59 @@ struct dice_scratch {
 
 }  // namespace
 
-triangle_mesh dice_patches(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
-                           const dicing_view& view, tessellation_stats* stats, const displacement_settings& displacement) {
+measured_surface measure_patches(patch_surface patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                                 const dicing_view& view, const displacement_settings& displacement) {
   auto start = std::chrono::steady_clock::now();
+  measured_surface m;
+  m.patches = std::move(patches);
+  m.settings = settings;
+  m.view = view;
+  m.displacement = displacement;
+  m.measure = measure_patch_surface(m.patches, settings, dicing, view, displacement);
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return m;
+}
+
+uint64_t count_triangles(const measured_surface& m, const dicing_settings& dicing) {
+  const std::vector<int> edge_rate = patch_edge_rates(m.measure, m.settings, dicing);
+  Bfr::Tessellation::Options options;
+  options.SetFacetSize(3);
+  uint64_t triangles = 0;
+  std::vector<int> rates;
+  for (int f = 0; f < m.patches.face_count(); ++f) {
+    if (!m.measure.has_surface[f]) continue;
+    rates.clear();
+    for (int c = m.patches.face_offset[f]; c < m.patches.face_offset[f + 1]; ++c) rates.push_back(edge_rate[m.patches.corner_edge[c]]);
+    Bfr::Parameterization param = m.patches.parameterization(f, int(rates.size()));
+    triangles += uint64_t(Bfr::Tessellation(param, int(rates.size()), rates.data(), options).GetNumFacets());
+  }
+  return triangles;
+}
+
+std::vector<int> corner_rates(const measured_surface& m, const dicing_settings& dicing, std::vector<float>* corner_px) {
+  const std::vector<int> edge_rate = patch_edge_rates(m.measure, m.settings, dicing);
+  const std::vector<int>& corner_edge = m.patches.corner_edge;
+  std::vector<int> rates(corner_edge.size(), 1);
+  if (corner_px) corner_px->assign(rates.size(), 0);
+  for (size_t c = 0; c < rates.size(); ++c) {
+    rates[c] = edge_rate[corner_edge[c]];
+    if (corner_px) (*corner_px)[c] = m.measure.edge_px[corner_edge[c]];
+  }
+  return rates;
+}
+
+triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tessellation_stats* stats) {
+  auto start = std::chrono::steady_clock::now();
+  const patch_surface& patches = m.patches;
+  const displacement_settings& displacement = m.displacement;
   const int face_count = patches.face_count(), edge_count = patches.edge_count, vertex_count = patches.vertex_count;
   const bool has_uv = patches.has_uv;
 
   evaluators eval{patches, {}};
-  edge_rate_plan plan = plan_edge_rates(patches, settings, dicing, view, displacement, eval);
-  const std::vector<char>& has_surface = plan.has_surface;
-  const std::vector<int>& edge_owner = plan.edge_owner;
-  const std::vector<int>& vertex_owner = plan.vertex_owner;
-  const std::vector<int>& edge_rate = plan.edge_rate;
+  const std::vector<char>& has_surface = m.measure.has_surface;
+  const std::vector<int>& edge_owner = m.measure.edge_owner;
+  const std::vector<int>& vertex_owner = m.measure.vertex_owner;
+  const std::vector<int> edge_rate = patch_edge_rates(m.measure, m.settings, dicing);
   tbb::enumerable_thread_specific<dice_scratch> scratch;
 
   // Pass 3: sizes of every face's tessellation, then prefix sums give each face and edge its ranges.
@@ -573,35 +578,40 @@ triangle_mesh dice_patches(const patch_surface& patches, const subdivision_setti
     stats->min_rate = used.empty() ? 0 : used.front();
     stats->max_rate = used.empty() ? 0 : used.back();
     stats->median_rate = used.empty() ? 0 : used[used.size() / 2];
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // The measurement is part of the tessellation's cost, wherever it was made.
+    stats->seconds = m.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
   return mesh;
+}
+
+triangle_mesh dice_patches(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                           const dicing_view& view, tessellation_stats* stats, const displacement_settings& displacement) {
+  return dice(measure_patches(patches, settings, dicing, view, displacement), dicing, stats);
+}
+
+measured_surface measure_subdivision(const polygon_mesh& cage, const subdivision_settings& settings, const dicing_settings& dicing,
+                                     const dicing_view& view, const std::string& object_name,
+                                     const displacement_settings& displacement) {
+  auto start = std::chrono::steady_clock::now();
+  auto setup = std::make_shared<const surface_setup>(make_surface_setup(cage, settings, object_name));
+  measured_surface m = measure_patches(subdivision_patches(*setup, cage, object_name), settings, dicing, view, displacement);
+  m.owner = setup;  // the patches' evaluators read the refiner and factories it holds
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return m;
 }
 
 std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivision_settings& settings,
                                         const dicing_settings& dicing, const dicing_view& view,
                                         const std::string& object_name, const displacement_settings& displacement,
                                         std::vector<float>* corner_px) {
-  surface_setup setup = make_surface_setup(cage, settings, object_name);
-  return patch_edge_rates(subdivision_patches(setup, cage, object_name), settings, dicing, view, displacement, corner_px);
-}
-
-uint64_t count_tessellation_triangles(const polygon_mesh& cage, const subdivision_settings& settings,
-                                      const dicing_settings& dicing, const dicing_view& view,
-                                      const std::string& object_name, const displacement_settings& displacement) {
-  surface_setup setup = make_surface_setup(cage, settings, object_name);
-  return count_patch_triangles(subdivision_patches(setup, cage, object_name), settings, dicing, view, displacement);
+  return corner_rates(measure_subdivision(cage, settings, dicing, view, object_name, displacement), dicing, corner_px);
 }
 
 triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
                                      const dicing_settings& dicing, const dicing_view& view,
                                      const std::string& object_name, tessellation_stats* stats,
                                      const displacement_settings& displacement) {
-  auto start = std::chrono::steady_clock::now();
-  surface_setup setup = make_surface_setup(cage, settings, object_name);
-  triangle_mesh mesh = dice_patches(subdivision_patches(setup, cage, object_name), settings, dicing, view, stats, displacement);
-  if (stats) stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return mesh;
+  return dice(measure_subdivision(cage, settings, dicing, view, object_name, displacement), dicing, stats);
 }
 
 triangle_mesh subdivide_lecture(const polygon_mesh& cage, const subdivision_settings& settings,

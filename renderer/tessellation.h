@@ -88,39 +88,67 @@ struct patch_surface {
   int face_count() const { return int(face_offset.size()) - 1; }
 };
 
-// The tessellation of any patch_surface: uniform (rate 2^level) or one rate per shared edge from its
-// projected length; shared vertices and edge points are evaluated once, by their lowest-numbered
-// face, so faces meet bit for bit. `settings` gives adaptive, level and max_level.
+// What the dicer measures of a surface before it picks edge rates, none of it dependent on the
+// dicing rate: which faces have a surface (holes have none), the owner of each shared edge and vertex
+// (the lowest-numbered face with a surface, which evaluates it), and (adaptive) each edge's length on
+// screen in pixels, displaced when the material displaces.
+struct patch_measure {
+  bool adaptive = false;
+  std::vector<char> has_surface;
+  std::vector<int> edge_owner, vertex_owner;
+  std::vector<float> edge_px;
+};
+
+// A surface measured once, then counted and diced at any dicing rate without being measured again:
+// the triangle budget counts it (and, over the budget, re-counts it coarser) before it is diced.
+struct measured_surface {
+  std::shared_ptr<const void> owner;  // keeps alive what `patches` refers to (a subdivision's refiner, Bfr factories)
+  patch_surface patches;
+  subdivision_settings settings;  // adaptive, level and max_level
+  dicing_view view;
+  displacement_settings displacement;
+  patch_measure measure;
+  double seconds = 0;  // setting up and measuring took
+};
+
+// `dicing` gives the off-screen coarsening the lengths are measured with.
+measured_surface measure_patches(patch_surface patches, const subdivision_settings& settings, const dicing_settings& dicing,
+                                 const dicing_view& view, const displacement_settings& displacement = {});
+
+// The number of triangles `dice` makes at this dicing rate and max level: from the edge rates alone.
+uint64_t count_triangles(const measured_surface& surface, const dicing_settings& dicing);
+
+// The tessellation: uniform (rate 2^level) or one rate per shared edge from its measured length;
+// shared vertices and edge points are evaluated once, by their owner face, so faces meet bit for bit.
+triangle_mesh dice(const measured_surface& surface, const dicing_settings& dicing, tessellation_stats* stats = nullptr);
+
+// The per-edge rates `dice` uses, one per face corner (the edge from a face's k-th vertex to its
+// next), as Embree's level buffer wants them: both faces of an edge get the same integer; faces
+// without a surface (holes) get 1. `corner_px`, when given, receives each edge's measured length on
+// screen (adaptive only, else 0).
+std::vector<int> corner_rates(const measured_surface& surface, const dicing_settings& dicing, std::vector<float>* corner_px = nullptr);
+
+// Measures and dices in one go.
 triangle_mesh dice_patches(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
                            const dicing_view& view, tessellation_stats* stats = nullptr,
                            const displacement_settings& displacement = {});
-std::vector<int> patch_edge_rates(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
-                                  const dicing_view& view, const displacement_settings& displacement = {},
-                                  std::vector<float>* corner_px = nullptr);
-uint64_t count_patch_triangles(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
-                               const dicing_view& view, const displacement_settings& displacement = {});
 
 // ---- subdivision surfaces ----
 
+// A subdivision object's limit surface (OpenSubdiv Bfr) as patches, measured.
+measured_surface measure_subdivision(const polygon_mesh& cage, const subdivision_settings& settings, const dicing_settings& dicing,
+                                     const dicing_view& view, const std::string& object_name,
+                                     const displacement_settings& displacement = {});
+
+// measure_subdivision, then dice or corner_rates: for one-off uses (tools, tests).
 triangle_mesh tessellate_subdivision(const polygon_mesh& cage, const subdivision_settings& settings,
                                      const dicing_settings& dicing, const dicing_view& view,
                                      const std::string& object_name, tessellation_stats* stats = nullptr,
                                      const displacement_settings& displacement = {});
-
-// The per-edge rates tessellate_subdivision dices with, one per face corner (the edge from a face's
-// k-th vertex to its next, in cage order), as Embree's level buffer wants them: both faces of an edge
-// get the same integer. One function, two back ends. Faces without a surface (holes) get 1.
-// `corner_px`, when given, receives each edge's measured length on screen (adaptive only, else 0).
 std::vector<int> subdivision_edge_rates(const polygon_mesh& cage, const subdivision_settings& settings,
                                         const dicing_settings& dicing, const dicing_view& view,
                                         const std::string& object_name, const displacement_settings& displacement = {},
                                         std::vector<float>* corner_px = nullptr);
-
-// The number of triangles tessellate_subdivision would make with these settings, from the same edge
-// rates, without evaluating the surface: what the triangle budget is checked against.
-uint64_t count_tessellation_triangles(const polygon_mesh& cage, const subdivision_settings& settings,
-                                      const dicing_settings& dicing, const dicing_view& view,
-                                      const std::string& object_name, const displacement_settings& displacement = {});
 
 // The lecture's factored Catmull-Clark (lecture_subdivision.h), `settings.level` uniform steps on a
 // cage of triangles and quads: control points, flat per face with smooth vertex normals; UVs are

@@ -117,6 +117,31 @@ TEST(Tessellation, ClosedCagesAreWatertightUnderVaryingRates) {
     expect_watertight(file);
 }
 
+// The triangle budget counts an object at several dicing rates from one measurement of its edges;
+// the count must be what dicing makes, and dicing from that measurement must give the bits a fresh
+// measurement at the same rate gives.
+TEST(Tessellation, OneMeasurementCountsAndDicesAtAnyRate) {
+  polygon_mesh cage = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj");
+  subdivision_settings s;
+  s.scheme = subdivision_scheme::catmull_clark;
+  camera_model camera = corner_camera(cage, s);
+  const dicing_view view{&camera, mat4(1)};
+  measured_surface measured = measure_subdivision(cage, s, dicing_settings{}, view, "spot");
+  size_t previous = 0;
+  for (float rate : {8.0f, 2.0f, 0.5f}) {
+    dicing_settings d;
+    d.dicing_rate = rate;
+    triangle_mesh reused = dice(measured, d);
+    EXPECT_EQ(count_triangles(measured, d), reused.triangles.size()) << rate;
+    EXPECT_GT(reused.triangles.size(), previous) << rate;  // the rates follow the dicing rate
+    previous = reused.triangles.size();
+    triangle_mesh fresh = tessellate_subdivision(cage, s, d, view, "spot");
+    ASSERT_EQ(fresh.positions.size(), reused.positions.size()) << rate;
+    EXPECT_EQ(std::memcmp(fresh.positions.data(), reused.positions.data(), fresh.positions.size() * sizeof(vec3)), 0) << rate;
+    EXPECT_EQ(std::memcmp(fresh.triangles.data(), reused.triangles.data(), fresh.triangles.size() * sizeof(glm::uvec3)), 0) << rate;
+  }
+}
+
 TEST(Tessellation, SpotIsWatertight) {
   polygon_mesh cage = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj");
   subdivision_settings s;
