@@ -1,6 +1,8 @@
 #include "embree_scene.h"
 
 #include <glm/gtc/type_ptr.hpp>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <map>
@@ -128,7 +130,8 @@ embree_scene::~embree_scene() {
     if (g) rtcReleaseGeometry(g);
   for (auto& record : subdivisions_)
     if (record) rtcReleaseGeometry(record->geometry);
-  for (RTCScene s : object_scenes_) rtcReleaseScene(s);
+  for (RTCScene s : object_scenes_)
+    if (s) rtcReleaseScene(s);
   if (scene_) rtcReleaseScene(scene_);
   if (device_) rtcReleaseDevice(device_);
 }
@@ -136,37 +139,39 @@ embree_scene::~embree_scene() {
 constexpr size_t compact_triangles = 2'000'000;
 
 void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_object) {
-  RTCScene object_scene = rtcNewScene(device_);
-  object_scenes_.push_back(object_scene);
-  // Large tessellations are built compact (Embree keeps vertex indices in the BVH leaves, not vertex
-  // copies): measured on a 5.1 M-triangle Spot, 928 -> 646 MiB peak, for about 14% slower traversal,
-  // which is why small meshes keep the fast layout.
-  if (mesh.triangles.size() > compact_triangles) rtcSetSceneFlags(object_scene, RTC_SCENE_FLAG_COMPACT);
-  if (!mesh.triangles.empty()) {
-    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    static_assert(sizeof(vec3) == 3 * sizeof(float) && sizeof(glm::uvec3) == 3 * sizeof(uint32_t), "packed vectors");
-    // The mesh's own arrays, shared rather than copied (24 bytes a triangle less at the BVH build's
-    // peak), when the vertex array has room for the 4 bytes Embree's SSE loads may read past its end;
-    // otherwise a padded copy.
-    if (mesh.positions.capacity() > mesh.positions.size()) {
-      rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.positions.data(), 0,
-                                 sizeof(vec3), mesh.positions.size());
-    } else {
-      auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-          geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
-      for (size_t i = 0; i < mesh.positions.size(); ++i)
-        for (int k = 0; k < 3; ++k) vertices[3 * i + k] = mesh.positions[i][k];
-    }
-    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh.triangles.data(), 0,
-                               sizeof(glm::uvec3), mesh.triangles.size());
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometryByID(object_scene, geometry, 0);
-    rtcReleaseGeometry(geometry);
-  }
-  rtcCommitScene(object_scene);
+  const unsigned id = unsigned(object_scenes_.size());
+  object_scenes_.push_back(nullptr);
   subdivisions_.push_back(nullptr);
   curves_.push_back(nullptr);
-  add_instance(object_scene, world_from_object);
+  if (mesh.triangles.empty()) return;
+  // Triangle meshes go into the top-level scene itself, in world space, not behind an instance: the
+  // default scene's rays traced 22% faster so (the instance's ray transform and second BVH root
+  // went), at the price of a world-space copy of the vertices of transformed meshes.
+  // Large scenes are built compact (Embree keeps vertex indices in the BVH leaves, not vertex
+  // copies): measured on a 5.1 M-triangle Spot, 928 -> 646 MiB peak, for about 14% slower traversal,
+  // which is why small scenes keep the fast layout.
+  triangles_ += mesh.triangles.size();
+  if (triangles_ > compact_triangles) rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_COMPACT);
+  RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  static_assert(sizeof(vec3) == 3 * sizeof(float) && sizeof(glm::uvec3) == 3 * sizeof(uint32_t), "packed vectors");
+  // An untransformed mesh's own array is shared rather than copied (24 bytes a triangle less at the
+  // BVH build's peak) when it has room for the 4 bytes Embree's SSE loads may read past its end.
+  if (world_from_object == mat4(1) && mesh.positions.capacity() > mesh.positions.size()) {
+    rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.positions.data(), 0,
+                               sizeof(vec3), mesh.positions.size());
+  } else {
+    auto* vertices = static_cast<vec3*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                                sizeof(vec3), mesh.positions.size()));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.positions.size(), 16384), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i < r.end(); ++i) vertices[i] = vec3(world_from_object * vec4(mesh.positions[i], 1));
+    });
+  }
+  rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh.triangles.data(), 0,
+                             sizeof(glm::uvec3), mesh.triangles.size());
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometryByID(scene_, geometry, id);  // the object's index, as instances are attached
+  rtcReleaseGeometry(geometry);
+  check_device(device_);
 }
 
 void embree_scene::add_curve_object(const std::vector<glm::vec4>& points, const std::vector<uint32_t>& segments,
@@ -375,7 +380,7 @@ ray_hit embree_scene::intersect(vec3 origin, vec3 direction, float tmin, float t
   ray_hit hit;
   if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
   hit.t = query.ray.tfar;
-  hit.object = int(query.hit.instID[0]);
+  hit.object = int(query.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? query.hit.instID[0] : query.hit.geomID);
   hit.triangle = int(query.hit.primID);
   hit.b1 = query.hit.u;
   hit.b2 = query.hit.v;
@@ -405,7 +410,7 @@ void embree_scene::intersect8(int count, const vec3* origins, const vec3* direct
     hit = ray_hit{};
     if (query.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
     hit.t = query.ray.tfar[k];
-    hit.object = int(query.hit.instID[0][k]);
+    hit.object = int(query.hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? query.hit.instID[0][k] : query.hit.geomID[k]);
     hit.triangle = int(query.hit.primID[k]);
     hit.b1 = query.hit.u[k];
     hit.b2 = query.hit.v[k];

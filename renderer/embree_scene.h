@@ -1,6 +1,6 @@
-// The Embree side of rendering: one device, one top-level scene with an instance per object, each
-// instancing a scene holding that object's triangle mesh. Only rays in, hits out; shading data stays
-// with the render meshes.
+// The Embree side of rendering: one device and one top-level scene, holding the triangle meshes
+// themselves (in world space) and an instance per subdivision or curve object. Only rays in, hits
+// out; shading data stays with the render meshes.
 #pragma once
 
 #include "render_mesh.h"
@@ -18,7 +18,7 @@ struct ray_hit {
   int object = -1;  // index into the render objects; -1: no hit
   int triangle = -1;
   float b1 = 0, b2 = 0;  // barycentrics of vertices 1 and 2; Embree's face (u, v) on subdivision objects
-  vec3 ng = {0, 0, 0};   // Embree's geometric normal, object space, unnormalised
+  vec3 ng = {0, 0, 0};   // Embree's geometric normal, unnormalised, object space (read on subdivision and curve objects)
 };
 
 // A Catmull-Clark cage for Embree's own subdivision geometry (RTC_GEOMETRY_TYPE_SUBDIVISION).
@@ -85,7 +85,8 @@ class embree_scene {
  private:
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
-  std::vector<RTCScene> object_scenes_;
+  std::vector<RTCScene> object_scenes_;  // per object; null for triangle meshes (in scene_ itself)
+  size_t triangles_ = 0;                 // in scene_, for the choice of its compact layout
   struct subdivision_record;
   std::vector<std::unique_ptr<subdivision_record>> subdivisions_;  // per object; null for triangle meshes
   std::vector<RTCGeometry> curves_;  // per object; null but for curve objects
