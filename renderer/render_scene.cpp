@@ -8,6 +8,9 @@
 #include "tangents.h"
 #include "texture_loader.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -116,6 +119,31 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
 // `normal` detail without a normal map: a bake of the object's own displaced surface (normal_bake.h),
 // as large as the height texture's detail across the UVs (at most 2048 texels), cached by its inputs
 // beside the MIP-mapped textures so later runs skip the bake.
+// Triangle meshes are traced and shaded in world space: their positions, normals and tangents are
+// moved there once, here, so Embree shares the positions instead of copying them, and no hit
+// transforms them again. Normals stay unnormalised (N n, with N the inverse transpose), so that
+// interpolating them, and their differences for dN/du, is what it was in object space.
+static void move_mesh_to_world(render_object& ro) {
+  const mat4 m = ro.world_from_object;
+  if (m == mat4(1)) return;
+  const glm::mat3 linear(m), normal_matrix = ro.normal_world_from_object;
+  const float mirror = glm::determinant(linear) < 0 ? -1.0f : 1.0f;
+  triangle_mesh& mesh = ro.mesh;
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.positions.size(), 16384), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t i = r.begin(); i < r.end(); ++i) {
+      mesh.positions[i] = vec3(m * vec4(mesh.positions[i], 1));
+      if (!mesh.normals.empty()) mesh.normals[i] = normal_matrix * mesh.normals[i];
+      // A mirroring transform flips the frame's handedness: the bitangent sign follows it.
+      if (!mesh.tangents.empty()) mesh.tangents[i] = glm::vec4(linear * vec3(mesh.tangents[i]), mesh.tangents[i].w * mirror);
+    }
+  });
+  // The geometric normal is the object-space winding's, N (p1 - p0) x (p2 - p0), which a mirror
+  // reverses in world space.
+  ro.winding = mirror;
+  ro.world_from_object = mat4(1);
+  ro.normal_world_from_object = glm::mat3(1);
+}
+
 static normal_map_data baked_normal_map(render_scene& rs, const render_object& ro, const material_data& material) {
   normal_bake_settings settings;
   int detail_texels = 256;
@@ -321,6 +349,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     triangle_mesh& m = ro.mesh;
     if (ro.detail == detail_mode::normal && m.tangents.empty() && !m.uvs.empty() && !m.normals.empty())
       m.tangents = generate_tangents(m.positions, m.normals, m.uvs, m.triangles);
+    if (!ro.embree_subdivision) move_mesh_to_world(ro);
     rs->triangle_count += ro.mesh.triangles.size();
     measured[i].reset();  // its refiner and Bfr factories are done with
   }
@@ -445,14 +474,14 @@ surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec
   const glm::uvec3& tri = mesh.triangles[hit.triangle];
   float b0 = 1 - hit.b1 - hit.b2;
   surface_point sp = hit_point(rs, hit, origin, direction);
+  // Triangle meshes are in world space (move_mesh_to_world).
   vec3 p0 = mesh.positions[tri[0]], p1 = mesh.positions[tri[1]], p2 = mesh.positions[tri[2]];
-  vec3 ng = object.normal_world_from_object * glm::cross(p1 - p0, p2 - p0);
+  vec3 ng = object.winding * glm::cross(p1 - p0, p2 - p0);
   float length = glm::length(ng);
   sp.geometric_normal = length > 0 ? ng / length : -direction;
   sp.shading_normal = sp.geometric_normal;
   if (!mesh.normals.empty()) {
-    vec3 n = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;
-    vec3 ns = object.normal_world_from_object * n;
+    vec3 ns = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;
     float ns_length = glm::length(ns);
     if (ns_length > 0 && std::isfinite(ns_length)) {
       ns /= ns_length;
@@ -465,15 +494,15 @@ surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec
   if (!mesh.uvs.empty()) {
     vec2 t0 = mesh.uvs[tri[0]], t1 = mesh.uvs[tri[1]], t2 = mesh.uvs[tri[2]];
     sp.uv = t0 * b0 + t1 * hit.b1 + t2 * hit.b2;
-    vec3 e1 = vec3(object.world_from_object * vec4(p1 - p0, 0)), e2 = vec3(object.world_from_object * vec4(p2 - p0, 0));
+    vec3 e1 = p1 - p0, e2 = p2 - p0;
     vec2 d1 = t1 - t0, d2 = t2 - t0;
     float det = d1.x * d2.y - d1.y * d2.x;
     if (std::abs(det) > 1e-20f) {
       sp.dp_du = (e1 * d2.y - e2 * d1.y) / det;
       sp.dp_dv = (e2 * d1.x - e1 * d2.x) / det;
       if (!mesh.normals.empty()) {
-        vec3 m1 = object.normal_world_from_object * (mesh.normals[tri[1]] - mesh.normals[tri[0]]);
-        vec3 m2 = object.normal_world_from_object * (mesh.normals[tri[2]] - mesh.normals[tri[0]]);
+        vec3 m1 = mesh.normals[tri[1]] - mesh.normals[tri[0]];
+        vec3 m2 = mesh.normals[tri[2]] - mesh.normals[tri[0]];
         sp.dn_du = (m1 * d2.y - m2 * d1.y) / det;
         sp.dn_dv = (m2 * d1.x - m1 * d2.x) / det;
       }
@@ -482,9 +511,7 @@ surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec
   sp.barycentric = {b0, hit.b1, hit.b2};
   if (!mesh.tangents.empty()) {
     glm::vec4 t = mesh.tangents[tri[0]] * b0 + mesh.tangents[tri[1]] * hit.b1 + mesh.tangents[tri[2]] * hit.b2;
-    // A mirroring transform flips the frame's handedness: the bitangent sign follows it.
-    float mirror = glm::determinant(glm::mat3(object.world_from_object)) < 0 ? -1.0f : 1.0f;
-    sp.tangent = glm::vec4(glm::mat3(object.world_from_object) * vec3(t), (mesh.tangents[tri[0]].w < 0 ? -1.0f : 1.0f) * mirror);
+    sp.tangent = glm::vec4(vec3(t), mesh.tangents[tri[0]].w < 0 ? -1.0f : 1.0f);
   }
   if (!mesh.displacement.empty())
     sp.displacement = mesh.displacement[tri[0]] * b0 + mesh.displacement[tri[1]] * hit.b1 + mesh.displacement[tri[2]] * hit.b2;

@@ -17,9 +17,10 @@ namespace relief {
 
 struct render_object {
   std::string name;
-  triangle_mesh mesh;
+  triangle_mesh mesh;  // prepared: in world space, its transform below then the identity
   mat4 world_from_object = mat4(1);
   glm::mat3 normal_world_from_object = glm::mat3(1);  // inverse transpose
+  float winding = 1;  // -1: a mirroring transform was moved into `mesh`, which reverses its triangles' winding
   int material = 0;  // index into render_scene::materials (never -1)
   detail_mode detail = detail_mode::none;  // how its material's detail is realised
   bool subdivided = false;  // tessellated by the dicer: subdivision cages, parametric shapes, Bezier patches

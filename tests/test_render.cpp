@@ -427,6 +427,62 @@ TEST(Render, InfinitelyCreasedCubeHasTheCubesDepth) {
   EXPECT_GT(deeper, hits / 2);
 }
 
+// Prepared triangle meshes are moved into world space once (so Embree shares their positions): a
+// hit must shade exactly as the object-space mesh under its transform would, mirrors included
+// (a mirror reverses the winding and the tangent frame's handedness).
+TEST(Render, MeshesMovedToWorldSpaceShadeAsUnderTheirTransform) {
+  const std::string gold = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/textures/cgbookcase_scratched_gold_01/Scratched_gold_01_1K_Normal.png";
+  for (const char* scale : {"[1, 1, 1]", "[-1.5, 1, 0.7]"}) {
+    scene_data s = parse_scene_json(std::string(R"({ "relief": 1,
+        "textures": { "bumps": { "file": ")") + gold + R"(", "colorspace": "linear" } },
+        "materials": { "m": { "type": "diffuse", "normal_map": { "texture": "bumps" }, "detail": "normal" } },
+        "objects": [ { "name": "tile", "material": "m",
+          "mesh": { "positions": [[-1, -1, 0.2], [1, -1, 0], [1, 1, -0.3], [-1, 1, 0]], "faces": [[0, 1, 2, 3]],
+                    "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]], "uv_faces": [[0, 1, 2, 3]] },
+          "subdivision": { "scheme": "catmull-clark", "level": 2, "adaptive": false },
+          "transform": { "translate": [0.2, -0.1, 0.3], "rotate": [20, 35, 10], "scale": )" + scale + R"( } } ] })",
+                                    std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/x.json");
+    s.camera = default_camera_for(s);
+    auto rs = prepare_render_scene(s, 16, 16);
+    const render_object& ro = rs->objects[0];
+    ASSERT_EQ(ro.world_from_object, mat4(1));
+    ASSERT_FALSE(ro.mesh.tangents.empty());
+    // The same object prepared without a transform: its object-space mesh.
+    scene_data plain = s;
+    plain.objects[0].world_from_object = mat4(1);
+    auto object_space = prepare_render_scene(plain, 16, 16);
+    const triangle_mesh& mesh = object_space->objects[0].mesh;
+    const mat4 m = s.objects[0].world_from_object;
+    const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(m)));
+    const float mirror = glm::determinant(glm::mat3(m)) < 0 ? -1.0f : 1.0f;
+
+    int checked = 0;
+    for (int t = 0; t < int(mesh.triangles.size()); ++t) {
+      const glm::uvec3 tri = mesh.triangles[size_t(t)];
+      const vec3 b(0.2f, 0.3f, 0.5f);
+      vec3 p_object = b.x * mesh.positions[tri[0]] + b.y * mesh.positions[tri[1]] + b.z * mesh.positions[tri[2]];
+      vec3 target = vec3(m * vec4(p_object, 1));
+      vec3 origin = rs->camera.position, direction = glm::normalize(target - origin);
+      ray_hit hit = rs->embree->intersect(origin, direction, 0, 1e30f);
+      ASSERT_EQ(hit.object, 0);
+      if (hit.triangle != t) continue;
+      surface_point sp = make_surface_point(*rs, hit, origin, direction);
+      float b0 = 1 - hit.b1 - hit.b2;
+      vec3 p0 = mesh.positions[tri[0]], p1 = mesh.positions[tri[1]], p2 = mesh.positions[tri[2]];
+      vec3 ng = glm::normalize(normal_matrix * glm::cross(p1 - p0, p2 - p0));
+      vec3 ns = glm::normalize(normal_matrix * (b0 * mesh.normals[tri[0]] + hit.b1 * mesh.normals[tri[1]] + hit.b2 * mesh.normals[tri[2]]));
+      EXPECT_LT(glm::length(sp.position - target), 1e-5f) << scale;
+      EXPECT_GT(glm::dot(sp.geometric_normal, ng), 1 - 1e-6f) << scale << ": the winding's side, mirrored or not";
+      EXPECT_GT(glm::dot(sp.shading_normal, ns), 1 - 1e-6f) << scale;
+      vec3 tangent = glm::mat3(m) * vec3(b0 * mesh.tangents[tri[0]] + hit.b1 * mesh.tangents[tri[1]] + hit.b2 * mesh.tangents[tri[2]]);
+      EXPECT_LT(glm::length(vec3(sp.tangent) - tangent), 1e-5f * glm::length(tangent)) << scale;
+      EXPECT_EQ(sp.tangent.w, (mesh.tangents[tri[0]].w < 0 ? -1.0f : 1.0f) * mirror) << scale << ": handedness";
+      ++checked;
+    }
+    EXPECT_EQ(checked, int(mesh.triangles.size())) << scale;
+  }
+}
+
 TEST(Render, LectureMethodFromTheScene) {
   std::string cube = R"("mesh": "cube.obj")";
   scene_data s = parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube +
