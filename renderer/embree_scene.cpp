@@ -1,9 +1,8 @@
 #include "embree_scene.h"
 
 #include <glm/gtc/type_ptr.hpp>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -138,15 +137,14 @@ embree_scene::~embree_scene() {
 
 constexpr size_t compact_triangles = 2'000'000;
 
-void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_object) {
+void embree_scene::add_object(const triangle_mesh& mesh) {
   const unsigned id = unsigned(object_scenes_.size());
   object_scenes_.push_back(nullptr);
   subdivisions_.push_back(nullptr);
   curves_.push_back(nullptr);
   if (mesh.triangles.empty()) return;
-  // Triangle meshes go into the top-level scene itself, in world space, not behind an instance: the
-  // default scene's rays traced 22% faster so (the instance's ray transform and second BVH root
-  // went), at the price of a world-space copy of the vertices of transformed meshes.
+  // Triangle meshes go into the top-level scene itself, not behind an instance: the default scene's
+  // rays traced 22% faster so (the instance's ray transform and second BVH root went).
   // Large scenes are built compact (Embree keeps vertex indices in the BVH leaves, not vertex
   // copies): measured on a 5.1 M-triangle Spot, 928 -> 646 MiB peak, for about 14% slower traversal,
   // which is why small scenes keep the fast layout.
@@ -154,17 +152,16 @@ void embree_scene::add_object(const triangle_mesh& mesh, const mat4& world_from_
   if (triangles_ > compact_triangles) rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_COMPACT);
   RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   static_assert(sizeof(vec3) == 3 * sizeof(float) && sizeof(glm::uvec3) == 3 * sizeof(uint32_t), "packed vectors");
-  // An untransformed mesh's own array is shared rather than copied (24 bytes a triangle less at the
-  // BVH build's peak) when it has room for the 4 bytes Embree's SSE loads may read past its end.
-  if (world_from_object == mat4(1) && mesh.positions.capacity() > mesh.positions.size()) {
+  // The mesh's own arrays, shared rather than copied (24 bytes a triangle less at the BVH build's
+  // peak), when the vertex array has room for the 4 bytes Embree's SSE loads may read past its end;
+  // otherwise a padded copy.
+  if (mesh.positions.capacity() > mesh.positions.size()) {
     rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, mesh.positions.data(), 0,
                                sizeof(vec3), mesh.positions.size());
   } else {
     auto* vertices = static_cast<vec3*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                 sizeof(vec3), mesh.positions.size()));
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, mesh.positions.size(), 16384), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i < r.end(); ++i) vertices[i] = vec3(world_from_object * vec4(mesh.positions[i], 1));
-    });
+    std::copy(mesh.positions.begin(), mesh.positions.end(), vertices);
   }
   rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, mesh.triangles.data(), 0,
                              sizeof(glm::uvec3), mesh.triangles.size());

@@ -53,8 +53,9 @@ class embree_scene {
   embree_scene(const embree_scene&) = delete;
   embree_scene& operator=(const embree_scene&) = delete;
 
-  // Adds an object; its index is the order of calls. `mesh` must outlive this scene.
-  void add_object(const triangle_mesh& mesh, const mat4& world_from_object);
+  // Adds a triangle-mesh object, in world space; its index is the order of calls. `mesh` must
+  // outlive this scene.
+  void add_object(const triangle_mesh& mesh);
   // Adds an object rendered by Embree's subdivision geometry, optionally displaced.
   void add_subdivision_object(const embree_subdivision_cage& cage, const mat4& world_from_object,
                               subdivision_displacement displace = {});

@@ -371,7 +371,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       continue;
     }
     if (!ro.embree_subdivision) {
-      rs->embree->add_object(ro.mesh, ro.world_from_object);
+      rs->embree->add_object(ro.mesh);  // in world space (move_mesh_to_world)
       continue;
     }
     subdivision_displacement displace;
