@@ -116,9 +116,6 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   return prepare_render_scene(scene, width, height, options);
 }
 
-// `normal` detail without a normal map: a bake of the object's own displaced surface (normal_bake.h),
-// as large as the height texture's detail across the UVs (at most 2048 texels), cached by its inputs
-// beside the MIP-mapped textures so later runs skip the bake.
 // Triangle meshes are traced and shaded in world space: their positions, normals and tangents are
 // moved there once, here, so Embree shares the positions instead of copying them, and no hit
 // transforms them again. Normals stay unnormalised (N n, with N the inverse transpose), so that
@@ -144,6 +141,9 @@ static void move_mesh_to_world(render_object& ro) {
   ro.normal_world_from_object = glm::mat3(1);
 }
 
+// `normal` detail without a normal map: a bake of the object's own displaced surface (normal_bake.h),
+// as large as the height texture's detail across the UVs (at most 2048 texels), cached by its inputs
+// beside the MIP-mapped textures so later runs skip the bake.
 static normal_map_data baked_normal_map(render_scene& rs, const render_object& ro, const material_data& material) {
   normal_bake_settings settings;
   int detail_texels = 256;
