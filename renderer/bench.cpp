@@ -46,18 +46,19 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   // only ever add time.
   auto keep_fastest = [](double& best, double seconds) { best = best > 0 ? std::min(best, seconds) : seconds; };
 
-  for (int i = 0; i < r.repeat; ++i) {
-    // Tessellation on one thread first, for its scaling (released before the timed preparation).
-    tbb::task_arena one(1);
-    std::unique_ptr<render_scene> single;
-    one.execute([&] { single = prepare_render_scene(scene, scene.film.width, scene.film.height); });
-    double seconds = 0;
-    for (const render_object& o : single->objects) seconds += o.tessellation.seconds;
-    keep_fastest(r.tessellation_one_thread_seconds, seconds);
-  }
+  // One thread and all threads take turns, so a busy spell of the machine slows both alike.
   std::unique_ptr<render_scene> rs;
   for (int i = 0; i < r.repeat; ++i) {
     rs.reset();
+    {
+      // Tessellation on one thread, for its scaling (released before the timed preparation).
+      tbb::task_arena one(1);
+      std::unique_ptr<render_scene> single;
+      one.execute([&] { single = prepare_render_scene(scene, scene.film.width, scene.film.height); });
+      double seconds = 0;
+      for (const render_object& o : single->objects) seconds += o.tessellation.seconds;
+      keep_fastest(r.tessellation_one_thread_seconds, seconds);
+    }
     start = std::chrono::steady_clock::now();
     arena.execute([&] { rs = prepare_render_scene(scene, scene.film.width, scene.film.height); });
     double prepare = seconds_since(start), tessellation = 0;
