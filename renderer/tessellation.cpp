@@ -362,7 +362,6 @@ measured_surface measure_patches(patch_surface patches, const subdivision_settin
   measured_surface m;
   m.patches = std::move(patches);
   m.settings = settings;
-  m.view = view;
   m.displacement = displacement;
   m.measure = measure_patch_surface(m.patches, settings, dicing, view, displacement);
   m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -105,7 +105,6 @@ struct measured_surface {
   std::shared_ptr<const void> owner;  // keeps alive what `patches` refers to (a subdivision's refiner, Bfr factories)
   patch_surface patches;
   subdivision_settings settings;  // adaptive, level and max_level
-  dicing_view view;
   displacement_settings displacement;
   patch_measure measure;
   double seconds = 0;  // setting up and measuring took
