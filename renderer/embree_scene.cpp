@@ -353,6 +353,12 @@ void embree_scene::commit() {
     if (record && !record->error.empty()) throw std::runtime_error("displacement failed: " + record->error);
 }
 
+// The object a hit belongs to: its instance's ID, or, for a triangle mesh in the top-level scene
+// itself, its geometry's (both are the object's index).
+static int object_hit(unsigned instance, unsigned geometry) {
+  return int(instance != RTC_INVALID_GEOMETRY_ID ? instance : geometry);
+}
+
 static RTCRay make_ray(vec3 origin, vec3 direction, float tmin, float tmax) {
   RTCRay ray;
   ray.org_x = origin.x, ray.org_y = origin.y, ray.org_z = origin.z;
@@ -377,7 +383,7 @@ ray_hit embree_scene::intersect(vec3 origin, vec3 direction, float tmin, float t
   ray_hit hit;
   if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
   hit.t = query.ray.tfar;
-  hit.object = int(query.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? query.hit.instID[0] : query.hit.geomID);
+  hit.object = object_hit(query.hit.instID[0], query.hit.geomID);
   hit.triangle = int(query.hit.primID);
   hit.b1 = query.hit.u;
   hit.b2 = query.hit.v;
@@ -407,7 +413,7 @@ void embree_scene::intersect8(int count, const vec3* origins, const vec3* direct
     hit = ray_hit{};
     if (query.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
     hit.t = query.ray.tfar[k];
-    hit.object = int(query.hit.instID[0][k] != RTC_INVALID_GEOMETRY_ID ? query.hit.instID[0][k] : query.hit.geomID[k]);
+    hit.object = object_hit(query.hit.instID[0][k], query.hit.geomID[k]);
     hit.triangle = int(query.hit.primID[k]);
     hit.b1 = query.hit.u[k];
     hit.b2 = query.hit.v[k];
