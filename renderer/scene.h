@@ -165,6 +165,7 @@ struct texture_data {
   // released for other textures once their MIP map is made.
   std::shared_ptr<const texture_image> image;
   std::string mipmap_file;  // MIP-mapped linear copy for the TextureSystem; empty until made
+  std::string mipmap_key;   // the copy's cache key when it comes from a file (a hash of the bytes)
 };
 
 // ---- geometry ----

@@ -178,7 +178,11 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   if (j.contains("offset")) t.transform.offset = r.vector<2>(j["offset"], path + ".offset");
   if (j.contains("scale")) t.transform.scale = r.vector<2>(j["scale"], path + ".scale");
   if (j.contains("rotation")) t.transform.rotation = float(r.number(j["rotation"], path + ".rotation"));
-  t.image = load_texture_image(t.file, t.colorspace, r.file, path + ".file");
+  // A file an earlier run already MIP-mapped is not decoded again: only its bytes are hashed.
+  t.mipmap_key = file_texture_key(t.file, t.colorspace, r.file, path + ".file");
+  cached_texture cached = find_cached_mipmap(t.mipmap_key);
+  if (!cached.file.empty()) t.mipmap_file = cached.file, t.width = cached.width, t.height = cached.height;
+  else t.image = load_texture_image(t.file, t.colorspace, r.file, path + ".file");
   return t;
 }
 
@@ -686,6 +690,8 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       if (it == texture_ids.end()) r.fail("environment.texture", "unknown texture '" + name + "'");
       scene.environment.texture = it->second;
       scene.environment.color = vec3(1);
+      texture_data& sky = scene.textures[size_t(it->second)];  // importance sampling reads its texels
+      if (!sky.image) sky.image = load_texture_image(sky.file, sky.colorspace, r.file, "textures." + name + ".file");
     }
     if (e.contains("intensity")) scene.environment.intensity = r.number_in(e["intensity"], "environment.intensity", 0, 1e9);
     if (e.contains("rotation")) scene.environment.rotation = float(r.number(e["rotation"], "environment.rotation"));
@@ -734,8 +740,9 @@ void prepare_textures(scene_data& scene) {
     t.width = t.image->width;
     t.height = t.image->height;
     const auto& texels = t.image->texels;
-    std::string key = stable_hash(texels.data(), texels.size() * sizeof(texels[0]), 0xcbf29ce484222325ULL ^ uint64_t(t.width));
-    t.mipmap_file = make_mipmap(*t.image, key, t.file);
+    std::string key = !t.mipmap_key.empty() ? t.mipmap_key  // a file's: its bytes
+                      : stable_hash(texels.data(), texels.size() * sizeof(texels[0]), 0xcbf29ce484222325ULL ^ uint64_t(t.width));
+    if (t.mipmap_file.empty()) t.mipmap_file = make_mipmap(*t.image, key, t.file);
     if (int(i) != scene.environment.texture) t.image.reset();
   }
 }

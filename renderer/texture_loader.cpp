@@ -14,6 +14,9 @@
 #include <cstring>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
 #include <mutex>
 
 namespace relief {
@@ -94,6 +97,32 @@ std::string stable_hash(const void* data, size_t size, uint64_t seed) {
   char text[17];
   std::snprintf(text, sizeof text, "%016llx", (unsigned long long)h);
   return text;
+}
+
+std::string file_texture_key(const std::string& path, texture_colorspace colorspace, const std::string& referenced_from,
+                             const std::string& where) {
+  if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
+  std::ifstream file(path, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  if (!file && !file.eof()) throw scene_error(referenced_from, where, "cannot read texture " + path);
+  // The seed names what else the copy depends on: the colourspace it is decoded in, and this
+  // scheme's version (raise it when decoding or MIP-map making changes what a file turns into).
+  const uint64_t version = 1;
+  uint64_t seed = 0xcbf29ce484222325ULL ^ (version << 32) ^ (uint64_t(colorspace) + 1);
+  return "file-" + stable_hash(bytes.data(), bytes.size(), seed);
+}
+
+cached_texture find_cached_mipmap(const std::string& key) {
+  namespace fs = std::filesystem;
+  fs::path target = fs::path(texture_cache_folder()) / (key + ".tx");
+  if (!fs::exists(target)) return {};
+  auto input = OIIO::ImageInput::open(target.string());
+  if (!input) {
+    OIIO::geterror();  // an unreadable copy (a crash mid-write cannot leave one): made again
+    return {};
+  }
+  const OIIO::ImageSpec& spec = input->spec();
+  return {target.string(), spec.width, spec.height};
 }
 
 std::string texture_cache_folder() {

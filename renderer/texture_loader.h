@@ -29,6 +29,19 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
 // A stable 64-bit FNV-1a hash (over 8-byte words) as hex, for cache keys.
 std::string stable_hash(const void* data, size_t size, uint64_t seed = 0xcbf29ce484222325ULL);
 
+// The MIP-map cache key of an image file read in `colorspace`: a hash of the file's bytes, so a run
+// can find the copy an earlier run made without decoding the file, and an edited file gets a new one.
+// Throws scene_error naming `referenced_from` and `where` when the file cannot be read.
+std::string file_texture_key(const std::string& path, texture_colorspace colorspace, const std::string& referenced_from,
+                             const std::string& where);
+
+// The path of the cached MIP map made under `key`, with its resolution; empty when there is none yet.
+struct cached_texture {
+  std::string file;
+  int width = 0, height = 0;
+};
+cached_texture find_cached_mipmap(const std::string& key);
+
 // The process-wide TextureSystem that reads those copies.
 OIIO::TextureSystem* shared_texture_system();
 

@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 using namespace relief;
 namespace fs = std::filesystem;
@@ -62,6 +63,62 @@ TEST(Textures, EveryFormatAndDepthLoads) {
     EXPECT_NEAR(c.y, 2.0f / 8, f.tolerance) << f.name;
     EXPECT_NEAR(c.z, 0.25f, f.tolerance) << f.name;
   }
+}
+
+// A file MIP-mapped by an earlier load is found by its bytes and not decoded again; an edited file,
+// or the same file in another colourspace, is decoded and gets a copy of its own.
+TEST(Textures, CachedFilesAreNotDecodedAgain) {
+  // Bytes no earlier run of this test wrote, so the first load cannot find a copy.
+  std::random_device entropy;
+  float marker = float(entropy() % 1000000) / 1000000;
+  auto write = [&](float value) {
+    OIIO::ImageBuf image(OIIO::ImageSpec(8, 4, 3, OIIO::TypeDesc::FLOAT));
+    for (int y = 0; y < 4; ++y)
+      for (int x = 0; x < 8; ++x) {
+        float rgb[3] = {x / 8.0f, y / 4.0f, x == 0 && y == 0 ? value : 0.5f};
+        image.setpixel(x, y, rgb);
+      }
+    std::string path = (temp_dir() / "cached.exr").string();
+    EXPECT_TRUE(image.write(path, OIIO::TypeDesc::FLOAT)) << image.geterror();
+    return path;
+  };
+  std::string path = write(marker);
+  auto scene_with = [&](const std::string& colorspace, bool as_sky) {
+    return R"({ "relief": 1, "textures": { "t": { "file": ")" + path + R"(", "colorspace": ")" + colorspace + R"(" } })" +
+           (as_sky ? R"(, "environment": { "texture": "t" })" : "") + "}";
+  };
+  scene_data first = parse_scene_json(scene_with("linear", false), "test.json");
+  ASSERT_TRUE(first.textures[0].image);  // decoded: nothing cached yet
+  EXPECT_TRUE(first.textures[0].mipmap_file.empty());
+  prepare_textures(first);
+  ASSERT_FALSE(first.textures[0].mipmap_file.empty());
+
+  scene_data again = parse_scene_json(scene_with("linear", false), "test.json");
+  EXPECT_FALSE(again.textures[0].image);  // found by its bytes, not decoded
+  EXPECT_EQ(again.textures[0].mipmap_file, first.textures[0].mipmap_file);
+  EXPECT_EQ(again.textures[0].width, 8);
+  EXPECT_EQ(again.textures[0].height, 4);
+  prepare_textures(again);
+  EXPECT_EQ(again.textures[0].mipmap_file, first.textures[0].mipmap_file);
+  texture_binding b = bind_texture_file(again.textures[0].mipmap_file);
+  EXPECT_NEAR(lookup_texture(b, {0.5f / 8, 1 - 0.5f / 4}).b, marker, 1e-6f);  // texel (0, 0), top left
+
+  // An environment map keeps its texels for importance sampling, cached or not.
+  scene_data sky = parse_scene_json(scene_with("linear", true), "test.json");
+  EXPECT_TRUE(sky.textures[0].image);
+  EXPECT_EQ(sky.textures[0].mipmap_file, first.textures[0].mipmap_file);
+
+  // Another colourspace, or other bytes: decoded, under another key.
+  scene_data srgb = parse_scene_json(scene_with("srgb", false), "test.json");
+  EXPECT_TRUE(srgb.textures[0].image);
+  EXPECT_NE(srgb.textures[0].mipmap_key, first.textures[0].mipmap_key);
+  write(marker + 0.25f);
+  scene_data edited = parse_scene_json(scene_with("linear", false), "test.json");
+  EXPECT_TRUE(edited.textures[0].image);
+  EXPECT_NE(edited.textures[0].mipmap_key, first.textures[0].mipmap_key);
+  prepare_textures(edited);
+  EXPECT_NEAR(lookup_texture(bind_texture_file(edited.textures[0].mipmap_file), {0.5f / 8, 1 - 0.5f / 4}).b,
+              marker + 0.25f, 1e-6f);
 }
 
 TEST(Textures, SrgbIsDecodedAndLinearIsNot) {
