@@ -31,7 +31,7 @@ static double peak_mib() {
   return usage.ru_maxrss / 1024.0;
 }
 
-bench_result run_bench(const std::string& path, int threads, int spp, int repeat) {
+bench_result run_bench(const std::string& path, int threads, int spp, int repeat, double min_seconds) {
   bench_result r;
   r.scene = path;
   r.threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
@@ -43,12 +43,16 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   if (spp > 0) scene.render.spp = spp;
   r.width = scene.film.width, r.height = scene.film.height, r.spp = scene.render.spp;
   // Every timed stage runs `repeat` times and keeps its fastest: a shared machine's interruptions
-  // only ever add time.
+  // only ever add time. Short stages run on until they have had `min_seconds`, so that one busy
+  // spell cannot decide their figure.
   auto keep_fastest = [](double& best, double seconds) { best = best > 0 ? std::min(best, seconds) : seconds; };
+  auto more_runs = [&](int runs, double spent) {
+    return runs < r.repeat || (spent < min_seconds && runs < 10 * r.repeat);
+  };
 
   // One thread and all threads take turns, so a busy spell of the machine slows both alike.
   std::unique_ptr<render_scene> rs;
-  for (int i = 0; i < r.repeat; ++i) {
+  for (double spent = 0; more_runs(r.prepare_runs, spent); ++r.prepare_runs) {
     rs.reset();
     {
       // Tessellation on one thread, for its scaling (released before the timed preparation).
@@ -58,6 +62,7 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
       double seconds = 0;
       for (const render_object& o : single->objects) seconds += o.tessellation.seconds;
       keep_fastest(r.tessellation_one_thread_seconds, seconds);
+      spent += seconds;
     }
     start = std::chrono::steady_clock::now();
     arena.execute([&] { rs = prepare_render_scene(scene, scene.film.width, scene.film.height); });
@@ -65,6 +70,7 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
     for (const render_object& o : rs->objects) tessellation += o.tessellation.seconds;
     keep_fastest(r.tessellation_seconds, tessellation);
     keep_fastest(r.build_seconds, std::max(0.0, prepare - tessellation));
+    spent += tessellation;
   }
   for (const render_object& o : rs->objects) r.mesh_bytes_per_triangle += double(mesh_bytes(o.mesh));
   r.triangles = rs->triangle_count;
@@ -82,13 +88,15 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   render_image(*rs, options, stats);  // records the rays (recording costs time: not the timed run)
   options.record_rays = nullptr;
   r.camera_rays = stats.camera_rays, r.bounce_rays = stats.bounce_rays, r.shadow_rays = stats.shadow_rays;
-  for (int i = 0; i < r.repeat; ++i) {
+  for (double spent = 0; more_runs(r.render_runs, spent); ++r.render_runs) {
     options.threads = r.threads;
     render_image(*rs, options, stats);
     keep_fastest(r.render_seconds, stats.seconds);
+    spent += stats.seconds;
     options.threads = 1;
     render_image(*rs, options, stats);
     keep_fastest(r.render_one_thread_seconds, stats.seconds);
+    spent += stats.seconds;
 
     // The yardstick: the same rays through bare Embree, in chunks over the same number of threads.
     start = std::chrono::steady_clock::now();
@@ -117,13 +125,13 @@ std::string bench_table(const std::vector<bench_result>& results) {
     double rays = double(r.camera_rays + r.bounce_rays + r.shadow_rays);
     double samples = double(r.width) * r.height * r.spp;
     std::snprintf(line, sizeof line,
-                  "%s: %dx%d, %d spp, %d threads, times the fastest of %d runs\n"
+                  "%s: %dx%d, %d spp, %d threads, times the fastest of %d preparations and %d renders\n"
                   "  load %.3f s, tessellation %.3f s (%.2f M triangles/s), BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
                   "  1 thread: render %.3f s, scaling x%.2f on %d threads; tessellation %.3f s, scaling x%.2f\n"
                   "  peak memory %.0f MiB, meshes %.0f bytes per triangle\n",
-                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.repeat, r.load_seconds, r.tessellation_seconds,
+                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.prepare_runs, r.render_runs, r.load_seconds, r.tessellation_seconds,
                   r.tessellation_seconds > 0 ? r.triangles / r.tessellation_seconds * 1e-6 : 0.0, r.build_seconds,
                   r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6, rays / r.render_seconds * 1e-6,
                   r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6, r.replay_seconds,
@@ -145,6 +153,8 @@ std::string bench_json(const std::vector<bench_result>& results) {
                    {"spp", r.spp},
                    {"threads", r.threads},
                    {"repeat", r.repeat},
+                   {"prepare_runs", r.prepare_runs},
+                   {"render_runs", r.render_runs},
                    {"load_seconds", r.load_seconds},
                    {"tessellation_seconds", r.tessellation_seconds},
                    {"build_seconds", r.build_seconds},

@@ -12,7 +12,8 @@ namespace relief {
 struct bench_result {
   std::string scene;
   int width = 0, height = 0, spp = 0, threads = 0;
-  int repeat = 1;  // timed stages: the fastest of this many runs
+  int repeat = 1;  // timed stages: the fastest of at least this many runs
+  int prepare_runs = 0, render_runs = 0;  // how many each stage had (short stages run more)
   double load_seconds = 0, tessellation_seconds = 0, build_seconds = 0;
   double render_seconds = 0, render_one_thread_seconds = 0;
   double tessellation_one_thread_seconds = 0;
@@ -23,7 +24,9 @@ struct bench_result {
   double mesh_bytes_per_triangle = 0;
 };
 
-bench_result run_bench(const std::string& scene, int threads, int spp, int repeat = 3);
+// Each timed stage runs `repeat` times and then on, up to 10 x `repeat` runs, until its runs add up to
+// `min_seconds`: a 0.05 s tessellation is then the fastest of 10 or more, not of 3.
+bench_result run_bench(const std::string& scene, int threads, int spp, int repeat = 3, double min_seconds = 1);
 std::string bench_table(const std::vector<bench_result>& results);
 std::string bench_json(const std::vector<bench_result>& results);
 

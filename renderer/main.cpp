@@ -426,6 +426,7 @@ struct bench_command {
                                      "scenes/tests/materials.json"};
   std::string json, scaling;
   int threads = 0, spp = 0, repeat = 3;
+  double min_seconds = 1;
 };
 
 int run_bench_command(const bench_command& cmd) {
@@ -444,7 +445,7 @@ int run_bench_command(const bench_command& cmd) {
   std::vector<bench_result> results;
   for (const std::string& scene : cmd.scenes) {
     std::fprintf(stderr, "relief: benchmarking %s\n", scene.c_str());
-    results.push_back(run_bench(scene, cmd.threads, cmd.spp, cmd.repeat));
+    results.push_back(run_bench(scene, cmd.threads, cmd.spp, cmd.repeat, cmd.min_seconds));
   }
   std::printf("%s", bench_table(results).c_str());
   if (!cmd.json.empty()) {
@@ -536,9 +537,13 @@ int main(int argc, char** argv) {
                         "Instead: measure how cost grows (pixels x spp, dicing rate, cage size) and write the tables here (markdown)");
   bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
   bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
-  bench_app->add_option("--repeat", bench.repeat, "Run each timed stage this many times and keep the fastest")
+  bench_app->add_option("--repeat", bench.repeat, "Run each timed stage at least this many times and keep the fastest")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
+  bench_app->add_option("--min-seconds", bench.min_seconds,
+                        "A stage shorter than this in all runs on, up to 10x --repeat runs (0: exactly --repeat)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
 
   compare_command compare;
   CLI::App* compare_app = app.add_subcommand(
