@@ -84,6 +84,11 @@ add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_tes
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
+# --repeat runs and no more with --min-seconds 0; at most 10x --repeat when the stages stay short.
+relief_cli_test(bench_exact_runs 0 "the fastest of 2 preparations and 2 renders" bench scenes/tests/emissive.json --spp 1
+                --repeat 2 --min-seconds 0)
+relief_cli_test(bench_short_stages_run_on 0 "the fastest of 10 preparations and 10 renders" bench scenes/tests/emissive.json
+                --spp 1 --repeat 1 --min-seconds 1000)
 add_test(NAME cli.frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/frames_test.sh $<TARGET_FILE:relief> ${out})
 relief_cli_test(bad_frames 1 "--frames 9..3: expected A..B"
                 render scenes/tests/turntable.json --frames 9..3 -o ${out}/bad_frames.exr)
