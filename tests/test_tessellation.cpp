@@ -329,6 +329,56 @@ TEST(Tessellation, HolesMakeBoundaries) {
   EXPECT_EQ(count_edges(tessellate_subdivision(cage, s, dicing_settings{}, {}, "no hole")).boundary, 0u);
 }
 
+// Each edge is measured once, by its owner; an edge whose lowest-numbered face is a hole is measured
+// later by the face that owns it. The lengths must not depend on where the hole is numbered.
+TEST(Tessellation, EdgesAroundAHoleAreMeasuredByTheirOwner) {
+  polygon_mesh cage = load_obj(shapes + "catmark_hole_test1.obj");
+  ASSERT_EQ(cage.tags.holes, std::vector<int>{1});  // first around three of its four edges
+  // The same cube with the hole numbered last: every edge's lowest-numbered face has a surface.
+  polygon_mesh last = cage;
+  last.face_vertices.clear(), last.face_uvs.clear(), last.face_normals.clear(), last.face_sizes.clear();
+  const int faces = int(cage.face_sizes.size());
+  std::vector<int> first(faces + 1, 0);
+  for (int f = 0; f < faces; ++f) first[f + 1] = first[f] + cage.face_sizes[f];
+  for (int k = 0; k < faces; ++k) {
+    int f = k < 1 ? k : k == faces - 1 ? 1 : k + 1;
+    last.face_sizes.push_back(cage.face_sizes[f]);
+    for (int c = first[f]; c < first[f + 1]; ++c) {
+      last.face_vertices.push_back(cage.face_vertices[c]);
+      if (!cage.face_uvs.empty()) last.face_uvs.push_back(cage.face_uvs[c]);
+      if (!cage.face_normals.empty()) last.face_normals.push_back(cage.face_normals[c]);
+    }
+  }
+  last.tags.holes = {faces - 1};
+
+  subdivision_settings s = settings_for(cage, subdivision_scheme::catmull_clark);
+  camera_model camera = corner_camera(cage, s);
+  dicing_settings dicing;
+  dicing.offscreen_scale = 1;
+  auto lengths = [&](const polygon_mesh& m) {
+    measured_surface measured = measure_subdivision(m, settings_for(m, subdivision_scheme::catmull_clark), dicing,
+                                                    {&camera, mat4(1)}, "hole");
+    const patch_surface& p = measured.patches;
+    std::map<std::pair<int, int>, float> px;  // by the edge's two cage vertices
+    for (int f = 0; f < p.face_count(); ++f) {
+      if (!measured.measure.has_surface[f]) continue;
+      const int n = p.face_offset[f + 1] - p.face_offset[f];
+      for (int i = 0; i < n; ++i) {
+        int a = p.corner_vertex[p.face_offset[f] + i], b = p.corner_vertex[p.face_offset[f] + (i + 1) % n];
+        px[{std::min(a, b), std::max(a, b)}] = measured.measure.edge_px[p.corner_edge[p.face_offset[f] + i]];
+      }
+    }
+    return px;
+  };
+  std::map<std::pair<int, int>, float> numbered_first = lengths(cage), numbered_last = lengths(last);
+  ASSERT_EQ(numbered_first.size(), 12u);  // the cube's edges: the hole's rim too
+  ASSERT_EQ(numbered_last.size(), 12u);
+  for (const auto& [edge, px] : numbered_first) {
+    EXPECT_GT(px, 1) << edge.first << "-" << edge.second;
+    EXPECT_NEAR(px, numbered_last[edge], 1e-4f * px) << edge.first << "-" << edge.second;
+  }
+}
+
 TEST(Tessellation, LoopNeedsTriangles) {
   polygon_mesh cage = load_obj(shapes + "catmark_cube.obj");
   subdivision_settings s = settings_for(cage, subdivision_scheme::loop);
