@@ -71,11 +71,12 @@ TEST(Textures, CachedFilesAreNotDecodedAgain) {
   // Bytes no earlier run of this test wrote, so the first load cannot find a copy.
   std::random_device entropy;
   float marker = float(entropy() % 1000000) / 1000000;
+  const float salt[2] = {float(entropy() % 1000000), float(entropy() % 1000000)};  // 1e-12 odds of a repeat
   auto write = [&](float value) {
     OIIO::ImageBuf image(OIIO::ImageSpec(8, 4, 3, OIIO::TypeDesc::FLOAT));
     for (int y = 0; y < 4; ++y)
       for (int x = 0; x < 8; ++x) {
-        float rgb[3] = {x / 8.0f, y / 4.0f, x == 0 && y == 0 ? value : 0.5f};
+        float rgb[3] = {x / 8.0f, y / 4.0f, x == 0 && y == 0 ? value : x == 7 && y < 2 ? salt[y] : 0.5f};
         image.setpixel(x, y, rgb);
       }
     std::string path = (temp_dir() / "cached.exr").string();
