@@ -25,6 +25,15 @@ static double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// printf into a string as long as it needs to be.
+template <typename... Args>
+static std::string format(const char* pattern, Args... args) {
+  int length = std::snprintf(nullptr, 0, pattern, args...);
+  std::string text(size_t(std::max(length, 0)), '\0');
+  std::snprintf(text.data(), text.size() + 1, pattern, args...);
+  return text;
+}
+
 static double peak_mib() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
@@ -120,12 +129,10 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
 
 std::string bench_table(const std::vector<bench_result>& results) {
   std::ostringstream out;
-  char line[512];
   for (const bench_result& r : results) {
     double rays = double(r.camera_rays + r.bounce_rays + r.shadow_rays);
     double samples = double(r.width) * r.height * r.spp;
-    std::snprintf(line, sizeof line,
-                  "%s: %dx%d, %d spp, %d threads, times the fastest of %d preparations and %d renders\n"
+    out << format("%s: %dx%d, %d spp, %d threads, times the fastest of %d preparations and %d renders\n"
                   "  load %.3f s, tessellation %.3f s (%.2f M triangles/s), BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
@@ -139,7 +146,6 @@ std::string bench_table(const std::vector<bench_result>& results) {
                   r.render_one_thread_seconds / r.render_seconds, r.threads, r.tessellation_one_thread_seconds,
                   r.tessellation_seconds > 0 ? r.tessellation_one_thread_seconds / r.tessellation_seconds : 0.0, r.peak_mib,
                   r.mesh_bytes_per_triangle);
-    out << line;
   }
   return out.str();
 }
@@ -223,7 +229,6 @@ timed_render fastest_of(int repeat, const std::function<timed_render()>& run) {
 std::string bench_scaling_markdown(int threads, int repeat) {
   threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
   std::ostringstream md;
-  char line[320];
   scene_data cow = load_scene("scenes/default.json");
   md << "# How Relief's cost grows\n\nMade by `relief bench --scaling docs/performance.md` (" << threads
      << " threads, the fastest of " << repeat << " runs each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
@@ -233,17 +238,15 @@ std::string bench_scaling_markdown(int threads, int repeat) {
     const int w = std::get<0>(size), h = std::get<1>(size), spp = std::get<2>(size);  // C++17 lambdas cannot capture bindings
     timed_render t = fastest_of(repeat, [&] { return time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, true); });
     double samples = double(w) * h * spp;
-    std::snprintf(line, sizeof line, "| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render, t.render / (samples * 1e-6));
-    md << line;
+    md << format("| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render, t.render / (samples * 1e-6));
   }
 
   md << "\n## Tessellation against the dicing rate (480x360, displaced)\n\n"
         "| dicing rate | triangles | tessellation | M triangles/s | mesh memory | bytes per triangle |\n|---|---|---|---|---|---|\n";
   for (float rate : {4.0f, 2.0f, 1.0f, 0.5f, 0.25f}) {
     timed_render t = fastest_of(repeat, [&] { return time_scene(cow, 480, 360, 1, rate, detail_mode::scene, threads, false); });
-    std::snprintf(line, sizeof line, "| %.2f px | %zu | %.3f s | %.2f | %.1f MiB | %.0f |\n", rate, t.triangles, t.tessellation,
+    md << format("| %.2f px | %zu | %.3f s | %.2f | %.1f MiB | %.0f |\n", rate, t.triangles, t.tessellation,
                   t.triangles / std::max(t.tessellation, 1e-9) * 1e-6, t.mesh_bytes / 1048576.0, double(t.mesh_bytes) / std::max<size_t>(t.triangles, 1));
-    md << line;
   }
 
   md << "\n## Tessellation against the cage at the same screen coverage (480x360, 1 px, no displacement)\n\n"
@@ -261,8 +264,7 @@ std::string bench_scaling_markdown(int threads, int repeat) {
     for (const object_data& o : s.objects)
       if (o.name == "spot") faces = s.meshes[size_t(o.mesh)].face_sizes.size();
     timed_render t = fastest_of(repeat, [&] { return time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, threads, false); });
-    std::snprintf(line, sizeof line, "| `%s` | %zu | %zu | %.3f s |\n", std::filesystem::path(mesh).filename().c_str(), faces, t.triangles, t.tessellation);
-    md << line;
+    md << format("| `%s` | %zu | %zu | %.3f s |\n", std::filesystem::path(mesh).filename().c_str(), faces, t.triangles, t.tessellation);
   }
   return md.str();
 }

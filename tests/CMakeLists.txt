@@ -87,6 +87,10 @@ relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/
 # --repeat runs and no more with --min-seconds 0; at most 10x --repeat when the stages stay short.
 relief_cli_test(bench_exact_runs 0 "the fastest of 2 preparations and 2 renders" bench scenes/tests/emissive.json --spp 1
                 --repeat 2 --min-seconds 0)
+# A long scene path: the table keeps its last line (a fixed 512-byte buffer once cut it off).
+relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB, meshes [0-9]+ bytes per triangle"
+                bench scenes/tests/./././././././././././././././././././././././././././././emissive.json --spp 1
+                --repeat 1 --min-seconds 0)
 relief_cli_test(bench_short_stages_run_on 0 "the fastest of 10 preparations and 10 renders" bench scenes/tests/emissive.json
                 --spp 1 --repeat 1 --min-seconds 1000)
 add_test(NAME cli.frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/frames_test.sh $<TARGET_FILE:relief> ${out})
