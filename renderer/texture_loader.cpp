@@ -15,11 +15,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <vector>
 #include <mutex>
 
 namespace relief {
+
+static void require_texture_file(const std::string& path, const std::string& referenced_from, const std::string& where) {
+  if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
+}
 
 // Expand 1-4 channel float pixels to RGBA (grey to RGB, missing alpha to 1), decoding sRGB colour.
 static std::shared_ptr<texture_image> to_rgba(const float* pixels, int width, int height,
@@ -48,8 +51,7 @@ std::shared_ptr<const texture_image> load_texture_image(const std::string& path,
                                                         texture_colorspace colorspace,
                                                         const std::string& referenced_from,
                                                         const std::string& where) {
-  if (!std::filesystem::exists(path))
-    throw scene_error(referenced_from, where, "texture file not found: " + path);
+  require_texture_file(path, referenced_from, where);
   OIIO::ImageBuf buffer(path);
   if (!buffer.read(0, 0, true, OIIO::TypeDesc::FLOAT))
     throw scene_error(referenced_from, where,
@@ -101,10 +103,13 @@ std::string stable_hash(const void* data, size_t size, uint64_t seed) {
 
 std::string file_texture_key(const std::string& path, texture_colorspace colorspace, const std::string& referenced_from,
                              const std::string& where) {
-  if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
+  require_texture_file(path, referenced_from, where);
+  std::error_code error;
+  const uintmax_t size = std::filesystem::file_size(path, error);
+  std::vector<char> bytes(error ? 0 : size_t(size));
   std::ifstream file(path, std::ios::binary);
-  std::vector<char> bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
-  if (!file && !file.eof()) throw scene_error(referenced_from, where, "cannot read texture " + path);
+  if (error || !file.read(bytes.data(), std::streamsize(bytes.size())))
+    throw scene_error(referenced_from, where, "cannot read texture " + path);
   // The seed names what else the copy depends on: the colourspace it is decoded in, and this
   // scheme's version (raise it when decoding or MIP-map making changes what a file turns into).
   const uint64_t version = 1;
