@@ -65,9 +65,9 @@ struct ray_origins {
     const glm::uvec3& tri = mesh.triangles[sp.triangle];
     float side = glm::dot(sp.geometric_normal, wo) >= 0 ? 1.0f : -1.0f;  // normals of the side we are on
     vec3 positions[3], normals[3];
-    for (int k = 0; k < 3; ++k) {
-      positions[k] = vec3(object.world_from_object * vec4(mesh.positions[tri[k]], 1));
-      normals[k] = side * glm::normalize(object.normal_world_from_object * mesh.normals[tri[k]]);
+    for (int k = 0; k < 3; ++k) {  // triangle meshes are in world space (move_mesh_to_world)
+      positions[k] = mesh.positions[tri[k]];
+      normals[k] = side * glm::normalize(mesh.normals[tri[k]]);
     }
     return offset_origin(hanika_shadow_origin(sp.position, sp.barycentric, positions, normals), ng, wo);
   }

@@ -84,9 +84,10 @@ light_table build_light_table(const render_scene& rs, const light_options& optio
       emissive_triangle tri;
       tri.object = int(o);
       tri.triangle = int(t);
-      tri.p0 = vec3(object.world_from_object * vec4(mesh.positions[mesh.triangles[t][0]], 1));
-      tri.p1 = vec3(object.world_from_object * vec4(mesh.positions[mesh.triangles[t][1]], 1));
-      tri.p2 = vec3(object.world_from_object * vec4(mesh.positions[mesh.triangles[t][2]], 1));
+      // Triangle meshes are in world space (move_mesh_to_world).
+      tri.p0 = mesh.positions[mesh.triangles[t][0]];
+      tri.p1 = mesh.positions[mesh.triangles[t][1]];
+      tri.p2 = mesh.positions[mesh.triangles[t][2]];
       tri.area = 0.5f * glm::length(glm::cross(tri.p1 - tri.p0, tri.p2 - tri.p0));
       if (!(tri.area > 0)) continue;
       emitted += emitter_weight(rs, tri.object, tri.area);
@@ -302,9 +303,7 @@ float emitter_hit_pdf(const render_scene& rs, int object, int triangle, vec3 dir
   if (table.emitter_entry < 0) return 0;
   const render_object& o = rs.objects[object];
   const glm::uvec3& tri = o.mesh.triangles[triangle];
-  vec3 p0 = vec3(o.world_from_object * vec4(o.mesh.positions[tri[0]], 1));
-  vec3 p1 = vec3(o.world_from_object * vec4(o.mesh.positions[tri[1]], 1));
-  vec3 p2 = vec3(o.world_from_object * vec4(o.mesh.positions[tri[2]], 1));
+  vec3 p0 = o.mesh.positions[tri[0]], p1 = o.mesh.positions[tri[1]], p2 = o.mesh.positions[tri[2]];  // world space
   vec3 cross = glm::cross(p1 - p0, p2 - p0);
   float area = 0.5f * glm::length(cross);
   if (!(area > 0)) return 0;

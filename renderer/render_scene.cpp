@@ -544,8 +544,8 @@ float triangle_dicing_px(const render_scene& rs, int object_index, int triangle)
   if (object.embree_subdivision) return object.face_dicing_px[size_t(triangle)];
   if (object.shape == shape_type::bspline_curves) return 0;  // not diced
   const glm::uvec3& tri = object.mesh.triangles[size_t(triangle)];
-  vec3 world[4];
-  for (int k = 0; k < 3; ++k) world[k] = vec3(object.world_from_object * vec4(object.mesh.positions[tri[k]], 1));
+  vec3 world[4];  // triangle meshes are in world space (move_mesh_to_world)
+  for (int k = 0; k < 3; ++k) world[k] = object.mesh.positions[tri[k]];
   world[3] = world[0];
   return projected_length_px(rs.camera, world, 4, 1) / 3;
 }
