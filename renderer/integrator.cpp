@@ -165,6 +165,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     surface_point sp = make_surface_point(rs, hit, origin, direction);
     float width = cone_width + cone_spread * hit.t;
     shading_uv at{sp.uv, pixel_spread > 0 ? footprint_at(sp, direction, width) : texture_footprint{}, sp.color};
+    if (pixel_spread > 0 && options.stochastic_textures) at.footprint.level_sample = sampler.next_texture_1d();
     // Cut-outs: the transparent part lets the ray through, without counting a bounce.
     if (has_cutout(material) && crossings < 64) {
       float opacity = eval_opacity(material, rs.textures, at);

@@ -99,6 +99,7 @@ struct render_command {
   long long seed = -1;
   bool quiet = false;
   bool no_texture_filter = false;
+  bool no_stochastic_textures = false;
   bool no_bump_shadowing = false;
   bool no_terminator_offset = false;
 };
@@ -141,7 +142,8 @@ std::string render_hash(const std::string& path, const scene_data& scene, const 
   std::ostringstream settings;
   settings << RELIEF_VERSION << ' ' << scene.film.width << 'x' << scene.film.height << ' ' << o.spp << ' ' << o.seed << ' '
            << o.max_bounces << ' ' << int(scene.render.detail) << ' ' << int(scene.render.subdivision) << ' '
-           << scene.render.dicing_rate << ' ' << o.texture_filtering << o.bump_shadowing << o.terminator_offset;
+           << scene.render.dicing_rate << ' ' << o.texture_filtering << o.bump_shadowing << o.terminator_offset
+           << o.stochastic_textures;
   if (frame) settings << " frame " << *frame;
   text += settings.str();
   return stable_hash(text.data(), text.size());
@@ -163,6 +165,7 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
   options.threads = cmd.scene.threads;
   options.quiet = cmd.quiet;
   options.texture_filtering = scene.render.texture_filter && !cmd.no_texture_filter;
+  options.stochastic_textures = !cmd.no_stochastic_textures;
   options.bump_shadowing = scene.render.bump_shadowing && !cmd.no_bump_shadowing;
   options.terminator_offset = scene.render.terminator_offset && !cmd.no_terminator_offset;
   options.cancel = &interrupted;
@@ -511,6 +514,9 @@ int main(int argc, char** argv) {
                          "the zero-padded frame number (out_####.exr)");
   render_app->add_flag("--no-texture-filter", render.no_texture_filter,
                        "Bilinear texture lookups at full resolution, no MIP-mapping (for comparisons)");
+  render_app->add_flag("--no-stochastic-textures", render.no_stochastic_textures,
+                       "Blend both MIP levels and every anisotropic probe in each lookup, instead of taking one "
+                       "of them per sample at random (the same image on average, ~13% slower on the default scene)");
   render_app->add_flag("--no-bump-shadowing", render.no_bump_shadowing,
                        "Turn off the Conty Estevez shadowing term on bump and normal mapped surfaces");
   render_app->add_flag("--no-terminator-offset", render.no_terminator_offset,

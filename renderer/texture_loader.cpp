@@ -191,6 +191,12 @@ OIIO::TextureSystem* shared_texture_system() {
     OIIO::TextureSystem* ts = OIIO::TextureSystem::create(true);
     ts->attribute("max_memory_MB", 2048.0f);
     ts->attribute("autotile", 64);
+    // Lookups that carry a random sample (texture_footprint::level_sample) read one of the two MIP
+    // levels instead of blending them (bit 1): on the default scene OIIO's bilinear interpolations drop
+    // from 2.7 M to 1.9 M and the render runs 8-11% faster, for 0.02% more RMS error at 32 spp. Bit 2
+    // would also pick one anisotropic probe, no faster here, and at 1 spp it left a grazing
+    // checkerboard 280x noisier. Lookups without a sample are unchanged.
+    ts->attribute("stochastic", 1);
     return ts;
   }();
   return system;

@@ -111,10 +111,13 @@ private_textures* acquire_private_textures(OIIO::TextureSystem* shared) {
   int autotile = 0;
   shared->getattribute("max_memory_MB", budget_mb);
   shared->getattribute("autotile", autotile);
+  int stochastic = 0;
+  shared->getattribute("stochastic", stochastic);
   auto* made = new private_textures;
   made->system = OIIO::TextureSystem::create(false);
   made->system->attribute("max_memory_MB", std::max(64.0f, budget_mb / std::max(1u, std::thread::hardware_concurrency())));
   made->system->attribute("autotile", autotile);
+  made->system->attribute("stochastic", stochastic);
   return made;
 }
 
@@ -146,6 +149,7 @@ static bool filtered_lookup(const texture_binding& texture, glm::vec2 uv, const 
   options.interpmode = OIIO::TextureOpt::InterpBilinear;  // the same kernel as the unfiltered path
   options.firstchannel = first;
   options.fill = 1;
+  options.rnd = footprint.level_sample;
   thread_lookup local = for_this_thread(texture);
   // OIIO's t runs down the image; Relief's v runs up.
   return local.system->texture(local.handle, local.perthread, options, st.x, 1 - st.y, dx.x, -dx.y, dy.x, -dy.y, channels,

@@ -36,6 +36,11 @@ glm::vec2 apply_uv_transform(const uv_transform& transform, glm::vec2 uv);
 struct texture_footprint {
   glm::vec2 duv_dx = {0, 0};
   glm::vec2 duv_dy = {0, 0};
+  // A uniform sample in [0, 1): the TextureSystem then reads one of the two MIP levels it would
+  // blend, chosen at random with the blend's weights (OIIO's stochastic filtering), so the expected
+  // value is the filtered one. Negative: blend them. Only for lookups that many samples average: the
+  // dicer's displacement, looked up once a vertex, blends.
+  float level_sample = -1;
 };
 
 // A texture as the shaders see it: a TextureSystem handle when filtered lookups are available, else

@@ -367,6 +367,29 @@ TEST(Render, TexturedAndDisplacedBitIdenticalForAnyThreadCount) {
   EXPECT_GT(mean_color(one), 0.01) << "the scene is lit";
 }
 
+TEST(Render, StochasticTexturesChangeOnlyTheNoise) {
+  // One MIP level per lookup at random instead of both blended: the texture noise is new, the image
+  // on average the same, and every random number but the textures' is as it was.
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");  // the cow's colour map
+  auto rs = prepare_render_scene(s, 64, 48);
+  auto render_with = [&](bool stochastic) {
+    render_options options;
+    options.spp = 32;
+    options.quiet = true;
+    options.stochastic_textures = stochastic;
+    render_stats stats;
+    return render_image(*rs, options, stats);
+  };
+  film blended = render_with(false), stochastic = render_with(true);
+  size_t differ = 0;
+  for (size_t i = 0; i < blended.color.size(); ++i) differ += blended.color[i] != stochastic.color[i];
+  std::printf("%zu of %zu pixels differ; mean %.5f blended, %.5f stochastic\n", differ, blended.color.size(),
+              mean_color(blended), mean_color(stochastic));
+  EXPECT_GT(differ, blended.color.size() / 10) << "the textured pixels take other samples";
+  EXPECT_LT(differ, blended.color.size()) << "the sky and untextured pixels keep their bits";
+  EXPECT_NEAR(mean_color(stochastic), mean_color(blended), 5e-4 * mean_color(blended));  // measured 3e-5
+}
+
 TEST(Render, RectLightSeenOnlyFromItsFront) {
   // The rect faces down: a plane below is lit, and flipping the light leaves it dark but for the sky.
   scene_data s = lit_scene();

@@ -177,6 +177,45 @@ TEST(Textures, WrapModesAndUvTransform) {
   EXPECT_NEAR(lookup_texture(tiled, inside / 4.0f + glm::vec2(0.25f, 0)).x, expected, 1e-5f);
 }
 
+// Stochastic filtering: with a random sample the TextureSystem returns one of the two MIP levels it
+// would blend, so a lookup between levels gives one level's value or the other's, and samples spread
+// over [0, 1) average to the blended value. Without a sample the lookup blends, as before.
+TEST(Textures, StochasticLevelsAverageToTheBlend) {
+  texture_image checks;  // 1-texel checks: level 0 reads 0 or 1 at a texel centre, every coarser level 0.5
+  checks.width = checks.height = 64;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      float v = (x + y) % 2 ? 1.0f : 0.0f;
+      checks.texels.push_back(glm::vec4(v, v, v, 1));
+    }
+  texture_binding b = bind_texture_file(make_mipmap(checks, "stochastic_" + stable_hash(checks.texels.data(), checks.texels.size() * 16), "test"));
+  const glm::vec2 uv = {9.5f / 64, 1 - 4.5f / 64};  // the centre of a white texel
+  texture_footprint between;  // 1.4 texels across: between levels 0 and 1
+  between.duv_dx = {1.4f / 64, 0};
+  between.duv_dy = {0, 1.4f / 64};
+  const float blended = lookup_texture(b, uv, between).x;
+  ASSERT_GT(blended, 0.55f);
+  ASSERT_LT(blended, 0.95f);
+  double sum = 0;
+  int fine = 0, coarse = 0;
+  const int n = 256;
+  for (int i = 0; i < n; ++i) {
+    texture_footprint f = between;
+    f.level_sample = (i + 0.5f) / n;  // stratified
+    float v = lookup_texture(b, uv, f).x;
+    sum += v;
+    fine += std::abs(v - 1) < 1e-4f;
+    coarse += std::abs(v - 0.5f) < 1e-4f;
+  }
+  EXPECT_EQ(fine + coarse, n) << "each lookup reads one level, not a blend";
+  EXPECT_GT(fine, 0);
+  EXPECT_GT(coarse, 0);
+  EXPECT_NEAR(sum / n, blended, 2.0 / n);
+  texture_footprint unset = between;
+  unset.level_sample = -1;
+  EXPECT_EQ(lookup_texture(b, uv, unset).x, blended);
+}
+
 // A plane tiled with a fine checkerboard, seen at a grazing angle: far away, many checks fall in
 // one pixel. Filtered lookups average them (grey, low variance); unfiltered ones alias.
 TEST(Textures, FilteringRemovesAliasingAtGrazingAngles) {
