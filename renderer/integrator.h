@@ -41,7 +41,7 @@ struct render_options {
   int threads = 0;  // 0: all cores
   bool quiet = false;
   bool texture_filtering = true;  // false: every lookup bilinear at full resolution (for A/B tests)
-  bool stochastic_textures = true;  // each filtered lookup takes one MIP level and probe at random (texture_footprint)
+  bool stochastic_textures = true;  // each shading lookup reads one of its two MIP levels at random (texture_footprint)
   bool bump_shadowing = true;     // Conty Estevez term where bump or normal maps tilt the normal
   bool terminator_offset = true;  // Hanika's shadow-ray origins for smooth-shaded triangles
   std::vector<recorded_ray>* record_rays = nullptr;  // benchmarks: collect every ray traced

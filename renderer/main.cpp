@@ -515,8 +515,8 @@ int main(int argc, char** argv) {
   render_app->add_flag("--no-texture-filter", render.no_texture_filter,
                        "Bilinear texture lookups at full resolution, no MIP-mapping (for comparisons)");
   render_app->add_flag("--no-stochastic-textures", render.no_stochastic_textures,
-                       "Blend both MIP levels and every anisotropic probe in each lookup, instead of taking one "
-                       "of them per sample at random (the same image on average, ~13% slower on the default scene)");
+                       "Blend the two MIP levels in every texture lookup, instead of reading one of them per sample "
+                       "at random (the same image on average; the default scene renders 8-11% slower)");
   render_app->add_flag("--no-bump-shadowing", render.no_bump_shadowing,
                        "Turn off the Conty Estevez shadowing term on bump and normal mapped surfaces");
   render_app->add_flag("--no-terminator-offset", render.no_terminator_offset,
