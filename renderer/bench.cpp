@@ -15,6 +15,7 @@
 #include <chrono>
 #include <functional>
 #include <filesystem>
+#include <fstream>
 #include <tuple>
 #include <cstdio>
 #include <sstream>
@@ -34,7 +35,18 @@ static std::string format(const char* pattern, Args... args) {
   return text;
 }
 
+// Peak resident memory since the last reset_peak_memory(): Linux's VmHWM, which /proc/self/clear_refs
+// lowers to the current size, so each scene of a bench run reports its own peak rather than the
+// largest so far. Without /proc, the process's lifetime peak.
+static bool reset_peak_memory() {
+  std::ofstream clear("/proc/self/clear_refs");
+  return bool(clear << "5") && bool(clear.flush());
+}
+
 static double peak_mib() {
+  std::ifstream status("/proc/self/status");
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;  // in kB
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return usage.ru_maxrss / 1024.0;
@@ -46,6 +58,7 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   r.threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
   r.repeat = std::max(1, repeat);
   tbb::task_arena arena(r.threads);
+  if (!reset_peak_memory()) log_warning("bench: cannot reset the peak memory figure, so it is the process's peak so far");
   auto start = std::chrono::steady_clock::now();
   scene_data scene = load_scene(path);
   r.load_seconds = seconds_since(start);
@@ -132,19 +145,26 @@ std::string bench_table(const std::vector<bench_result>& results) {
   for (const bench_result& r : results) {
     double rays = double(r.camera_rays + r.bounce_rays + r.shadow_rays);
     double samples = double(r.width) * r.height * r.spp;
+    // A scene of plain meshes has nothing to tessellate, and no rate or scaling to show for it.
+    const bool tessellated = r.tessellation_seconds > 0;
+    std::string tessellation = tessellated ? format("tessellation %.3f s (%.2f M triangles/s)", r.tessellation_seconds,
+                                                    r.triangles / r.tessellation_seconds * 1e-6)
+                                           : "nothing to tessellate";
+    std::string tessellation_scaling =
+        tessellated ? format("; tessellation %.3f s, scaling x%.2f", r.tessellation_one_thread_seconds,
+                             r.tessellation_one_thread_seconds / r.tessellation_seconds)
+                    : "";
     out << format("%s: %dx%d, %d spp, %d threads, times the fastest of %d preparations and %d renders\n"
-                  "  load %.3f s, tessellation %.3f s (%.2f M triangles/s), BVH build %.3f s, %zu triangles\n"
+                  "  load %.3f s, %s, BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
-                  "  1 thread: render %.3f s, scaling x%.2f on %d threads; tessellation %.3f s, scaling x%.2f\n"
-                  "  peak memory %.0f MiB, meshes %.0f bytes per triangle\n",
-                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.prepare_runs, r.render_runs, r.load_seconds, r.tessellation_seconds,
-                  r.tessellation_seconds > 0 ? r.triangles / r.tessellation_seconds * 1e-6 : 0.0, r.build_seconds,
-                  r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6, rays / r.render_seconds * 1e-6,
-                  r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6, r.replay_seconds,
-                  100 * r.replay_seconds / r.render_seconds, r.render_one_thread_seconds,
-                  r.render_one_thread_seconds / r.render_seconds, r.threads, r.tessellation_one_thread_seconds,
-                  r.tessellation_seconds > 0 ? r.tessellation_one_thread_seconds / r.tessellation_seconds : 0.0, r.peak_mib,
+                  "  1 thread: render %.3f s, scaling x%.2f on %d threads%s\n"
+                  "  peak memory %.0f MiB (this scene's), meshes %.0f bytes per triangle\n",
+                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.prepare_runs, r.render_runs, r.load_seconds,
+                  tessellation.c_str(), r.build_seconds, r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6,
+                  rays / r.render_seconds * 1e-6, r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6,
+                  r.replay_seconds, 100 * r.replay_seconds / r.render_seconds, r.render_one_thread_seconds,
+                  r.render_one_thread_seconds / r.render_seconds, r.threads, tessellation_scaling.c_str(), r.peak_mib,
                   r.mesh_bytes_per_triangle);
   }
   return out.str();

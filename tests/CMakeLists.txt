@@ -90,7 +90,7 @@ relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/
 relief_cli_test(bench_exact_runs 0 "the fastest of 2 preparations and 2 renders" bench scenes/tests/emissive.json --spp 1
                 --repeat 2 --min-seconds 0)
 # A long scene path: the table keeps its last line (a fixed 512-byte buffer once cut it off).
-relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB, meshes [0-9]+ bytes per triangle"
+relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB \\(this scene's\\), meshes [0-9]+ bytes per triangle"
                 bench scenes/tests/./././././././././././././././././././././././././././././emissive.json --spp 1
                 --repeat 1 --min-seconds 0)
 relief_cli_test(bench_short_stages_run_on 0 "the fastest of 10 preparations and 10 renders" bench scenes/tests/emissive.json

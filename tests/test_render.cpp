@@ -1,5 +1,6 @@
 // Rendering with known answers: camera rays, a white furnace, a diffuse plane under a point light,
 // and bit-identical images for any thread count.
+#include "bench.h"
 #include "camera.h"
 #include "obj_loader.h"
 #include "obj_writer.h"
@@ -388,6 +389,21 @@ TEST(Render, StochasticTexturesChangeOnlyTheNoise) {
   EXPECT_GT(differ, blended.color.size() / 10) << "the textured pixels take other samples";
   EXPECT_LT(differ, blended.color.size()) << "the sky and untextured pixels keep their bits";
   EXPECT_NEAR(mean_color(stochastic), mean_color(blended), 5e-4 * mean_color(blended));  // measured 3e-5
+}
+
+TEST(Bench, EachSceneReportsItsOwnPeakMemory) {
+  // The tessellated cow, with its recorded rays, then 50 plain triangles: the second scene's peak is
+  // its own (the process's peak so far was reported for every scene after the largest, once).
+  const std::string dir = std::string(RELIEF_SOURCE_DIR) + "/scenes/";
+  bench_result cow = run_bench(dir + "default.json", 2, 4, 1, 0);
+  bench_result plain = run_bench(dir + "tests/materials.json", 2, 1, 1, 0);
+  std::printf("peak memory: cow %.0f MiB, then the plain scene %.0f MiB\n", cow.peak_mib, plain.peak_mib);
+  EXPECT_LT(plain.peak_mib, cow.peak_mib - 20);  // measured 63 MiB apart
+  const std::string table = bench_table({cow, plain});
+  EXPECT_NE(table.find("tessellation 0."), std::string::npos) << table;
+  EXPECT_NE(table.find("50 triangles"), std::string::npos) << table;
+  EXPECT_NE(table.find("nothing to tessellate"), std::string::npos) << "no rate or scaling for plain meshes\n" << table;
+  EXPECT_EQ(table.find("x0.00"), std::string::npos) << table;
 }
 
 TEST(Render, RectLightSeenOnlyFromItsFront) {
