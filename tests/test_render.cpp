@@ -348,24 +348,28 @@ TEST(Render, CameraRayPacketsHitWhatSingleRaysHit) {
 TEST(Render, TexturedAndDisplacedBitIdenticalForAnyThreadCount) {
   // Every thread looks textures up in a TextureSystem of its own (texture.cpp): the filtered
   // lookups, the displaced tessellation and the image must not depend on which thread did what.
-  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/shapes.json");
-  auto render_with = [&](int threads) {
-    tbb::task_arena arena(threads);
-    std::unique_ptr<render_scene> rs;
-    arena.execute([&] { rs = prepare_render_scene(s, 64, 48); });
-    render_options options;
-    options.spp = 8;
-    options.quiet = true;
-    options.threads = threads;
-    render_stats stats;
-    return render_image(*rs, options, stats);
-  };
-  film one = render_with(1), three = render_with(3);
-  ASSERT_EQ(one.color.size(), three.color.size());
-  EXPECT_EQ(std::memcmp(one.color.data(), three.color.data(), one.color.size() * sizeof(vec3)), 0);
-  EXPECT_EQ(std::memcmp(one.normal.data(), three.normal.data(), one.normal.size() * sizeof(vec3)), 0);
-  EXPECT_EQ(std::memcmp(one.displacement.data(), three.displacement.data(), one.displacement.size() * sizeof(float)), 0);
-  EXPECT_GT(mean_color(one), 0.01) << "the scene is lit";
+  // The cow's colour map is also looked up stochastically (one MIP level at random per sample).
+  for (const char* scene : {"/scenes/tests/shapes.json", "/scenes/default.json"}) {
+    SCOPED_TRACE(scene);
+    scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + scene);
+    auto render_with = [&](int threads) {
+      tbb::task_arena arena(threads);
+      std::unique_ptr<render_scene> rs;
+      arena.execute([&] { rs = prepare_render_scene(s, 64, 48); });
+      render_options options;
+      options.spp = 8;
+      options.quiet = true;
+      options.threads = threads;
+      render_stats stats;
+      return render_image(*rs, options, stats);
+    };
+    film one = render_with(1), three = render_with(3);
+    ASSERT_EQ(one.color.size(), three.color.size());
+    EXPECT_EQ(std::memcmp(one.color.data(), three.color.data(), one.color.size() * sizeof(vec3)), 0);
+    EXPECT_EQ(std::memcmp(one.normal.data(), three.normal.data(), one.normal.size() * sizeof(vec3)), 0);
+    EXPECT_EQ(std::memcmp(one.displacement.data(), three.displacement.data(), one.displacement.size() * sizeof(float)), 0);
+    EXPECT_GT(mean_color(one), 0.01) << "the scene is lit";
+  }
 }
 
 TEST(Render, StochasticTexturesChangeOnlyTheNoise) {
