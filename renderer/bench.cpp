@@ -7,6 +7,7 @@
 #include "scene_info.h"
 #include "scene_loader.h"
 
+#include <malloc.h>
 #include <nlohmann/json.hpp>
 #include <sys/resource.h>
 #include <tbb/parallel_for.h>
@@ -39,6 +40,7 @@ static std::string format(const char* pattern, Args... args) {
 // lowers to the current size, so each scene of a bench run reports its own peak rather than the
 // largest so far. Without /proc, the process's lifetime peak.
 static bool reset_peak_memory() {
+  malloc_trim(0);  // what earlier scenes freed goes back to the system first, so it does not count here
   std::ofstream clear("/proc/self/clear_refs");
   return bool(clear << "5") && bool(clear.flush());
 }
@@ -137,6 +139,37 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
     keep_fastest(r.replay_seconds, seconds_since(start));
   }
   r.peak_mib = peak_mib();
+
+  // Displacement runs inside the tessellation, a shader call per vertex: its share is timed by
+  // recording every call of one more (untimed) preparation and running the shader alone on those
+  // inputs, over the same threads, the fastest of as many runs as the preparations had. Last, so the
+  // recording (~130 bytes a call) stays out of the peak memory figure.
+  {
+    displacement_log log;
+    prepare_options recording;
+    recording.dicing = scene_dicing_settings(scene);
+    recording.detail = scene.render.detail;
+    recording.backend = scene.render.subdivision;
+    recording.record_displacement = &log;
+    arena.execute([&] { prepare_render_scene(scene, scene.film.width, scene.film.height, recording); });
+    r.displacement_calls = log.calls.size();
+    for (int run = 0; run < r.prepare_runs && !log.calls.empty(); ++run) {
+      start = std::chrono::steady_clock::now();
+      std::atomic<uint64_t> sink{0};
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, log.calls.size(), 1024), [&](const tbb::blocked_range<size_t>& chunk) {
+          float local = 0;
+          for (size_t i = chunk.begin(); i != chunk.end(); ++i) {
+            const auto& [material, in] = log.calls[i];
+            local += displace(rs->materials[size_t(material)], rs->textures, in).amount;
+          }
+          sink += uint64_t(local != 0);  // keeps the compiler from dropping the work
+        });
+      });
+      keep_fastest(r.displacement_seconds, seconds_since(start));
+    }
+  }
+
   return r;
 }
 
@@ -150,6 +183,9 @@ std::string bench_table(const std::vector<bench_result>& results) {
     std::string tessellation = tessellated ? format("tessellation %.3f s (%.2f M triangles/s)", r.tessellation_seconds,
                                                     r.triangles / r.tessellation_seconds * 1e-6)
                                            : "nothing to tessellate";
+    if (r.displacement_calls > 0)
+      tessellation += format(", displacement %.3f s of it (%zu shader calls, timed alone)", r.displacement_seconds,
+                             r.displacement_calls);
     std::string tessellation_scaling =
         tessellated ? format("; tessellation %.3f s, scaling x%.2f", r.tessellation_one_thread_seconds,
                              r.tessellation_one_thread_seconds / r.tessellation_seconds)
@@ -183,6 +219,8 @@ std::string bench_json(const std::vector<bench_result>& results) {
                    {"render_runs", r.render_runs},
                    {"load_seconds", r.load_seconds},
                    {"tessellation_seconds", r.tessellation_seconds},
+                   {"displacement_seconds", r.displacement_seconds},
+                   {"displacement_calls", r.displacement_calls},
                    {"build_seconds", r.build_seconds},
                    {"triangles", r.triangles},
                    {"render_seconds", r.render_seconds},

@@ -15,6 +15,9 @@ struct bench_result {
   int repeat = 1;  // timed stages: the fastest of at least this many runs
   int prepare_runs = 0, render_runs = 0;  // how many each stage had (short stages run more)
   double load_seconds = 0, tessellation_seconds = 0, build_seconds = 0;
+  // The displacement shader's part of the tessellation: its recorded calls run alone (0 calls: none).
+  double displacement_seconds = 0;
+  size_t displacement_calls = 0;
   double render_seconds = 0, render_one_thread_seconds = 0;
   double tessellation_one_thread_seconds = 0;
   unsigned long long camera_rays = 0, bounce_rays = 0, shadow_rays = 0;

@@ -227,6 +227,14 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       displacement.displace = [&material, &textures](const displacement_input& in) {
         return displace(material, textures, in);
       };
+      if (displacement_log* log = options.record_displacement)
+        displacement.displace = [log, shade = displacement.displace, id = ro.material](const displacement_input& in) {
+          {
+            std::lock_guard<std::mutex> lock(log->mutex);
+            log->calls.emplace_back(id, in);
+          }
+          return shade(in);
+        };
       // A vector displacement's derivatives are not modelled, so its normals come from the displaced
       // triangles whatever the material asks.
       displacement.normals = material.smooth_displaced_normals || material.vector_displacement.texture >= 0

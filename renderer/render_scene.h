@@ -11,6 +11,8 @@
 #include "tessellation.h"
 
 #include <memory>
+#include <mutex>
+#include <utility>
 #include <vector>
 
 namespace relief {
@@ -84,10 +86,19 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
 std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
                                                    const dicing_settings& dicing);
 
+// Benchmarks: every call the preparation makes to a displacement shader (the dicer's measuring and
+// evaluating, Embree's displacement callback), with its material, so `relief bench` can time the
+// displacement alone on the same inputs.
+struct displacement_log {
+  std::mutex mutex;
+  std::vector<std::pair<int, displacement_input>> calls;  // (material, input)
+};
+
 struct prepare_options {
   dicing_settings dicing;
   detail_mode detail = detail_mode::scene;  // overrides every material unless `scene` (--detail)
   subdivision_backend backend = subdivision_backend::osd;  // render.subdivision / --subdivision
+  displacement_log* record_displacement = nullptr;  // benchmarks only: recording costs time
 };
 std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
                                                    const prepare_options& options);

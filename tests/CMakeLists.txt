@@ -86,6 +86,8 @@ add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_tes
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
+relief_cli_test(bench_displacement 0 "tessellation [0-9.]+ s \\([0-9.]+ M triangles/s\\), displacement [0-9.]+ s of it \\([0-9]+ shader calls"
+                bench scenes/showcase/wall.json --spp 1 --repeat 1 --min-seconds 0)
 # --repeat runs and no more with --min-seconds 0; at most 10x --repeat when the stages stay short.
 relief_cli_test(bench_exact_runs 0 "the fastest of 2 preparations and 2 renders" bench scenes/tests/emissive.json --spp 1
                 --repeat 2 --min-seconds 0)

@@ -21,6 +21,18 @@
 #include <fstream>
 #include <limits>
 
+// Under AddressSanitizer (GCC's macro, or Clang's feature test).
+#if defined(__SANITIZE_ADDRESS__)
+#define RELIEF_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RELIEF_ASAN 1
+#endif
+#endif
+#ifndef RELIEF_ASAN
+#define RELIEF_ASAN 0
+#endif
+
 using namespace relief;
 
 namespace {
@@ -395,19 +407,38 @@ TEST(Render, StochasticTexturesChangeOnlyTheNoise) {
   EXPECT_NEAR(mean_color(stochastic), mean_color(blended), 5e-4 * mean_color(blended));  // measured 3e-5
 }
 
-TEST(Bench, EachSceneReportsItsOwnPeakMemory) {
+TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   // The tessellated cow, with its recorded rays, then 50 plain triangles: the second scene's peak is
   // its own (the process's peak so far was reported for every scene after the largest, once).
   const std::string dir = std::string(RELIEF_SOURCE_DIR) + "/scenes/";
   bench_result cow = run_bench(dir + "default.json", 2, 4, 1, 0);
   bench_result plain = run_bench(dir + "tests/materials.json", 2, 1, 1, 0);
   std::printf("peak memory: cow %.0f MiB, then the plain scene %.0f MiB\n", cow.peak_mib, plain.peak_mib);
-  EXPECT_LT(plain.peak_mib, cow.peak_mib - 20);  // measured 63 MiB apart
+#if !RELIEF_ASAN  // AddressSanitizer quarantines freed memory: the resident size does not fall between scenes
+  EXPECT_LT(plain.peak_mib, cow.peak_mib - 20);  // measured 74 MiB apart
+#endif
   const std::string table = bench_table({cow, plain});
   EXPECT_NE(table.find("tessellation 0."), std::string::npos) << table;
   EXPECT_NE(table.find("50 triangles"), std::string::npos) << table;
   EXPECT_NE(table.find("nothing to tessellate"), std::string::npos) << "no rate or scaling for plain meshes\n" << table;
   EXPECT_EQ(table.find("x0.00"), std::string::npos) << table;
+
+  // Displacement's part of the tessellation: one shader call for each vertex the dicer evaluates, and
+  // a few more for measuring the edges, timed alone; none in a scene that does not displace.
+  scene_data s = load_scene(dir + "default.json");
+  auto rs = prepare_render_scene(s, s.film.width, s.film.height);
+  size_t vertices = 0;
+  for (const render_object& o : rs->objects)
+    if (o.displace) vertices += o.mesh.positions.size();
+  std::printf("displacement %.4f s of the tessellation's %.4f s: %zu calls for %zu vertices\n", cow.displacement_seconds,
+              cow.tessellation_seconds, cow.displacement_calls, vertices);
+  EXPECT_GE(cow.displacement_calls, vertices);
+  EXPECT_LE(cow.displacement_calls, vertices * 3 / 2);
+  EXPECT_GT(cow.displacement_seconds, 0);
+  EXPECT_LT(cow.displacement_seconds, 2 * cow.tessellation_seconds);
+  EXPECT_NE(table.find("displacement "), std::string::npos) << table;
+  EXPECT_EQ(plain.displacement_calls, 0u);
+  EXPECT_EQ(plain.displacement_seconds, 0);
 }
 
 TEST(Render, RectLightSeenOnlyFromItsFront) {
