@@ -146,10 +146,7 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   // recording (~130 bytes a call) stays out of the peak memory figure.
   {
     displacement_log log;
-    prepare_options recording;
-    recording.dicing = scene_dicing_settings(scene);
-    recording.detail = scene.render.detail;
-    recording.backend = scene.render.subdivision;
+    prepare_options recording = scene_prepare_options(scene);
     recording.record_displacement = &log;
     arena.execute([&] { prepare_render_scene(scene, scene.film.width, scene.film.height, recording); });
     r.displacement_calls = log.calls.size();

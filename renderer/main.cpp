@@ -79,11 +79,8 @@ struct scene_options {
     return s;
   }
   std::unique_ptr<render_scene> prepare(const scene_data& s) const {
-    prepare_options options;
-    options.dicing = scene_dicing_settings(s);
+    prepare_options options = scene_prepare_options(s);
     options.dicing.max_level_override = max_level;
-    options.detail = s.render.detail;
-    options.backend = s.render.subdivision;
     return prepare_render_scene(s, s.film.width, s.film.height, options);
   }
 };

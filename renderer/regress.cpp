@@ -162,11 +162,7 @@ struct prepared_case {
 std::unique_ptr<prepared_case> prepare_case(const regress_case& c) {
   auto p = std::make_unique<prepared_case>();
   p->scene = load_case_scene(c);
-  prepare_options po;
-  po.dicing = scene_dicing_settings(p->scene);
-  po.detail = p->scene.render.detail;
-  po.backend = p->scene.render.subdivision;
-  p->rs = prepare_render_scene(p->scene, p->scene.film.width, p->scene.film.height, po);
+  p->rs = prepare_render_scene(p->scene, p->scene.film.width, p->scene.film.height, scene_prepare_options(p->scene));
   return p;
 }
 

@@ -107,12 +107,18 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   return prepare_render_scene(scene, width, height, scene_dicing_settings(scene));
 }
 
-std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
-                                                   const dicing_settings& dicing) {
+prepare_options scene_prepare_options(const scene_data& scene) {
   prepare_options options;
-  options.dicing = dicing;
+  options.dicing = scene_dicing_settings(scene);
   options.detail = scene.render.detail;
   options.backend = scene.render.subdivision;
+  return options;
+}
+
+std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
+                                                   const dicing_settings& dicing) {
+  prepare_options options = scene_prepare_options(scene);
+  options.dicing = dicing;
   return prepare_render_scene(scene, width, height, options);
 }
 

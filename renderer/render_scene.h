@@ -103,6 +103,7 @@ struct prepare_options {
 std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,
                                                    const prepare_options& options);
 dicing_settings scene_dicing_settings(const scene_data& scene);
+prepare_options scene_prepare_options(const scene_data& scene);  // the scene's dicing, detail and back end
 
 // The displacement shader's input at a point of an Embree subdivision object.
 displacement_input embree_displacement_input(const render_object& object, unsigned face, const subdivision_point& q);
