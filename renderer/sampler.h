@@ -21,23 +21,18 @@ class pixel_sampler {
       : stream_(mix64(mix64(mix64(uint64_t(seed) + 0x9e3779b97f4a7c15ULL) ^ (uint64_t(x) << 32 | y)) ^
                       sample_index)) {}
 
-  float next_1d() {
-    uint64_t bits = mix64(stream_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_));
-    return float(bits >> 40) * 0x1p-24f;  // 24 random bits: uniform in [0, 1)
-  }
+  float next_1d() { return unit_float(next_bits()); }
   uint64_t next_bits() { return mix64(stream_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
   // Samples for stochastic texture filtering, on a stream of their own: turning it off leaves
   // every other dimension of the path as it was.
-  float next_texture_1d() {
-    uint64_t bits = mix64(stream_ ^ (0xd1b54a32d192ed03ULL * ++texture_dimension_));
-    return float(bits >> 40) * 0x1p-24f;
-  }
+  float next_texture_1d() { return unit_float(mix64(stream_ ^ (0xd1b54a32d192ed03ULL * ++texture_dimension_))); }
   glm::vec2 next_2d() {
     float a = next_1d();
     return {a, next_1d()};
   }
 
  private:
+  static float unit_float(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // 24 random bits: uniform in [0, 1)
   uint64_t stream_ = 0;
   uint64_t dimension_ = 0;
   uint64_t texture_dimension_ = 0;
