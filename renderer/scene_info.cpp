@@ -68,6 +68,7 @@ static nlohmann::json object_json(const scene_data& scene, const render_object& 
     j["tessellation"] = {{"adaptive", object.subdivision.adaptive}, {"level", object.subdivision.level},
                          {"max_level", object.subdivision.max_level}, {"min_rate", t.min_rate},
                          {"median_rate", t.median_rate}, {"max_rate", t.max_rate}, {"limit_points", t.points},
+                         {"evaluated_vertices", t.evaluated},
                          {"faces_without_surface", t.faces_without_surface}, {"seconds", t.seconds}};
   }
   return j;

@@ -21,6 +21,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
+#include <numeric>
 #include <shared_mutex>
 
 namespace relief {
@@ -251,6 +252,27 @@ patch_surface subdivision_patches(const surface_setup& setup, const polygon_mesh
     out.face_offset[f + 1] = int(out.corner_vertex.size());
   }
   const Sdc::SchemeType scheme = setup.refiner->GetSchemeType();
+  // Smooth edges and vertices (see patch_surface): a bilinear surface has a crease at every edge, and
+  // a bilinear fallback face meets its smooth neighbours at one.
+  if (scheme != Sdc::SCHEME_BILINEAR) {
+    auto plain_faces = [&](Far::ConstIndexArray faces) {
+      for (Far::Index f : faces)
+        if (setup.bilinear_face[f]) return false;
+      return true;
+    };
+    out.smooth_edge.resize(out.edge_count);
+    for (int e = 0; e < out.edge_count; ++e)
+      out.smooth_edge[e] = !base.IsEdgeBoundary(e) && !base.IsEdgeNonManifold(e) && base.GetEdgeSharpness(e) == 0 &&
+                           (!out.has_uv || base.DoesEdgeFVarTopologyMatch(e)) && plain_faces(base.GetEdgeFaces(e));
+    out.smooth_vertex.resize(out.vertex_count);
+    for (int v = 0; v < out.vertex_count; ++v) {
+      Far::ConstIndexArray edges = base.GetVertexEdges(v);
+      bool smooth = !base.IsVertexBoundary(v) && !base.IsVertexNonManifold(v) && base.GetVertexSharpness(v) == 0 &&
+                    (!out.has_uv || base.DoesVertexFVarTopologyMatch(v)) && plain_faces(base.GetVertexFaces(v));
+      for (int i = 0; smooth && i < edges.size(); ++i) smooth = out.smooth_edge[edges[i]];
+      out.smooth_vertex[v] = smooth;
+    }
+  }
   out.parameterization = [&setup, scheme](int f, int size) {
     return Bfr::Parameterization(setup.bilinear_face[f] ? Sdc::SCHEME_BILINEAR : scheme, size);
   };
@@ -383,8 +405,13 @@ constexpr int parallel_face_coords = 8192;
 struct dice_scratch {
   std::vector<float> coords;
   std::vector<int> facets, boundary_ids, rates;
-  std::vector<char> owns;  // whether this face evaluates each of its boundary points
+  std::vector<char> roles;  // what this face does for each of its boundary points (point_role)
 };
+
+// A face's part in one of its boundary points: evaluates it as the owner (and, where the point is
+// smooth and shared, as every face's), evaluates its own copy (not the owner: only its normal, UV and
+// tangent are kept), or copies the owner's vertex after all faces are evaluated.
+enum point_role : char { evaluate_own_copy, evaluate_owner, evaluate_for_all, copy_owner };
 
 }  // namespace
 
@@ -463,6 +490,7 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
   // Sums in 64 bits: a tessellation past 32-bit indices is an error, not a wrap-around.
   uint64_t total_points = uint64_t(vertex_count), total_vertices = 0, total_triangles = 0;
   for (int e = 0; e < edge_count; ++e) edge_point_base[e] = uint32_t(total_points), total_points += uint64_t(edge_rate[e] - 1);
+  const uint64_t boundary_points = total_points;  // cage vertices and edge points; the faces' interiors follow
   for (int f = 0; f < face_count; ++f) {
     interior_point_base[f] = uint32_t(total_points), total_points += uint64_t(face_interior[f]);
     vertex_base[f] = uint32_t(total_vertices), total_vertices += uint64_t(face_coords[f]);
@@ -479,6 +507,11 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
   // Resizing zero-fills (and page-faults) each array on the calling thread: one array per task, so
   // the threads share that work instead of it running alone before pass 4.
   const bool patch_data = dicing.patch_data, tangents = has_uv && dicing.tangents;
+  const bool share = !patch_data && !patches.smooth_edge.empty();
+  // The vertex that evaluated each smooth shared point for all its faces (share only).
+  constexpr uint32_t no_vertex = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> point_vertex(share ? boundary_points : 0, no_vertex);
+  std::vector<int> face_copies(face_count, 0);
   tbb::parallel_invoke(
       [&] { limit_points.resize(points); },
       [&] {
@@ -516,34 +549,42 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
     // interior points are stored from its lower-numbered vertex to its higher one; a face that walks
     // the edge the other way reads them backwards.
     s.boundary_ids.resize(pattern.GetNumBoundaryCoords());
-    std::vector<char>& owns = s.owns;
-    owns.assign(s.boundary_ids.size(), 0);
+    std::vector<char>& roles = s.roles;
+    roles.assign(s.boundary_ids.size(), evaluate_own_copy);
+    auto role = [&](bool owner, bool smooth) {
+      if (!share || !smooth) return owner ? evaluate_owner : evaluate_own_copy;
+      return owner ? evaluate_for_all : copy_owner;
+    };
     int b = 0;
     for (int i = 0; i < n; ++i) {
-      owns[b] = vertex_owner[face_vertices[i]] == f;
+      roles[b] = role(vertex_owner[face_vertices[i]] == f, share && patches.smooth_vertex[face_vertices[i]]);
       s.boundary_ids[b++] = uint32_t(face_vertices[i]);
       int interior = edge_rate[edges[i]] - 1;
       bool forward = face_vertices[i] < face_vertices[(i + 1) % n];
       for (int j = 0; j < interior; ++j) {
-        owns[b] = edge_owner[edges[i]] == f;
+        roles[b] = role(edge_owner[edges[i]] == f, share && patches.smooth_edge[edges[i]]);
         s.boundary_ids[b++] = int(edge_point_base[edges[i]] + uint32_t(forward ? j : interior - 1 - j));
       }
     }
+    face_copies[f] = int(std::count(roles.begin(), roles.end(), copy_owner));
 
     // The micro-triangle's size on the patch, for filtering displacement lookups.
     float mean_rate = 0;
     for (int r : s.rates) mean_rate += float(r) / n;
     float micro_step = 1 / std::max(mean_rate, 1.0f);
-    auto evaluate = [&](patch_evaluator& ev, const float* coords, const int* boundary_ids, const char* own,
+    auto evaluate = [&](patch_evaluator& ev, const float* coords, const int* boundary_ids, const char* roles,
                         int boundary_count, int k0, int k1) {
       for (int k = k0; k < k1; ++k) {
+        const uint32_t vertex = vertex_base[f] + uint32_t(k);
+        const bool boundary = k < boundary_count;
+        const uint32_t point = boundary ? uint32_t(boundary_ids[k]) : interior_point_base[f] + uint32_t(k - boundary_count);
+        const point_role role = boundary ? point_role(roles[k]) : evaluate_owner;
+        mesh.point_ids[vertex] = point;
+        if (role == copy_owner) continue;
+        if (role == evaluate_for_all) point_vertex[point] = vertex;
         const float* uv = &coords[2 * size_t(k)];
         limit_sample sample = evaluate_limit(ev, uv, displacement, micro_step);
-        uint32_t vertex = vertex_base[f] + uint32_t(k);
-        bool boundary = k < boundary_count;
-        uint32_t point = boundary ? uint32_t(boundary_ids[k]) : interior_point_base[f] + uint32_t(k - boundary_count);
-        if (!boundary || own[k]) limit_points[point] = sample.p;
-        mesh.point_ids[vertex] = point;
+        if (role != evaluate_own_copy) limit_points[point] = sample.p;
         mesh.normals[vertex] = sample.n;
         if (patch_data) mesh.dpdu[vertex] = sample.dpdu, mesh.dpdv[vertex] = sample.dpdv, mesh.patch_coords[vertex] = {uv[0], uv[1]};
         if (has_uv) mesh.uvs[vertex] = sample.uv;
@@ -553,7 +594,7 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
     };
     const int boundary_count = int(s.boundary_ids.size());
     if (coord_count < parallel_face_coords) {
-      evaluate(e, s.coords.data(), s.boundary_ids.data(), owns.data(), boundary_count, 0, coord_count);
+      evaluate(e, s.coords.data(), s.boundary_ids.data(), roles.data(), boundary_count, 0, coord_count);
     } else {
       // A big face (one displaced quad diced to a million triangles) is shared out among the threads
       // too, or a cage of few faces would tessellate on one core. A thread waiting here may start
@@ -561,11 +602,11 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
       // and each chunk sets up its thread's evaluator for this face.
       const std::vector<float> coords = s.coords;
       const std::vector<int> ids = s.boundary_ids;
-      const std::vector<char> own = owns;
+      const std::vector<char> own_roles = roles;
       tbb::parallel_for(tbb::blocked_range<int>(0, coord_count, parallel_face_coords / 4), [&](const tbb::blocked_range<int>& r) {
         patch_evaluator& ev = eval.local();
         ev.begin_face(f, true);
-        evaluate(ev, coords.data(), ids.data(), own.data(), boundary_count, r.begin(), r.end());
+        evaluate(ev, coords.data(), ids.data(), own_roles.data(), boundary_count, r.begin(), r.end());
       });
     }
 
@@ -579,8 +620,18 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
     }
   });
 
-  // Pass 5: every vertex takes its shared point's position, so faces meet bit for bit.
-  tbb::parallel_for(uint32_t(0), vertices, [&](uint32_t v) { mesh.positions[v] = limit_points[mesh.point_ids[v]]; });
+  // Pass 5: every vertex takes its shared point's position, so faces meet bit for bit, and a copy of a
+  // smooth shared point takes the rest of its owner's vertex.
+  tbb::parallel_for(uint32_t(0), vertices, [&](uint32_t v) {
+    const uint32_t point = mesh.point_ids[v];
+    mesh.positions[v] = limit_points[point];
+    const uint32_t source = point < point_vertex.size() ? point_vertex[point] : no_vertex;
+    if (source == no_vertex || source == v) return;
+    mesh.normals[v] = mesh.normals[source];
+    if (has_uv) mesh.uvs[v] = mesh.uvs[source];
+    if (tangents) mesh.tangents[v] = mesh.tangents[source];
+    if (displacement.displace) mesh.displacement[v] = mesh.displacement[source];
+  });
 
   // `smooth` displaced normals: recomputed from the displaced triangles, area-weighted per shared
   // point (as Cycles does), instead of the analytic ones.
@@ -600,6 +651,7 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
     stats->faces = size_t(face_count);
     stats->faces_without_surface = size_t(std::count(has_surface.begin(), has_surface.end(), 0));
     stats->vertices = vertices;
+    stats->evaluated = vertices - size_t(std::accumulate(face_copies.begin(), face_copies.end(), uint64_t(0)));
     stats->points = points;
     stats->triangles = triangles;
     std::vector<int> used;

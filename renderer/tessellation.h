@@ -24,13 +24,17 @@ struct dicing_settings {
   float dicing_rate = 1;       // target edge length in pixels
   float offscreen_scale = 4;   // off-screen edges are diced this much coarser (as Cycles)
   int max_level_override = -1; // >= 0: replaces every object's max_level (CLI --max-level)
-  bool patch_data = true;      // also fill the meshes' dpdu, dpdv and patch_coords (tests, tools)
+  // Also fill the meshes' dpdu, dpdv and patch_coords (tests, tools). These are the face's own, so every
+  // face then evaluates all its vertices; without them (rendering), a face's vertex on a smooth edge or
+  // vertex it does not own copies the owner's normal, UV and tangent instead of evaluating them again.
+  bool patch_data = true;
   bool tangents = true;        // also fill UV-aligned vertex tangents (only normal maps read them)
 };
 
 struct tessellation_stats {
   size_t faces = 0, faces_without_surface = 0;
   size_t vertices = 0, points = 0, triangles = 0;
+  size_t evaluated = 0;  // vertices evaluated; the rest copy their owner's (a smooth shared point)
   int min_rate = 0, median_rate = 0, max_rate = 0;
   double seconds = 0;
 };
@@ -83,6 +87,10 @@ struct patch_surface {
   std::vector<int> corner_vertex, corner_edge;
   int vertex_count = 0, edge_count = 0;
   bool has_uv = false;
+  // Per edge and per vertex: 1 where every face around it evaluates the same normal, UV and tangent
+  // there (an interior edge or vertex of a smooth surface, no crease, continuous UVs). Such points are
+  // evaluated once, by their owner, for all their faces (see dicing_settings::patch_data). Empty: none.
+  std::vector<char> smooth_edge, smooth_vertex;
   std::function<OpenSubdiv::Bfr::Parameterization(int face, int size)> parameterization;
   std::function<std::unique_ptr<patch_evaluator>()> make_evaluator;
   int face_count() const { return int(face_offset.size()) - 1; }

@@ -427,10 +427,10 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   // a few more for measuring the edges, timed alone; none in a scene that does not displace.
   scene_data s = load_scene(dir + "default.json");
   auto rs = prepare_render_scene(s, s.film.width, s.film.height);
-  size_t vertices = 0;
+  size_t vertices = 0;  // evaluated: a smooth shared point's other vertices copy its owner's
   for (const render_object& o : rs->objects)
-    if (o.displace) vertices += o.mesh.positions.size();
-  std::printf("displacement %.4f s of the tessellation's %.4f s: %zu calls for %zu vertices\n", cow.displacement_seconds,
+    if (o.displace) vertices += o.tessellation.evaluated;
+  std::printf("displacement %.4f s of the tessellation's %.4f s: %zu calls for %zu evaluated vertices\n", cow.displacement_seconds,
               cow.tessellation_seconds, cow.displacement_calls, vertices);
   EXPECT_GE(cow.displacement_calls, vertices);
   EXPECT_LE(cow.displacement_calls, vertices * 3 / 2);

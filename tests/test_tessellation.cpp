@@ -154,6 +154,82 @@ TEST(Tessellation, SpotIsWatertight) {
   EXPECT_EQ(m.uvs.size(), m.positions.size()) << "face-varying UVs are evaluated";
 }
 
+// Rendering's dicing (no patch data) and the tools' (every face evaluates all its vertices).
+std::pair<triangle_mesh, triangle_mesh> dice_shared_and_own(const polygon_mesh& cage, const subdivision_settings& s,
+                                                           tessellation_stats& shared_stats, tessellation_stats& own_stats) {
+  camera_model camera = corner_camera(cage, s);
+  dicing_settings render;
+  render.patch_data = false;
+  triangle_mesh shared = tessellate_subdivision(cage, s, render, {&camera, mat4(1)}, "shared", &shared_stats);
+  triangle_mesh own = tessellate_subdivision(cage, s, dicing_settings{}, {&camera, mat4(1)}, "own", &own_stats);
+  EXPECT_EQ(own_stats.evaluated, own_stats.vertices);
+  EXPECT_EQ(shared.positions.size(), own.positions.size());
+  EXPECT_EQ(std::memcmp(shared.positions.data(), own.positions.data(), own.positions.size() * sizeof(vec3)), 0)
+      << "the positions are the owners' either way";
+  EXPECT_EQ(shared.point_ids, own.point_ids);
+  return {std::move(shared), std::move(own)};
+}
+
+float max_difference(const std::vector<vec3>& a, const std::vector<vec3>& b) {
+  float d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, glm::length(a[i] - b[i]));
+  return d;
+}
+
+TEST(Tessellation, SmoothSharedPointsAreEvaluatedOnce) {
+  // A closed smooth cage (extraordinary vertices, no creases), its UVs dropped: every point is
+  // smooth, so each is evaluated exactly once, and every vertex of a point carries the same normal.
+  // The faces' own evaluations agree with it to rounding.
+  polygon_mesh tet = load_obj(shapes + "catmark_toroidal_tet.obj");
+  tet.uvs.clear();
+  tet.face_uvs.clear();
+  tessellation_stats shared_stats, own_stats;
+  auto [shared, own] = dice_shared_and_own(tet, settings_for(tet, subdivision_scheme::catmull_clark), shared_stats, own_stats);
+  EXPECT_EQ(shared_stats.evaluated, shared_stats.points);
+  EXPECT_LT(shared_stats.evaluated, shared_stats.vertices);
+  std::map<uint32_t, vec3> point_normal;
+  for (size_t v = 0; v < shared.normals.size(); ++v) {
+    auto [it, inserted] = point_normal.emplace(shared.point_ids[v], shared.normals[v]);
+    if (!inserted) {
+      ASSERT_EQ(std::memcmp(&it->second, &shared.normals[v], sizeof(vec3)), 0) << v;
+    }
+  }
+  EXPECT_LT(max_difference(shared.normals, own.normals), 1e-4f);
+  std::printf("toroidal tet: %zu of %zu vertices evaluated; normals within %g of each face's own\n", shared_stats.evaluated,
+              shared_stats.vertices, max_difference(shared.normals, own.normals));
+
+  // Spot has UV seams: a seam's vertices are each evaluated by their own face and keep their own
+  // UVs (as they did), the rest take their owner's; UVs agree with each face's own to rounding.
+  polygon_mesh spot = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj");
+  subdivision_settings s;
+  s.scheme = subdivision_scheme::catmull_clark;
+  auto [spot_shared, spot_own] = dice_shared_and_own(spot, s, shared_stats, own_stats);
+  EXPECT_GT(shared_stats.evaluated, shared_stats.points) << "seam copies are evaluated";
+  EXPECT_LT(shared_stats.evaluated, shared_stats.vertices);
+  std::map<uint32_t, std::set<std::pair<float, float>>> point_uvs;
+  for (size_t v = 0; v < spot_shared.uvs.size(); ++v)
+    point_uvs[spot_shared.point_ids[v]].insert({spot_shared.uvs[v].x, spot_shared.uvs[v].y});
+  size_t seam_points = 0;
+  for (const auto& [point, uvs] : point_uvs) seam_points += uvs.size() > 1;
+  EXPECT_GT(seam_points, 0u);
+  float uv_error = 0;
+  for (size_t v = 0; v < spot_shared.uvs.size(); ++v) uv_error = std::max(uv_error, glm::length(spot_shared.uvs[v] - spot_own.uvs[v]));
+  EXPECT_LT(uv_error, 1e-5f);
+  // Measured 8e-4, at cage vertices: there each face's approximated patch (Bfr) has its own normal,
+  // which sharing makes one; 1.3e-4 elsewhere.
+  EXPECT_LT(max_difference(spot_shared.normals, spot_own.normals), 2e-3f);
+  // Infinitely sharp creases everywhere: no point is smooth, so every vertex is evaluated by its own
+  // face and keeps its face's normal.
+  polygon_mesh cube = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/cube.obj");
+  subdivision_settings creased;
+  creased.scheme = subdivision_scheme::catmull_clark;
+  const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  for (auto& e : edges) creased.creases.push_back({e[0], e[1], 10});
+  auto [cube_shared, cube_own] = dice_shared_and_own(cube, creased, shared_stats, own_stats);
+  EXPECT_EQ(shared_stats.evaluated, shared_stats.vertices);
+  EXPECT_EQ(std::memcmp(cube_shared.normals.data(), cube_own.normals.data(), cube_own.normals.size() * sizeof(vec3)), 0);
+}
+
 // The cube cage seen face-on, filling most of the view.
 struct dicing_case {
   polygon_mesh cage = load_obj(shapes + "catmark_cube.obj");
