@@ -41,6 +41,7 @@ relief_cli_test(bad_option 2 "spp" render scenes/tests/emissive.json --spp -1)
 relief_cli_test(no_stochastic_textures 0 "rendered scenes/default.json: 32x24, 2 spp"
                 render scenes/default.json --width 32 --height 24 --spp 2 --no-stochastic-textures -o ${out}/no_stochastic.exr)
 relief_cli_test(info_json 0 "\"median_rate\": [0-9]+" info scenes/tests/subdiv_creases.json --json)
+relief_cli_test(info_json_evaluated 0 "\"evaluated_vertices\": [1-9][0-9]*" info scenes/tests/subdiv_creases.json --json)
 relief_cli_test(info_text 0 "edge rates [0-9]+ / [0-9]+ / [0-9]+" info scenes/tests/subdiv_creases.json --dicing-rate 4)
 relief_cli_test(diff_size_mismatch 2 "resolution mismatch"
                 diff reference_images/materials.exr reference_images/subdiv_creases.exr)
