@@ -154,6 +154,11 @@ class subdivision_evaluator : public patch_evaluator {
     if (!factory.InitVertexSurface(f, &position_surface_)) return false;
     patch_points_.resize(size_t(position_surface_.GetNumPatchPoints()) * 3);
     position_surface_.PreparePatchPoints(setup_.cage_points.data(), 3, patch_points_.data(), 3);
+    if (regular()) {
+      const int n = position_surface_.GetNumPatchPoints();
+      for (int i = 0; i < max_regular_points; ++i)
+        for (int c = 0; c < 3; ++c) regular_points_[c][i] = i < n ? patch_points_[3 * size_t(i) + c] : 0;
+    }
     uv_ok_ = with_uv && setup_.has_uv && factory.InitFaceVaryingSurface(f, &uv_surface_);
     if (uv_ok_) {
       uv_patch_points_.resize(size_t(uv_surface_.GetNumPatchPoints()) * 2);
@@ -169,8 +174,13 @@ class subdivision_evaluator : public patch_evaluator {
   }
   void evaluate(const float coord[2], bool second_derivatives, patch_sample& out) override {
     float p[3], du[3], dv[3], duu[3] = {0, 0, 0}, duv[3] = {0, 0, 0}, dvv[3] = {0, 0, 0};
-    if (second_derivatives) position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv, duu, duv, dvv);
-    else position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv);
+    if (regular()) {
+      evaluate_regular(coord, second_derivatives ? 6 : 3, p, du, dv, duu, duv, dvv);
+    } else if (second_derivatives) {
+      position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv, duu, duv, dvv);
+    } else {
+      position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv);
+    }
     out.p = {p[0], p[1], p[2]};
     out.dpdu = {du[0], du[1], du[2]};
     out.dpdv = {dv[0], dv[1], dv[2]};
@@ -189,6 +199,34 @@ class subdivision_evaluator : public patch_evaluator {
   }
 
  private:
+  // A regular patch's position and five derivatives: Bfr's weights on its control points (which are
+  // its patch points), combined here as 18 dot products of fixed length over the points stored by
+  // coordinate, four lanes at a time. Bfr's own combination is written for
+  // any point size and output count; measured, it was a quarter of a displaced 0.25 px dicing.
+  static constexpr int max_regular_points = 16;
+  bool regular() const {
+    return position_surface_.IsRegular() && position_surface_.GetNumControlPoints() <= max_regular_points;
+  }
+  // `outputs`: 3 (position and first derivatives) or 6 (and the second).
+  void evaluate_regular(const float coord[2], int outputs, float* p, float* du, float* dv, float* duu, float* duv,
+                        float* dvv) const {
+    alignas(16) float w[6][max_regular_points];
+    const int n = outputs == 6 ? position_surface_.EvaluateStencil(coord, w[0], w[1], w[2], w[3], w[4], w[5])
+                               : position_surface_.EvaluateStencil(coord, w[0], w[1], w[2]);
+    for (int k = 0; k < outputs; ++k)
+      for (int i = n; i < max_regular_points; ++i) w[k][i] = 0;
+    float* out[6] = {p, du, dv, duu, duv, dvv};
+    for (int k = 0; k < outputs; ++k)
+      for (int c = 0; c < 3; ++c) {
+        float4 part = {0, 0, 0, 0};
+        for (int i = 0; i < max_regular_points; i += 4)
+          part += *reinterpret_cast<const float4*>(&w[k][i]) * *reinterpret_cast<const float4*>(&regular_points_[c][i]);
+        out[k][c] = (part[0] + part[1]) + (part[2] + part[3]);
+      }
+  }
+  typedef float float4 __attribute__((vector_size(16)));  // GCC's and Clang's portable vectors
+  alignas(16) float regular_points_[3][max_regular_points] = {};  // x, y, z of a regular face's points
+
   const surface_setup& setup_;
   surface position_surface_, uv_surface_;
   std::vector<float> patch_points_, uv_patch_points_;

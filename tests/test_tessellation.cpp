@@ -8,6 +8,8 @@
 #include "scene_loader.h"
 #include "tessellation.h"
 
+#include <opensubdiv/bfr/refinerSurfaceFactory.h>
+#include <opensubdiv/bfr/surface.h>
 #include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
@@ -19,6 +21,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <set>
 
 #include "subdivision.h"
@@ -356,6 +359,62 @@ TEST(Tessellation, VerticesLieOnTheLimitSurface) {
   EXPECT_LT(worst, 1e-5);
   EXPECT_LT(worst_regular, 1e-5);
   EXPECT_EQ(m.triangles.size(), 6u * 8 * 8 * 2);
+}
+
+TEST(Tessellation, RegularFacesMatchBfrsOwnEvaluation) {
+  // On regular faces the dicer combines Bfr's stencil weights itself. The torus's faces are all
+  // regular. Displaced by a constant h along the normal, a vertex's dP/du is dP/du + h dN/du, and
+  // dN/du comes from the second derivatives (Weingarten): checked here against Bfr's Evaluate.
+  using namespace OpenSubdiv;
+  polygon_mesh cage = load_obj(shapes + "catmark_torus.obj");
+  subdivision_settings s = settings_for(cage, subdivision_scheme::catmull_clark);
+  s.adaptive = false;
+  s.level = 3;
+  const float h = 0.05f;
+  displacement_settings offset;
+  offset.displace = [h](const displacement_input& in) {
+    return displacement_output{in.p + h * in.n, in.dpdu + h * in.dndu, in.dpdv + h * in.dndv, h};
+  };
+  triangle_mesh plain = tessellate_subdivision(cage, s, dicing_settings{}, {}, "torus");
+  triangle_mesh displaced = tessellate_subdivision(cage, s, dicing_settings{}, {}, "torus", nullptr, offset);
+
+  auto refiner = build_topology_refiner(cage, s, "torus");
+  Bfr::RefinerSurfaceFactory<> factory(*refiner);
+  std::vector<float> cage_points;
+  for (const vec3& p : cage.positions) cage_points.insert(cage_points.end(), {p.x, p.y, p.z});
+  std::vector<int> face_of(plain.positions.size(), -1);
+  for (size_t t = 0; t < plain.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) face_of[plain.triangles[t][k]] = plain.triangle_faces[t];
+  Bfr::Surface<float> surface;
+  std::vector<float> patch_points;
+  int current = -1, regular_faces = 0;
+  double worst_p = 0, worst_d = 0, worst_displaced = 0;
+  auto v3 = [](const float* f) { return vec3(f[0], f[1], f[2]); };
+  for (size_t v = 0; v < plain.positions.size(); ++v) {
+    if (face_of[v] != current) {
+      current = face_of[v];
+      ASSERT_TRUE(factory.InitVertexSurface(current, &surface));
+      regular_faces += surface.IsRegular();
+      patch_points.resize(size_t(surface.GetNumPatchPoints()) * 3);
+      surface.PreparePatchPoints(cage_points.data(), 3, patch_points.data(), 3);
+    }
+    const float uv[2] = {plain.patch_coords[v].x, plain.patch_coords[v].y};
+    float p[3], du[3], dv[3], duu[3], duv[3], dvv[3];
+    surface.Evaluate(uv, patch_points.data(), 3, p, du, dv, duu, duv, dvv);
+    vec3 Du = v3(du), Dv = v3(dv), cross = glm::cross(Du, Dv), n = glm::normalize(cross);
+    auto normal_derivative = [&](vec3 d_cross) { return (d_cross - n * glm::dot(n, d_cross)) / glm::length(cross); };
+    vec3 dndu = normal_derivative(glm::cross(v3(duu), Dv) + glm::cross(Du, v3(duv)));
+    worst_p = std::max(worst_p, double(glm::length(plain.positions[v] - v3(p))));
+    worst_d = std::max({worst_d, double(glm::length(plain.dpdu[v] - Du) / glm::length(Du)),
+                        double(glm::length(plain.dpdv[v] - Dv) / glm::length(Dv))});
+    worst_displaced = std::max(worst_displaced, double(glm::length(displaced.dpdu[v] - (Du + h * dndu)) / glm::length(Du)));
+  }
+  std::printf("torus: %d regular faces of %d; positions within %.2g, dP/du, dP/dv within %.2g, displaced dP/du within %.2g\n",
+              regular_faces, int(cage.face_sizes.size()), worst_p, worst_d, worst_displaced);
+  EXPECT_EQ(regular_faces, int(cage.face_sizes.size()));
+  EXPECT_LT(worst_p, 1e-5);
+  EXPECT_LT(worst_d, 1e-5);
+  EXPECT_LT(worst_displaced, 1e-4);
 }
 
 TEST(Tessellation, InfinitelyCreasedCubeIsTheCube) {
