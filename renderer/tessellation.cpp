@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <numeric>
@@ -220,11 +221,16 @@ class subdivision_evaluator : public patch_evaluator {
       for (int c = 0; c < 3; ++c) {
         float4 part = {0, 0, 0, 0};
         for (int i = 0; i < max_regular_points; i += 4)
-          part += *reinterpret_cast<const float4*>(&w[k][i]) * *reinterpret_cast<const float4*>(&regular_points_[c][i]);
+          part += load4(&w[k][i]) * load4(&regular_points_[c][i]);
         out[k][c] = (part[0] + part[1]) + (part[2] + part[3]);
       }
   }
   typedef float float4 __attribute__((vector_size(16)));  // GCC's and Clang's portable vectors
+  static float4 load4(const float* f) {
+    float4 v;
+    std::memcpy(&v, f, sizeof(v));  // one load; no aliasing questions
+    return v;
+  }
   alignas(16) float regular_points_[3][max_regular_points] = {};  // x, y, z of a regular face's points
 
   const surface_setup& setup_;
