@@ -200,10 +200,10 @@ class subdivision_evaluator : public patch_evaluator {
   }
 
  private:
-  // A regular patch's position and five derivatives: Bfr's weights on its control points (which are
-  // its patch points), combined here as 18 dot products of fixed length over the points stored by
-  // coordinate, four lanes at a time. Bfr's own combination is written for
-  // any point size and output count; measured, it was a quarter of a displaced 0.25 px dicing.
+  // A regular patch's position and derivatives: Bfr's weights on its control points (which are its
+  // patch points), combined here as dot products of fixed length over the points stored by
+  // coordinate, four lanes at a time. Bfr's own combination is written for any point size and output
+  // count; measured, it was a quarter of the dicer's instructions at 0.25 px with displacement.
   static constexpr int max_regular_points = 16;
   bool regular() const {
     return position_surface_.IsRegular() && position_surface_.GetNumControlPoints() <= max_regular_points;
@@ -595,8 +595,8 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
     s.boundary_ids.resize(pattern.GetNumBoundaryCoords());
     std::vector<char>& roles = s.roles;
     roles.assign(s.boundary_ids.size(), evaluate_own_copy);
-    auto role = [&](bool owner, bool smooth) {
-      if (!share || !smooth) return owner ? evaluate_owner : evaluate_own_copy;
+    auto role = [](bool owner, bool smooth) {
+      if (!smooth) return owner ? evaluate_owner : evaluate_own_copy;
       return owner ? evaluate_for_all : copy_owner;
     };
     int b = 0;
