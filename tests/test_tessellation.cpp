@@ -593,7 +593,8 @@ TEST(Tessellation, ValenceTwoInteriorVerticesDoNotCrash) {
 }
 
 TEST(Tessellation, EveryOpenSubdivRegressionShape) {
-  size_t tessellated = 0, rejected = 0;
+  size_t tessellated = 0, rejected = 0, evaluated = 0, vertices = 0;
+  float worst_normal = 0, worst_uv = 0;
   for (const auto& entry : std::filesystem::directory_iterator(shapes)) {
     std::string file = entry.path().filename().string();
     if (entry.path().extension() != ".obj") continue;
@@ -605,6 +606,23 @@ TEST(Tessellation, EveryOpenSubdivRegressionShape) {
       triangle_mesh m = tessellate_subdivision(cage, s, dicing_settings{}, {}, file);
       EXPECT_GT(m.triangles.size(), 0u) << file;
       for (const vec3& p : m.positions) ASSERT_TRUE(std::isfinite(p.x + p.y + p.z)) << file;
+      // Rendering's dicing shares smooth points' normals and UVs: wherever it shared wrongly (a
+      // crease, a corner, a UV seam, a hole's rim), they would differ from each face's own by far
+      // more than the faces' own patches disagree.
+      dicing_settings render;
+      render.patch_data = false;
+      tessellation_stats stats;
+      triangle_mesh shared = tessellate_subdivision(cage, s, render, {}, file, &stats);
+      ASSERT_EQ(shared.positions.size(), m.positions.size()) << file;
+      EXPECT_EQ(std::memcmp(shared.positions.data(), m.positions.data(), m.positions.size() * sizeof(vec3)), 0) << file;
+      float normal_error = max_difference(shared.normals, m.normals), uv_error = 0;
+      for (size_t v = 0; v < shared.uvs.size(); ++v) uv_error = std::max(uv_error, glm::length(shared.uvs[v] - m.uvs[v]));
+      worst_normal = std::max(worst_normal, normal_error), worst_uv = std::max(worst_uv, uv_error);
+      // Measured: up to 2.8e-3 at high-valence poles (pole64, pole360, righthanded), where each face's
+      // approximated patch has a normal of its own; across a crease the faces' normals differ by ~1.
+      EXPECT_LT(normal_error, 1e-2f) << file;
+      EXPECT_LT(uv_error, 1e-4f) << file;
+      evaluated += stats.evaluated, vertices += stats.vertices;
       ++tessellated;
     } catch (const scene_error& e) {
       // Only a clear message is acceptable, naming the file.
@@ -613,7 +631,8 @@ TEST(Tessellation, EveryOpenSubdivRegressionShape) {
       ++rejected;
     }
   }
-  std::printf("%zu shapes tessellated, %zu rejected with a message\n", tessellated, rejected);
+  std::printf("%zu shapes tessellated, %zu rejected with a message; shared: %zu of %zu vertices evaluated, normals within "
+              "%g, UVs within %g of each face's own\n", tessellated, rejected, evaluated, vertices, worst_normal, worst_uv);
   EXPECT_EQ(tessellated + rejected, 59u);
   EXPECT_GE(tessellated, 55u);
 }
