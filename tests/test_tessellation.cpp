@@ -157,6 +157,12 @@ TEST(Tessellation, SpotIsWatertight) {
   EXPECT_EQ(m.uvs.size(), m.positions.size()) << "face-varying UVs are evaluated";
 }
 
+// The twelve edges of scenes/tests/cube.obj, creased.
+void crease_every_cube_edge(subdivision_settings& s, float sharpness) {
+  const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  for (auto& e : edges) s.creases.push_back({e[0], e[1], sharpness});
+}
+
 // Rendering's dicing (no patch data) and the tools' (every face evaluates all its vertices).
 std::pair<triangle_mesh, triangle_mesh> dice_shared_and_own(const polygon_mesh& cage, const subdivision_settings& s,
                                                            tessellation_stats& shared_stats, tessellation_stats& own_stats) {
@@ -173,7 +179,8 @@ std::pair<triangle_mesh, triangle_mesh> dice_shared_and_own(const polygon_mesh& 
   return {std::move(shared), std::move(own)};
 }
 
-float max_difference(const std::vector<vec3>& a, const std::vector<vec3>& b) {
+template <class V>
+float max_difference(const std::vector<V>& a, const std::vector<V>& b) {
   float d = 0;
   for (size_t i = 0; i < a.size(); ++i) d = std::max(d, glm::length(a[i] - b[i]));
   return d;
@@ -215,9 +222,7 @@ TEST(Tessellation, SmoothSharedPointsAreEvaluatedOnce) {
   size_t seam_points = 0;
   for (const auto& [point, uvs] : point_uvs) seam_points += uvs.size() > 1;
   EXPECT_GT(seam_points, 0u);
-  float uv_error = 0;
-  for (size_t v = 0; v < spot_shared.uvs.size(); ++v) uv_error = std::max(uv_error, glm::length(spot_shared.uvs[v] - spot_own.uvs[v]));
-  EXPECT_LT(uv_error, 1e-5f);
+  EXPECT_LT(max_difference(spot_shared.uvs, spot_own.uvs), 1e-5f);
   // Measured 8e-4, at cage vertices: there each face's approximated patch (Bfr) has its own normal,
   // which sharing makes one; 1.3e-4 elsewhere.
   EXPECT_LT(max_difference(spot_shared.normals, spot_own.normals), 2e-3f);
@@ -226,8 +231,7 @@ TEST(Tessellation, SmoothSharedPointsAreEvaluatedOnce) {
   polygon_mesh cube = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/cube.obj");
   subdivision_settings creased;
   creased.scheme = subdivision_scheme::catmull_clark;
-  const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-  for (auto& e : edges) creased.creases.push_back({e[0], e[1], 10});
+  crease_every_cube_edge(creased, 10);
   auto [cube_shared, cube_own] = dice_shared_and_own(cube, creased, shared_stats, own_stats);
   EXPECT_EQ(shared_stats.evaluated, shared_stats.vertices);
   EXPECT_EQ(std::memcmp(cube_shared.normals.data(), cube_own.normals.data(), cube_own.normals.size() * sizeof(vec3)), 0);
@@ -423,8 +427,7 @@ TEST(Tessellation, InfinitelyCreasedCubeIsTheCube) {
   s.scheme = subdivision_scheme::catmull_clark;
   s.adaptive = false;
   s.level = 4;
-  const int edges[12][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
-  for (auto& e : edges) s.creases.push_back({e[0], e[1], 10});
+  crease_every_cube_edge(s, 10);
   triangle_mesh m = tessellate_subdivision(cage, s, dicing_settings{}, {}, "cube");
   for (size_t v = 0; v < m.positions.size(); ++v) {
     vec3 p = glm::abs(m.positions[v]);
@@ -615,8 +618,7 @@ TEST(Tessellation, EveryOpenSubdivRegressionShape) {
       triangle_mesh shared = tessellate_subdivision(cage, s, render, {}, file, &stats);
       ASSERT_EQ(shared.positions.size(), m.positions.size()) << file;
       EXPECT_EQ(std::memcmp(shared.positions.data(), m.positions.data(), m.positions.size() * sizeof(vec3)), 0) << file;
-      float normal_error = max_difference(shared.normals, m.normals), uv_error = 0;
-      for (size_t v = 0; v < shared.uvs.size(); ++v) uv_error = std::max(uv_error, glm::length(shared.uvs[v] - m.uvs[v]));
+      float normal_error = max_difference(shared.normals, m.normals), uv_error = max_difference(shared.uvs, m.uvs);
       worst_normal = std::max(worst_normal, normal_error), worst_uv = std::max(worst_uv, uv_error);
       // Measured: up to 2.8e-3 at high-valence poles (pole64, pole360, righthanded), where each face's
       // approximated patch has a normal of its own; across a crease the faces' normals differ by ~1.
