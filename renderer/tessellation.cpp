@@ -141,9 +141,18 @@ struct surface_setup {
   std::unique_ptr<Far::TopologyRefiner> refiner, bilinear_refiner;
   std::unique_ptr<surface_factory> smooth_factory, bilinear_factory;
   std::vector<char> bilinear_face;
+  std::vector<char> smooth_edge, smooth_vertex;  // patch_surface's, made here: the evaluator reads them too
   std::vector<float> cage_points, cage_uvs;
   bool has_uv = false;
   const surface_factory& factory_for(int f) const { return bilinear_face[f] ? *bilinear_factory : *smooth_factory; }
+  // Every corner of face f smooth: no seam, crease or boundary touches the face's neighbourhood, so
+  // its UVs' patch is its positions' patch over other points.
+  bool smooth_corners(int f) const {
+    if (smooth_vertex.empty()) return false;
+    for (Far::Index v : refiner->GetLevel(0).GetFaceVertices(f))
+      if (!smooth_vertex[v]) return false;
+    return true;
+  }
 };
 
 // A cage face's limit surface through Bfr, per thread.
@@ -165,6 +174,16 @@ class subdivision_evaluator : public patch_evaluator {
       uv_patch_points_.resize(size_t(uv_surface_.GetNumPatchPoints()) * 2);
       uv_surface_.PreparePatchPoints(setup_.cage_uvs.data(), 2, uv_patch_points_.data(), 2);
     }
+    // Where the UVs' patch is the positions' (same regular patch, other points), the positions'
+    // weights serve both: Bfr would evaluate the same basis again for the UVs.
+    uv_shares_weights_ = uv_ok_ && regular() && uv_surface_.IsRegular() && !uv_surface_.IsLinear() &&
+                         uv_surface_.GetNumControlPoints() == position_surface_.GetNumControlPoints() &&
+                         setup_.smooth_corners(f);
+    if (uv_shares_weights_) {
+      const int n = uv_surface_.GetNumPatchPoints();
+      for (int i = 0; i < max_regular_points; ++i)
+        for (int c = 0; c < 2; ++c) regular_uvs_[c][i] = i < n ? uv_patch_points_[2 * size_t(i) + c] : 0;
+    }
     return true;
   }
   Bfr::Parameterization parameterization() const override { return position_surface_.GetParameterization(); }
@@ -175,8 +194,17 @@ class subdivision_evaluator : public patch_evaluator {
   }
   void evaluate(const float coord[2], bool second_derivatives, patch_sample& out) override {
     float p[3], du[3], dv[3], duu[3] = {0, 0, 0}, duv[3] = {0, 0, 0}, dvv[3] = {0, 0, 0};
+    float st[2], sdu[2], sdv[2];
     if (regular()) {
-      evaluate_regular(coord, second_derivatives ? 6 : 3, p, du, dv, duu, duv, dvv);
+      const int outputs = second_derivatives ? 6 : 3;
+      alignas(16) float w[6][max_regular_points];
+      regular_weights(coord, outputs, w);
+      float* results[6] = {p, du, dv, duu, duv, dvv};
+      for (int k = 0; k < outputs; ++k) combine(w[k], regular_points_, 3, results[k]);
+      if (uv_shares_weights_) {
+        float* uv_results[3] = {st, sdu, sdv};
+        for (int k = 0; k < 3; ++k) combine(w[k], regular_uvs_, 2, uv_results[k]);
+      }
     } else if (second_derivatives) {
       position_surface_.Evaluate(coord, patch_points_.data(), 3, p, du, dv, duu, duv, dvv);
     } else {
@@ -191,8 +219,7 @@ class subdivision_evaluator : public patch_evaluator {
     out.n = limit_normal(position_surface_, patch_points_, coord, out.dpdu, out.dpdv);
     out.has_uv = uv_ok_;
     if (uv_ok_) {
-      float st[2], sdu[2], sdv[2];
-      uv_surface_.Evaluate(coord, uv_patch_points_.data(), 2, st, sdu, sdv);
+      if (!uv_shares_weights_) uv_surface_.Evaluate(coord, uv_patch_points_.data(), 2, st, sdu, sdv);
       out.uv = {st[0], st[1]};
       out.duv_du = {sdu[0], sdu[1]};
       out.duv_dv = {sdv[0], sdv[1]};
@@ -208,22 +235,20 @@ class subdivision_evaluator : public patch_evaluator {
   bool regular() const {
     return position_surface_.IsRegular() && position_surface_.GetNumControlPoints() <= max_regular_points;
   }
-  // `outputs`: 3 (position and first derivatives) or 6 (and the second).
-  void evaluate_regular(const float coord[2], int outputs, float* p, float* du, float* dv, float* duu, float* duv,
-                        float* dvv) const {
-    alignas(16) float w[6][max_regular_points];
+  // `outputs`: 3 (position and first derivatives) or 6 (and the second); padded with zeros to 16.
+  void regular_weights(const float coord[2], int outputs, float (&w)[6][max_regular_points]) const {
     const int n = outputs == 6 ? position_surface_.EvaluateStencil(coord, w[0], w[1], w[2], w[3], w[4], w[5])
                                : position_surface_.EvaluateStencil(coord, w[0], w[1], w[2]);
     for (int k = 0; k < outputs; ++k)
       for (int i = n; i < max_regular_points; ++i) w[k][i] = 0;
-    float* out[6] = {p, du, dv, duu, duv, dvv};
-    for (int k = 0; k < outputs; ++k)
-      for (int c = 0; c < 3; ++c) {
-        float4 part = {0, 0, 0, 0};
-        for (int i = 0; i < max_regular_points; i += 4)
-          part += load4(&w[k][i]) * load4(&regular_points_[c][i]);
-        out[k][c] = (part[0] + part[1]) + (part[2] + part[3]);
-      }
+  }
+  // out[c] = sum over i of weights[i] * points[c][i], for the first `dims` coordinates.
+  static void combine(const float* weights, const float (*points)[max_regular_points], int dims, float* out) {
+    for (int c = 0; c < dims; ++c) {
+      float4 part = {0, 0, 0, 0};
+      for (int i = 0; i < max_regular_points; i += 4) part += load4(&weights[i]) * load4(&points[c][i]);
+      out[c] = (part[0] + part[1]) + (part[2] + part[3]);
+    }
   }
   typedef float float4 __attribute__((vector_size(16)));  // GCC's and Clang's portable vectors
   static float4 load4(const float* f) {
@@ -232,11 +257,12 @@ class subdivision_evaluator : public patch_evaluator {
     return v;
   }
   alignas(16) float regular_points_[3][max_regular_points] = {};  // x, y, z of a regular face's points
+  alignas(16) float regular_uvs_[2][max_regular_points] = {};     // u, v of its UVs' points, when shared
 
   const surface_setup& setup_;
   surface position_surface_, uv_surface_;
   std::vector<float> patch_points_, uv_patch_points_;
-  bool uv_ok_ = false;
+  bool uv_ok_ = false, uv_shares_weights_ = false;
 };
 
 surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_settings& settings, const std::string& object_name) {
@@ -271,6 +297,29 @@ surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_set
                 " faces around valence-2 interior vertices are tessellated bilinearly (OpenSubdiv 3.5.0 bug)");
   }
 
+  // Smooth edges and vertices (see patch_surface): a bilinear surface has a crease at every edge, and
+  // a bilinear fallback face meets its smooth neighbours at one.
+  if (setup.refiner->GetSchemeType() != Sdc::SCHEME_BILINEAR) {
+    auto plain_faces = [&](Far::ConstIndexArray faces) {
+      for (Far::Index f : faces)
+        if (setup.bilinear_face[f]) return false;
+      return true;
+    };
+    const int edge_count = base.GetNumEdges();
+    setup.smooth_edge.resize(edge_count);
+    for (int e = 0; e < edge_count; ++e)
+      setup.smooth_edge[e] = !base.IsEdgeBoundary(e) && !base.IsEdgeNonManifold(e) && base.GetEdgeSharpness(e) == 0 &&
+                             (!setup.has_uv || base.DoesEdgeFVarTopologyMatch(e)) && plain_faces(base.GetEdgeFaces(e));
+    setup.smooth_vertex.resize(vertex_count);
+    for (int v = 0; v < vertex_count; ++v) {
+      Far::ConstIndexArray edges = base.GetVertexEdges(v);
+      bool smooth = !base.IsVertexBoundary(v) && !base.IsVertexNonManifold(v) && base.GetVertexSharpness(v) == 0 &&
+                    (!setup.has_uv || base.DoesVertexFVarTopologyMatch(v)) && plain_faces(base.GetVertexFaces(v));
+      for (int i = 0; smooth && i < edges.size(); ++i) smooth = setup.smooth_edge[edges[i]];
+      setup.smooth_vertex[v] = smooth;
+    }
+  }
+
   setup.cage_points.resize(3 * cage.positions.size());
   for (size_t i = 0; i < cage.positions.size(); ++i)
     for (int k = 0; k < 3; ++k) setup.cage_points[3 * i + k] = cage.positions[i][k];
@@ -296,27 +345,8 @@ patch_surface subdivision_patches(const surface_setup& setup, const polygon_mesh
     out.face_offset[f + 1] = int(out.corner_vertex.size());
   }
   const Sdc::SchemeType scheme = setup.refiner->GetSchemeType();
-  // Smooth edges and vertices (see patch_surface): a bilinear surface has a crease at every edge, and
-  // a bilinear fallback face meets its smooth neighbours at one.
-  if (scheme != Sdc::SCHEME_BILINEAR) {
-    auto plain_faces = [&](Far::ConstIndexArray faces) {
-      for (Far::Index f : faces)
-        if (setup.bilinear_face[f]) return false;
-      return true;
-    };
-    out.smooth_edge.resize(out.edge_count);
-    for (int e = 0; e < out.edge_count; ++e)
-      out.smooth_edge[e] = !base.IsEdgeBoundary(e) && !base.IsEdgeNonManifold(e) && base.GetEdgeSharpness(e) == 0 &&
-                           (!out.has_uv || base.DoesEdgeFVarTopologyMatch(e)) && plain_faces(base.GetEdgeFaces(e));
-    out.smooth_vertex.resize(out.vertex_count);
-    for (int v = 0; v < out.vertex_count; ++v) {
-      Far::ConstIndexArray edges = base.GetVertexEdges(v);
-      bool smooth = !base.IsVertexBoundary(v) && !base.IsVertexNonManifold(v) && base.GetVertexSharpness(v) == 0 &&
-                    (!out.has_uv || base.DoesVertexFVarTopologyMatch(v)) && plain_faces(base.GetVertexFaces(v));
-      for (int i = 0; smooth && i < edges.size(); ++i) smooth = out.smooth_edge[edges[i]];
-      out.smooth_vertex[v] = smooth;
-    }
-  }
+  out.smooth_edge = setup.smooth_edge;
+  out.smooth_vertex = setup.smooth_vertex;
   out.parameterization = [&setup, scheme](int f, int size) {
     return Bfr::Parameterization(setup.bilinear_face[f] ? Sdc::SCHEME_BILINEAR : scheme, size);
   };

@@ -6,6 +6,7 @@
 #include "obj_loader.h"
 #include "scene_error.h"
 #include "scene_loader.h"
+#include "tangents.h"
 #include "tessellation.h"
 
 #include <opensubdiv/bfr/refinerSurfaceFactory.h>
@@ -419,6 +420,78 @@ TEST(Tessellation, RegularFacesMatchBfrsOwnEvaluation) {
   EXPECT_LT(worst_p, 1e-5);
   EXPECT_LT(worst_d, 1e-5);
   EXPECT_LT(worst_displaced, 1e-4);
+}
+
+TEST(Tessellation, UVsMatchBfrsOwnEvaluation) {
+  // Where a regular face's UVs have the same patch as its positions (no seam, crease or boundary at
+  // its corners), the dicer weighs the UVs' points with the positions' stencil. Every diced UV and
+  // UV tangent is checked here against Bfr's own face-varying evaluation, on cages with seams,
+  // boundaries, creases and holes, under each UV interpolation rule.
+  using namespace OpenSubdiv;
+  const std::vector<std::string> files = {std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj",
+                                          shapes + "catmark_fvar_bound0.obj", shapes + "catmark_fvar_bound1.obj",
+                                          shapes + "catmark_edgecorner.obj", shapes + "catmark_cube_creases1.obj",
+                                          shapes + "catmark_hole_test2.obj", shapes + "catmark_pawn.obj"};
+  const uv_interpolation rules[] = {uv_interpolation::none, uv_interpolation::corners_plus1, uv_interpolation::boundaries,
+                                    uv_interpolation::all};
+  int same_patch_faces = 0, faces = 0;
+  float worst_uv = 0, worst_tangent = 0;
+  for (const std::string& file : files) {
+    polygon_mesh cage = load_obj(file);
+    ASSERT_FALSE(cage.uvs.empty()) << file;
+    for (uv_interpolation rule : rules) {
+      subdivision_settings s = settings_for(cage, subdivision_scheme::catmull_clark);
+      s.adaptive = false;
+      s.level = 2;
+      s.uv_interp = rule;
+      triangle_mesh m = tessellate_subdivision(cage, s, dicing_settings{}, {}, file);
+      ASSERT_EQ(m.tangents.size(), m.uvs.size());
+      auto refiner = build_topology_refiner(cage, s, file);
+      Bfr::RefinerSurfaceFactory<>::Options options;
+      options.SetDefaultFVarID(0);
+      options.SetApproxLevelSmooth(4);  // the dicer's (its irregular faces are Bfr's own evaluation)
+      Bfr::RefinerSurfaceFactory<> factory(*refiner, options);
+      std::vector<float> cage_uvs, cage_points;
+      for (const vec2& t : cage.uvs) cage_uvs.insert(cage_uvs.end(), {t.x, t.y});
+      for (const vec3& p : cage.positions) cage_points.insert(cage_points.end(), {p.x, p.y, p.z});
+      std::vector<int> face_of(m.positions.size(), -1);
+      for (size_t t = 0; t < m.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k) face_of[m.triangles[t][k]] = m.triangle_faces[t];
+      Bfr::Surface<float> uv_surface, position_surface;
+      std::vector<float> uv_points, points;
+      int current = -1;
+      for (size_t v = 0; v < m.positions.size(); ++v) {
+        if (face_of[v] != current) {
+          current = face_of[v];
+          ASSERT_TRUE(factory.InitFaceVaryingSurface(current, &uv_surface)) << file;
+          ASSERT_TRUE(factory.InitVertexSurface(current, &position_surface)) << file;
+          uv_points.resize(size_t(uv_surface.GetNumPatchPoints()) * 2);
+          uv_surface.PreparePatchPoints(cage_uvs.data(), 2, uv_points.data(), 2);
+          points.resize(size_t(position_surface.GetNumPatchPoints()) * 3);
+          position_surface.PreparePatchPoints(cage_points.data(), 3, points.data(), 3);
+          ++faces;
+          same_patch_faces += position_surface.IsRegular() && uv_surface.IsRegular() && !uv_surface.IsLinear() &&
+                              uv_surface.GetNumControlPoints() == position_surface.GetNumControlPoints();
+        }
+        const float coord[2] = {m.patch_coords[v].x, m.patch_coords[v].y};
+        float st[2], sdu[2], sdv[2], p[3], du[3], dv[3];
+        uv_surface.Evaluate(coord, uv_points.data(), 2, st, sdu, sdv);
+        position_surface.Evaluate(coord, points.data(), 3, p, du, dv);
+        float uv_error = glm::length(m.uvs[v] - vec2(st[0], st[1]));
+        worst_uv = std::max(worst_uv, uv_error);
+        ASSERT_LT(uv_error, 1e-5f) << file << " rule " << int(rule) << " vertex " << v;
+        glm::vec4 t = uv_aligned_tangent(m.normals[v], m.dpdu[v], m.dpdv[v], {sdu[0], sdu[1]}, {sdv[0], sdv[1]});
+        float tangent_error = glm::length(glm::vec4(m.tangents[v]) - t);
+        worst_tangent = std::max(worst_tangent, tangent_error);
+        ASSERT_LT(tangent_error, 1e-3f) << file << " rule " << int(rule) << " vertex " << v;
+      }
+    }
+  }
+  std::printf("%d faces, %d of them regular in both positions and UVs; UVs within %g, UV tangents within %g of Bfr's\n",
+              faces, same_patch_faces, worst_uv, worst_tangent);
+  // Measured: 834 of 3384 faces; where the dicer shared weights wrongly (without the corner
+  // condition), UVs were 8.5e-3 off.
+  EXPECT_GT(same_patch_faces, 500);
 }
 
 TEST(Tessellation, InfinitelyCreasedCubeIsTheCube) {
