@@ -9,9 +9,7 @@
 
 namespace relief {
 
-glm::vec2 apply_uv_transform(const uv_transform& transform, glm::vec2 uv) {
-  if (transform.is_identity()) return uv;
-  if (transform.rotation == 0) return uv * transform.scale + transform.offset;  // the common tiling case: no sincos
+glm::vec2 rotated_uv_transform(const uv_transform& transform, glm::vec2 uv) {
   float angle = glm::radians(transform.rotation);
   float c = std::cos(angle), s = std::sin(angle);
   glm::vec2 scaled = uv * transform.scale;

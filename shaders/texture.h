@@ -29,7 +29,12 @@ struct uv_transform {
   bool is_identity() const { return offset == glm::vec2(0) && scale == glm::vec2(1) && rotation == 0; }
 };
 
-glm::vec2 apply_uv_transform(const uv_transform& transform, glm::vec2 uv);
+glm::vec2 rotated_uv_transform(const uv_transform& transform, glm::vec2 uv);
+// Inline: several times per lookup, in every displaced vertex's.
+inline glm::vec2 apply_uv_transform(const uv_transform& transform, glm::vec2 uv) {
+  if (transform.rotation == 0) return uv * transform.scale + transform.offset;  // identity and tiling: no sincos
+  return rotated_uv_transform(transform, uv);
+}
 
 // The change of UV across the pixel footprint at a hit (the ray differentials in x and y); zero
 // asks for the finest level, bilinear (no filtering).
