@@ -374,17 +374,20 @@ patch_measure measure_patch_surface(const patch_surface& patches, const subdivis
   patch_measure out;
   out.adaptive = settings.adaptive && view.camera;
 
-  // Each edge is measured once, by its owner (below): a face measures the edges it is the
-  // lowest-numbered face of, and the rare edge whose lowest face has no surface (a hole) is
-  // measured by its owner afterwards. Both faces would measure the same length from their sides;
-  // measuring it twice cost a quarter of a 1 px tessellation.
-  std::vector<int> first_face(edge_count, no_face);
+  // Each vertex and each edge's midpoint is evaluated once, by its first face (the lowest-numbered
+  // one around it), or, where that face has no surface (a hole), by its owner afterwards. An edge's
+  // length is then its owner's polyline through its two vertices and its midpoint. Each face
+  // evaluating the corners of its edges itself evaluated a vertex about three times.
+  std::vector<int> first_face(edge_count, no_face), first_vertex_face(vertex_count, no_face);
   for (int f = 0; f < face_count; ++f)
-    for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c)
+    for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c) {
       if (first_face[patches.corner_edge[c]] == no_face) first_face[patches.corner_edge[c]] = f;
-  std::vector<float> face_edge_px(patches.face_offset.back(), 0);
-  // The length on screen of face f's edges i for which measures(e) holds, into face_edge_px.
-  auto measure_edges = [&](patch_evaluator& e, int f, const auto& measures) {
+      if (first_vertex_face[patches.corner_vertex[c]] == no_face) first_vertex_face[patches.corner_vertex[c]] = f;
+    }
+  std::vector<vec3> vertex_world(out.adaptive ? vertex_count : 0), middle_world(out.adaptive ? edge_count : 0);
+  // Face f's vertices for which evaluates_vertex(v) holds, and the midpoints of its edges for which
+  // evaluates_edge(e) does, on screen (world space).
+  auto evaluate_points = [&](patch_evaluator& e, int f, const auto& evaluates_vertex, const auto& evaluates_edge) {
     Bfr::Parameterization param = e.parameterization();
     const int first = patches.face_offset[f], n = param.GetFaceSize();
     // Displaced when the material displaces: the dicing sees the displaced size.
@@ -392,50 +395,41 @@ patch_measure measure_patch_surface(const patch_surface& patches, const subdivis
       vec3 p = displacement.displace ? evaluate_limit(e, uv, displacement, 0.25f).p : e.position(uv);
       return vec3(view.world_from_object * vec4(p, 1));
     };
-    vec3 corners[2];
-    int corner_index[2] = {-1, -1};  // which corners the two slots hold; consecutive edges share one
-    auto corner = [&](int i) {
-      for (int k = 0; k < 2; ++k)
-        if (corner_index[k] == i) return corners[k];
-      int k = corner_index[0] == (i + n - 1) % n ? 1 : 0;  // keep the previous edge's end
-      float uv[2];
-      param.GetVertexCoord(i, uv);
-      corner_index[k] = i;
-      return corners[k] = world_at(uv);
-    };
     for (int i = 0; i < n; ++i) {
-      if (!measures(patches.corner_edge[first + i])) continue;
-      float middle[2];
-      param.GetEdgeCoord(i, 0.5f, middle);
-      vec3 start = corner(i), end = corner((i + 1) % n);
-      vec3 world[3] = {start, world_at(middle), end};
-      face_edge_px[first + i] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
+      float uv[2];
+      if (const int v = patches.corner_vertex[first + i]; evaluates_vertex(v)) {
+        param.GetVertexCoord(i, uv);
+        vertex_world[v] = world_at(uv);
+      }
+      if (const int edge = patches.corner_edge[first + i]; evaluates_edge(edge)) {
+        param.GetEdgeCoord(i, 0.5f, uv);
+        middle_world[edge] = world_at(uv);
+      }
     }
   };
 
-  // Pass 1: which faces have a surface, and (adaptive) the lengths of the edges each face is first around.
+  // Pass 1: which faces have a surface, and (adaptive) the points each face is first around.
   out.has_surface.assign(face_count, 0);
   tbb::parallel_for(0, face_count, [&](int f) {
     patch_evaluator& e = eval.local();
     if (!e.begin_face(f, bool(displacement.displace))) return;
     out.has_surface[f] = 1;
-    if (out.adaptive) measure_edges(e, f, [&](int edge) { return first_face[edge] == f; });
+    if (out.adaptive)
+      evaluate_points(e, f, [&](int v) { return first_vertex_face[v] == f; }, [&](int edge) { return first_face[edge] == f; });
   });
 
   // Pass 2: one owner per edge and per vertex, the lowest-numbered face with a surface; an edge's
   // length is its owner's measurement, so both faces of an edge will use the same integer rate.
   out.edge_owner.assign(edge_count, no_face);
   out.vertex_owner.assign(vertex_count, no_face);
-  std::vector<int> late_faces;  // owners of edges whose first face has no surface
+  std::vector<int> late_faces;  // owners of points whose first face has no surface
   for (int f = 0; f < face_count; ++f) {
     if (!out.has_surface[f]) continue;
     bool late = false;
     for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c) {
       int e = patches.corner_edge[c], v = patches.corner_vertex[c];
-      out.vertex_owner[v] = std::min(out.vertex_owner[v], f);
-      if (out.edge_owner[e] != no_face) continue;
-      out.edge_owner[e] = f;
-      late = late || first_face[e] != f;
+      if (out.vertex_owner[v] == no_face) out.vertex_owner[v] = f, late = late || first_vertex_face[v] != f;
+      if (out.edge_owner[e] == no_face) out.edge_owner[e] = f, late = late || first_face[e] != f;
     }
     if (late) late_faces.push_back(f);
   }
@@ -444,12 +438,22 @@ patch_measure measure_patch_surface(const patch_surface& patches, const subdivis
       const int f = late_faces[i];
       patch_evaluator& e = eval.local();
       e.begin_face(f, bool(displacement.displace));
-      measure_edges(e, f, [&](int edge) { return out.edge_owner[edge] == f && first_face[edge] != f; });
+      evaluate_points(
+          e, f, [&](int v) { return out.vertex_owner[v] == f && first_vertex_face[v] != f; },
+          [&](int edge) { return out.edge_owner[edge] == f && first_face[edge] != f; });
     });
   out.edge_px.assign(edge_count, 0);
-  for (int f = 0; f < face_count; ++f)
-    for (int c = patches.face_offset[f]; c < patches.face_offset[f + 1]; ++c)
-      if (out.edge_owner[patches.corner_edge[c]] == f) out.edge_px[patches.corner_edge[c]] = face_edge_px[c];
+  if (out.adaptive)
+    for (int f = 0; f < face_count; ++f) {
+      const int first = patches.face_offset[f], n = patches.face_offset[f + 1] - first;
+      for (int i = 0; i < n; ++i) {
+        const int edge = patches.corner_edge[first + i];
+        if (out.edge_owner[edge] != f) continue;
+        vec3 world[3] = {vertex_world[patches.corner_vertex[first + i]], middle_world[edge],
+                         vertex_world[patches.corner_vertex[first + (i + 1) % n]]};
+        out.edge_px[edge] = projected_length_px(*view.camera, world, 3, dicing.offscreen_scale);
+      }
+    }
   return out;
 }
 

@@ -540,8 +540,9 @@ TEST(Tessellation, HolesMakeBoundaries) {
   EXPECT_EQ(count_edges(tessellate_subdivision(cage, s, dicing_settings{}, {}, "no hole")).boundary, 0u);
 }
 
-// Each edge is measured once, by its owner; an edge whose lowest-numbered face is a hole is measured
-// later by the face that owns it. The lengths must not depend on where the hole is numbered.
+// Each vertex and edge midpoint is evaluated once, by its first face; one whose lowest-numbered face
+// is a hole is evaluated later by the face that owns it (skipping that for vertices fails here). The
+// lengths must not depend on where the hole is numbered.
 TEST(Tessellation, EdgesAroundAHoleAreMeasuredByTheirOwner) {
   polygon_mesh cage = load_obj(shapes + "catmark_hole_test1.obj");
   ASSERT_EQ(cage.tags.holes, std::vector<int>{1});  // first around three of its four edges
