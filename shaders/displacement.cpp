@@ -5,28 +5,6 @@
 
 namespace relief {
 
-displacement_input limit_displacement_input(vec3 p, vec3 n, vec3 dpdu, vec3 dpdv, vec3 dpduu, vec3 dpduv, vec3 dpdvv,
-                                            vec2 uv, vec2 duv_du, vec2 duv_dv, float micro_step) {
-  displacement_input in;
-  vec3 c = glm::cross(dpdu, dpdv);
-  float length = glm::length(c);
-  if (length > 0) {  // N = c / |c|: dN/du = (dc/du - N (N . dc/du)) / |c|
-    vec3 dc_du = glm::cross(dpduu, dpdv) + glm::cross(dpdu, dpduv);
-    vec3 dc_dv = glm::cross(dpduv, dpdv) + glm::cross(dpdu, dpdvv);
-    in.dndu = (dc_du - n * glm::dot(n, dc_du)) / length;
-    in.dndv = (dc_dv - n * glm::dot(n, dc_dv)) / length;
-  }
-  in.p = p;
-  in.n = n;
-  in.dpdu = dpdu;
-  in.dpdv = dpdv;
-  in.uv = uv;
-  in.duv_du = duv_du;
-  in.duv_dv = duv_dv;
-  in.footprint = {duv_du * micro_step, duv_dv * micro_step};
-  return in;
-}
-
 bool displaces(const material_data& m) { return m.height.texture >= 0 || m.vector_displacement.texture >= 0; }
 
 float displacement_bound(const material_data& m) {

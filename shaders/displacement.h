@@ -27,8 +27,28 @@ struct displacement_output {
 // The input at a point of a limit surface from its patch derivatives, first and second (dN/du from
 // d(dP/du x dP/dv)/du); `micro_step` is the micro-triangle's size on the patch, which filters the
 // height lookup. One construction for both subdivision back ends.
-displacement_input limit_displacement_input(vec3 p, vec3 n, vec3 dpdu, vec3 dpdv, vec3 dpduu, vec3 dpduv, vec3 dpdvv,
-                                            vec2 uv, vec2 duv_du, vec2 duv_dv, float micro_step);
+// Inline: once per displaced vertex, and the arguments would otherwise all go through memory.
+inline displacement_input limit_displacement_input(vec3 p, vec3 n, vec3 dpdu, vec3 dpdv, vec3 dpduu, vec3 dpduv,
+                                                   vec3 dpdvv, vec2 uv, vec2 duv_du, vec2 duv_dv, float micro_step) {
+  displacement_input in;
+  vec3 c = glm::cross(dpdu, dpdv);
+  float length = glm::length(c);
+  if (length > 0) {  // N = c / |c|: dN/du = (dc/du - N (N . dc/du)) / |c|
+    vec3 dc_du = glm::cross(dpduu, dpdv) + glm::cross(dpdu, dpduv);
+    vec3 dc_dv = glm::cross(dpduv, dpdv) + glm::cross(dpdu, dpdvv);
+    in.dndu = (dc_du - n * glm::dot(n, dc_du)) / length;
+    in.dndv = (dc_dv - n * glm::dot(n, dc_dv)) / length;
+  }
+  in.p = p;
+  in.n = n;
+  in.dpdu = dpdu;
+  in.dpdv = dpdv;
+  in.uv = uv;
+  in.duv_du = duv_du;
+  in.duv_dv = duv_dv;
+  in.footprint = {duv_du * micro_step, duv_dv * micro_step};
+  return in;
+}
 
 // Whether the material displaces geometry at all.
 bool displaces(const material_data& material);
