@@ -164,11 +164,7 @@ class subdivision_evaluator : public patch_evaluator {
     if (!factory.InitVertexSurface(f, &position_surface_)) return false;
     patch_points_.resize(size_t(position_surface_.GetNumPatchPoints()) * 3);
     position_surface_.PreparePatchPoints(setup_.cage_points.data(), 3, patch_points_.data(), 3);
-    if (regular()) {
-      const int n = position_surface_.GetNumPatchPoints();
-      for (int i = 0; i < max_regular_points; ++i)
-        for (int c = 0; c < 3; ++c) regular_points_[c][i] = i < n ? patch_points_[3 * size_t(i) + c] : 0;
-    }
+    if (regular()) store_by_coordinate(patch_points_, 3, regular_points_);
     uv_ok_ = with_uv && setup_.has_uv && factory.InitFaceVaryingSurface(f, &uv_surface_);
     if (uv_ok_) {
       uv_patch_points_.resize(size_t(uv_surface_.GetNumPatchPoints()) * 2);
@@ -179,11 +175,7 @@ class subdivision_evaluator : public patch_evaluator {
     uv_shares_weights_ = uv_ok_ && regular() && uv_surface_.IsRegular() && !uv_surface_.IsLinear() &&
                          uv_surface_.GetNumControlPoints() == position_surface_.GetNumControlPoints() &&
                          setup_.smooth_corners(f);
-    if (uv_shares_weights_) {
-      const int n = uv_surface_.GetNumPatchPoints();
-      for (int i = 0; i < max_regular_points; ++i)
-        for (int c = 0; c < 2; ++c) regular_uvs_[c][i] = i < n ? uv_patch_points_[2 * size_t(i) + c] : 0;
-    }
+    if (uv_shares_weights_) store_by_coordinate(uv_patch_points_, 2, regular_uvs_);
     return true;
   }
   Bfr::Parameterization parameterization() const override { return position_surface_.GetParameterization(); }
@@ -241,6 +233,12 @@ class subdivision_evaluator : public patch_evaluator {
                                : position_surface_.EvaluateStencil(coord, w[0], w[1], w[2]);
     for (int k = 0; k < outputs; ++k)
       for (int i = n; i < max_regular_points; ++i) w[k][i] = 0;
+  }
+  // A regular face's points (`dims` floats each), coordinate by coordinate, padded with zeros to 16.
+  static void store_by_coordinate(const std::vector<float>& points, int dims, float (*out)[max_regular_points]) {
+    const int n = int(points.size()) / dims;
+    for (int i = 0; i < max_regular_points; ++i)
+      for (int c = 0; c < dims; ++c) out[c][i] = i < n ? points[dims * size_t(i) + c] : 0;
   }
   // out[c] = sum over i of weights[i] * points[c][i], for the first `dims` coordinates.
   static void combine(const float* weights, const float (*points)[max_regular_points], int dims, float* out) {
