@@ -187,6 +187,21 @@ float max_difference(const std::vector<V>& a, const std::vector<V>& b) {
   return d;
 }
 
+// The cage face each tessellated vertex belongs to, for checking vertices against Bfr face by face.
+std::vector<int> vertex_faces(const triangle_mesh& m) {
+  std::vector<int> face_of(m.positions.size(), -1);
+  for (size_t t = 0; t < m.triangles.size(); ++t)
+    for (int k = 0; k < 3; ++k) face_of[m.triangles[t][k]] = m.triangle_faces[t];
+  return face_of;
+}
+
+// The cage's points as Bfr reads them: x, y, z after one another.
+std::vector<float> flat_points(const polygon_mesh& cage) {
+  std::vector<float> out;
+  for (const vec3& p : cage.positions) out.insert(out.end(), {p.x, p.y, p.z});
+  return out;
+}
+
 TEST(Tessellation, SmoothSharedPointsAreEvaluatedOnce) {
   // A closed smooth cage (extraordinary vertices, no creases), its UVs dropped: every point is
   // smooth, so each is evaluated exactly once, and every vertex of a point carries the same normal.
@@ -385,11 +400,8 @@ TEST(Tessellation, RegularFacesMatchBfrsOwnEvaluation) {
 
   auto refiner = build_topology_refiner(cage, s, "torus");
   Bfr::RefinerSurfaceFactory<> factory(*refiner);
-  std::vector<float> cage_points;
-  for (const vec3& p : cage.positions) cage_points.insert(cage_points.end(), {p.x, p.y, p.z});
-  std::vector<int> face_of(plain.positions.size(), -1);
-  for (size_t t = 0; t < plain.triangles.size(); ++t)
-    for (int k = 0; k < 3; ++k) face_of[plain.triangles[t][k]] = plain.triangle_faces[t];
+  const std::vector<float> cage_points = flat_points(cage);
+  const std::vector<int> face_of = vertex_faces(plain);
   Bfr::Surface<float> surface;
   std::vector<float> patch_points;
   int current = -1, regular_faces = 0;
@@ -451,12 +463,10 @@ TEST(Tessellation, UVsMatchBfrsOwnEvaluation) {
       options.SetDefaultFVarID(0);
       options.SetApproxLevelSmooth(4);  // the dicer's (its irregular faces are Bfr's own evaluation)
       Bfr::RefinerSurfaceFactory<> factory(*refiner, options);
-      std::vector<float> cage_uvs, cage_points;
+      std::vector<float> cage_uvs;
       for (const vec2& t : cage.uvs) cage_uvs.insert(cage_uvs.end(), {t.x, t.y});
-      for (const vec3& p : cage.positions) cage_points.insert(cage_points.end(), {p.x, p.y, p.z});
-      std::vector<int> face_of(m.positions.size(), -1);
-      for (size_t t = 0; t < m.triangles.size(); ++t)
-        for (int k = 0; k < 3; ++k) face_of[m.triangles[t][k]] = m.triangle_faces[t];
+      const std::vector<float> cage_points = flat_points(cage);
+      const std::vector<int> face_of = vertex_faces(m);
       Bfr::Surface<float> uv_surface, position_surface;
       std::vector<float> uv_points, points;
       int current = -1;
