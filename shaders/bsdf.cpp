@@ -295,11 +295,12 @@ const glass_tables& get_glass_tables() {
   return t;
 }
 
+// Bilinear in (roughness, sqrt(mu)); the four rows read share one position on the mu axis.
 albedo lookup_albedo(float roughness, float mu) {
   const reflection_tables& tab = get_reflection_tables();
-  grid_position g = locate(roughness, table_size);
-  return {interpolate_row(tab.e[g.i], mu) * (1 - g.t) + interpolate_row(tab.e[g.i + 1], mu) * g.t,
-          interpolate_row(tab.e_schlick[g.i], mu) * (1 - g.t) + interpolate_row(tab.e_schlick[g.i + 1], mu) * g.t};
+  grid_position g = locate(roughness, table_size), m = locate(std::sqrt(mu), table_size);
+  return {lerp_at(tab.e[g.i], m) * (1 - g.t) + lerp_at(tab.e[g.i + 1], m) * g.t,
+          lerp_at(tab.e_schlick[g.i], m) * (1 - g.t) + lerp_at(tab.e_schlick[g.i + 1], m) * g.t};
 }
 
 // Linear in roughness like the rows, so it stays the exact average of lookup_albedo.
@@ -328,9 +329,12 @@ float lookup_glass(float roughness, float mu, float eta) {
 // Kulla & Conty's Fresnel tint of the multiple-scattering lobe: each bounce between microfacets
 // keeps F_avg, a fraction E_avg of the light leaves after each, F_ms = F_avg^2 E_avg / (1 - F_avg (1 - E_avg)).
 // F_avg = 2 int F(mu) mu dmu, which for Schlick is F0 + (1 - F0) / 21.
+float multiple_scattering_tint(float f0, float e_avg) {
+  float f_avg = f0 + (1 - f0) / 21.0f;
+  return f_avg * f_avg * e_avg / (1 - f_avg * (1 - e_avg));
+}
 glm::vec3 multiple_scattering_tint(glm::vec3 f0, float e_avg) {
-  glm::vec3 f_avg = f0 + (glm::vec3(1) - f0) / 21.0f;
-  return f_avg * f_avg * e_avg / (glm::vec3(1) - f_avg * (1 - e_avg));
+  return {multiple_scattering_tint(f0.x, e_avg), multiple_scattering_tint(f0.y, e_avg), multiple_scattering_tint(f0.z, e_avg)};
 }
 
 // (1 - a)(1 - b) / (pi (1 - avg)): the reciprocal lobe that reflects 1 - a of the light arriving at a
@@ -373,7 +377,7 @@ bsdf_context make_context(const bsdf_params& p, glm::vec3 wo) {
   c.e_o = ao.e;
   c.e_avg = avg.e;
   c.metal_ms_tint = multiple_scattering_tint(p.base_color, avg.e);
-  c.dielectric_ms_tint = multiple_scattering_tint(glm::vec3(c.f0), avg.e).x;
+  c.dielectric_ms_tint = multiple_scattering_tint(c.f0, avg.e);
   c.layer_o = layer_albedo(c, ao);
   c.layer_avg = c.f0 * avg.e + (1 - c.f0) * avg.e_schlick + c.dielectric_ms_tint * (1 - avg.e);
 
