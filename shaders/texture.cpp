@@ -83,7 +83,6 @@ std::vector<private_textures*>* const pool = new std::vector<private_textures*>;
 struct thread_textures {
   private_textures* textures = nullptr;
   OIIO::TextureSystem::Perthread* perthread = nullptr;
-  OIIO::TextureSystem::TextureHandle *last_shared = nullptr, *last_own = nullptr;  // the last pair looked up
   ~thread_textures() {
     if (!textures) return;
     std::lock_guard<std::mutex> lock(pool_mutex);
@@ -126,15 +125,11 @@ thread_lookup for_this_thread(const texture_binding& texture) {
     local.textures = acquire_private_textures(texture.system);
     local.perthread = local.textures->system->get_perthread_info();  // this thread's, in that system
   }
-  // Runs of lookups mostly read one texture (a height map while dicing): the last one is kept at hand.
-  if (texture.handle != local.last_shared) {
-    private_textures& own = *local.textures;
-    auto found = own.handles.find(texture.handle);
-    if (found == own.handles.end())
-      found = own.handles.emplace(texture.handle, own.system->get_texture_handle(texture.system->filename_from_handle(texture.handle))).first;
-    local.last_shared = texture.handle, local.last_own = found->second;
-  }
-  return {local.textures->system, local.last_own, local.perthread};
+  private_textures& own = *local.textures;
+  auto found = own.handles.find(texture.handle);
+  if (found == own.handles.end())
+    found = own.handles.emplace(texture.handle, own.system->get_texture_handle(texture.system->filename_from_handle(texture.handle))).first;
+  return {own.system, found->second, local.perthread};
 }
 }  // namespace
 
