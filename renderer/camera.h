@@ -3,6 +3,10 @@
 
 #include "scene.h"
 
+#include <glm/gtc/constants.hpp>
+
+#include <cmath>
+
 namespace relief {
 
 struct ray_data {
@@ -22,7 +26,20 @@ struct camera_model {
 camera_model make_camera_model(const camera_data& camera, int width, int height);
 
 // A ray through film position (x, y) in pixels (continuous: pixel centres at i + 0.5), lens
-// position `lens` in [0, 1)^2.
-ray_data generate_camera_ray(const camera_model& camera, glm::vec2 film, glm::vec2 lens);
+// position `lens` in [0, 1)^2. Inline: once per sample, and a returned ray_data read back from
+// memory in other widths than it was written stalled the tile loop.
+inline ray_data generate_camera_ray(const camera_model& c, glm::vec2 film, glm::vec2 lens) {
+  // Film position to [-1, 1] screen coordinates, y up.
+  float sx = (2 * film.x / c.width - 1) * c.tan_half_yfov * c.aspect;
+  float sy = (1 - 2 * film.y / c.height) * c.tan_half_yfov;
+  vec3 direction = glm::normalize(c.forward + sx * c.right + sy * c.up);
+  if (c.lens_radius <= 0) return {c.position, direction};
+  // Thin lens: all rays through a film point meet on the plane of focus.
+  float t = c.focus_distance / glm::dot(direction, c.forward);
+  vec3 focus_point = c.position + direction * t;
+  float r = c.lens_radius * std::sqrt(lens.x), phi = 2 * glm::pi<float>() * lens.y;
+  vec3 origin = c.position + c.right * (r * std::cos(phi)) + c.up * (r * std::sin(phi));
+  return {origin, glm::normalize(focus_point - origin)};
+}
 
 }  // namespace relief
