@@ -145,7 +145,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     camera_hit = nullptr;  // only the first ray was traced by the caller
     rays.trace(origin, direction, infinity, camera && crossings == 0 ? ray_kind::camera : ray_kind::bounce, false);
     // Rect and sphere lights are not in the Embree scene and are invisible to camera rays, as in Cycles.
-    if (!camera) {
+    if (!camera && rs.lights.has_area_lights) {
       area_light_hit lamp = intersect_area_lights(rs, origin, direction, hit.object >= 0 ? hit.t : infinity, crossed);
       if (lamp.pdf > 0) radiance += throughput * lamp.radiance * power_heuristic(previous_pdf, lamp.pdf);
     }

@@ -62,7 +62,10 @@ light_table build_light_table(const render_scene& rs, const light_options& optio
   // A sun smaller than this is sampled as a delta light: its cone would be below float precision.
   for (light_data& l : table.analytic)
     if (l.type == light_type::directional && l.angle < 0.05f) l.angle = 0;
-  for (const light_data& l : table.analytic) table.shapes.push_back(make_light_shape(l));
+  for (const light_data& l : table.analytic) {
+    table.shapes.push_back(make_light_shape(l));
+    table.has_area_lights = table.has_area_lights || l.type == light_type::rect || l.type == light_type::sphere;
+  }
   const environment_data& env = rs.scene->environment;
   environment_light& e = table.environment;
   e.intensity = env.intensity;

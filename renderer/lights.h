@@ -52,6 +52,7 @@ struct light_table {
   std::vector<float> entry_pdf;  // selection probability of each entry, by estimated power
   std::vector<float> entry_cdf;  // running sum, entry_cdf.back() == 1
   int environment_entry = -1, emitter_entry = -1;
+  bool has_area_lights = false;  // rect or sphere lights: only then can a ray hit a light Embree does not hold
   int entry_count() const { return int(entry_pdf.size()); }
 };
 
