@@ -331,8 +331,15 @@ film render_image(const render_scene& rs, const render_options& options, render_
         double dicing = 0, displacement_sum = 0;
         glm::dvec3 ng_sum(0);
         int hits = 0;
-        int dicing_object = -1, dicing_triangle = -1;  // neighbouring samples mostly hit the same triangle
-        float triangle_dicing = 0;
+        // A pixel's samples hit a few triangles, in turn: their dicing rates are kept at hand, not
+        // projected again (keeping the last one only, the default scene at 32 spp projected four
+        // times as often).
+        struct dicing_entry {
+          int object = -1, triangle = -1;
+          float px = 0;
+        };
+        std::array<dicing_entry, 8> dicing_seen;
+        int dicing_next = 0;
         // Camera rays go to Embree eight at a time: one pixel's samples are coherent rays, which a
         // packet traverses about 3x faster. Paths then continue one by one, in sample order.
         std::array<pixel_sampler, packet_size> samplers;
@@ -368,11 +375,15 @@ film render_image(const render_scene& rs, const render_options& options, render_
           ng_sum += glm::dvec3(aov.geometric_normal);
           displacement_sum += aov.displacement;
           if (aov.hit) {
-            if (aov.object != dicing_object || aov.triangle != dicing_triangle) {
-              dicing_object = aov.object, dicing_triangle = aov.triangle;
-              triangle_dicing = triangle_dicing_px(rs, aov.object, aov.triangle);
+            auto seen = std::find_if(dicing_seen.begin(), dicing_seen.end(), [&](const dicing_entry& e) {
+              return e.object == aov.object && e.triangle == aov.triangle;
+            });
+            if (seen == dicing_seen.end()) {
+              seen = dicing_seen.begin() + dicing_next;
+              dicing_next = (dicing_next + 1) % int(dicing_seen.size());
+              *seen = {aov.object, aov.triangle, triangle_dicing_px(rs, aov.object, aov.triangle)};
             }
-            depth = std::min(depth, aov.depth), dicing += triangle_dicing, ++hits;
+            depth = std::min(depth, aov.depth), dicing += seen->px, ++hits;
           }
         }
         size_t i = size_t(y) * camera.width + x;
