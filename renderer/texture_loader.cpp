@@ -117,9 +117,15 @@ std::string file_texture_key(const std::string& path, texture_colorspace colorsp
   return "file-" + stable_hash(bytes.data(), bytes.size(), seed);
 }
 
+std::string mipmap_cache_path(const std::string& key) {
+  // The suffix names the tiles' storage: copies from before they were stored uncompressed (plain
+  // `.tx`) are not read any more.
+  return (std::filesystem::path(texture_cache_folder()) / (key + ".raw.tx")).string();
+}
+
 cached_texture find_cached_mipmap(const std::string& key) {
   namespace fs = std::filesystem;
-  fs::path target = fs::path(texture_cache_folder()) / (key + ".tx");
+  fs::path target = mipmap_cache_path(key);
   if (!fs::exists(target)) return {};
   auto input = OIIO::ImageInput::open(target.string());
   if (!input) {
@@ -151,7 +157,7 @@ std::string texture_cache_folder() {
 
 std::string make_mipmap(const texture_image& image, const std::string& key, const std::string& source) {
   namespace fs = std::filesystem;
-  fs::path target = fs::path(texture_cache_folder()) / (key + ".tx");
+  fs::path target = mipmap_cache_path(key);
   if (fs::exists(target)) return target.string();
   // The file keeps only the channels that carry something: grey opaque images one, opaque colour
   // three. A height map's tiles are then a quarter as big, for the tile caches and the CPU's.
@@ -176,6 +182,12 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
   config.attribute("maketx:filtername", "box");
   config.attribute("maketx:fixnan", "box3");
   config.attribute("maketx:forcefloat", 1);
+  // Uncompressed tiles: each thread's TextureSystem reads every tile it touches for itself, so a
+  // zip tile is inflated once per thread. Tessellating the default scene on 2 threads spent 88.7 M
+  // instructions reading its height map's zip tiles (52.1 M on one thread), 6.0 M reading them
+  // uncompressed; the colour texture's first reads cost each rendering thread 122 M. The price is
+  // disk: that scene's two copies take 18.5 MB instead of 1.5 MB.
+  config.attribute("compression", "none");
   // Another run may make the same file at the same time: each writes privately, then renames.
   write_atomically(target.string(), [&](const std::string& temporary) {
     std::stringstream log;

@@ -21,9 +21,10 @@ std::shared_ptr<const texture_image> load_texture_image(const std::string& path,
 // else $HOME/.cache/relief/textures, else <temp>/relief-textures. Created on first use.
 std::string texture_cache_folder();
 
-// A tiled, MIP-mapped, linear float copy of `image` (made with OIIO's make_texture, the same as
-// `maketx`), named by `key` (a stable hash of where the texels came from) in the cache folder and
-// reused by later runs. Returns its path; throws scene_error naming `source` when it cannot be made.
+// A tiled, MIP-mapped, linear float copy of `image` with uncompressed tiles (made with OIIO's
+// make_texture, as `maketx` does), named by `key` (a stable hash of where the texels came from) in
+// the cache folder and reused by later runs. Returns its path; throws scene_error naming `source`
+// when it cannot be made.
 std::string make_mipmap(const texture_image& image, const std::string& key, const std::string& source);
 
 // A stable 64-bit FNV-1a hash (over 8-byte words) as hex, for cache keys.
@@ -35,6 +36,8 @@ std::string stable_hash(const void* data, size_t size, uint64_t seed = 0xcbf29ce
 std::string file_texture_key(const std::string& path, texture_colorspace colorspace, const std::string& referenced_from,
                              const std::string& where);
 
+// Where the cache folder keeps the MIP map made under `key`.
+std::string mipmap_cache_path(const std::string& key);
 // The path of the cached MIP map made under `key`, with its resolution; empty when there is none yet.
 struct cached_texture {
   std::string file;
