@@ -2,6 +2,9 @@
 
 #include "sampling.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -261,31 +264,38 @@ float row_average(const float* row) {
   return float(sum / k);
 }
 
+// The tables are built in parallel, each entry by one task (the same bits on any thread count),
+// isolated: a thread waiting for the build must not pick up a shading task that waits for it too.
 reflection_tables build_reflection_tables() {
   reflection_tables t;
-  for (int i = 0; i < table_size; ++i) {
-    float alpha = ggx_alpha(float(i) / (table_size - 1));
-    for (int j = 0; j < table_size; ++j) {
-      albedo a = integrate_albedo(grid_mu(j, table_size), alpha);
-      t.e[i][j] = a.e;
-      t.e_schlick[i][j] = a.e_schlick;
-    }
-    t.e_avg[i] = row_average(t.e[i]);
-    t.e_schlick_avg[i] = row_average(t.e_schlick[i]);
-  }
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(0, table_size, [&](int i) {
+      float alpha = ggx_alpha(float(i) / (table_size - 1));
+      for (int j = 0; j < table_size; ++j) {
+        albedo a = integrate_albedo(grid_mu(j, table_size), alpha);
+        t.e[i][j] = a.e;
+        t.e_schlick[i][j] = a.e_schlick;
+      }
+      t.e_avg[i] = row_average(t.e[i]);
+      t.e_schlick_avg[i] = row_average(t.e_schlick[i]);
+    });
+  });
   return t;
 }
 
 glass_tables build_glass_tables() {
   glass_tables t;
-  for (int i = 0; i < glass_size; ++i)
-    for (int j = 0; j < glass_size; ++j)
+  tbb::this_task_arena::isolate([&] {
+    tbb::parallel_for(0, glass_size * glass_size, [&](int k) {
+      const int i = k / glass_size, j = k % glass_size;
       integrate_glass(grid_mu(j, glass_size), ggx_alpha(float(i) / (glass_size - 1)), i, j, t);
+    });
+  });
   return t;
 }
 
-// Built once at first use (function-local statics are thread-safe): about 30 ms for reflection, and
-// 100 ms for glass, which scenes without transmission never build.
+// Built once at first use (function-local statics are thread-safe): about 30 ms of one core's time
+// for reflection, and 100 ms for glass, which scenes without transmission never build.
 const reflection_tables& get_reflection_tables() {
   static const reflection_tables t = build_reflection_tables();
   return t;
@@ -294,6 +304,15 @@ const glass_tables& get_glass_tables() {
   static const glass_tables t = build_glass_tables();
   return t;
 }
+
+}  // namespace
+
+void prepare_bsdf_tables(bool glass) {
+  get_reflection_tables();
+  if (glass) get_glass_tables();
+}
+
+namespace {
 
 // Bilinear in (roughness, sqrt(mu)); the four rows read share one position on the mu axis.
 albedo lookup_albedo(float roughness, float mu) {

@@ -60,6 +60,11 @@ struct bsdf_closure {
   bsdf_context context;
   bool has_context = false;  // false for Lambert, and where the BSDF is zero whatever wi
 };
+// Builds the energy-compensation tables (with `glass`, the rough-glass ones too) on the calling
+// arena's threads. Shading builds them at first use anyway; the renderer calls this before its
+// threads start shading, so that they build the tables together instead of waiting for one.
+void prepare_bsdf_tables(bool glass);
+
 bsdf_closure prepare_bsdf(const bsdf_params& p, glm::vec3 wo);
 glm::vec3 eval_bsdf(const bsdf_closure& b, glm::vec3 wi);
 float pdf_bsdf(const bsdf_closure& b, glm::vec3 wi);
