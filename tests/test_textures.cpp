@@ -45,6 +45,32 @@ texture_binding bind_texture(const std::string& path, texture_colorspace colorsp
   return b;
 }
 
+// The cache's MIP maps are float tiles stored uncompressed (each thread's TextureSystem reads the
+// tiles it touches for itself: a zip tile would be inflated once per thread), under the path the
+// cache names for the key, with every texel as it was.
+TEST(Textures, CachedMipMapsAreUncompressedFloatTiles) {
+  texture_image image;
+  image.width = 96, image.height = 80;
+  std::mt19937 random(7);
+  std::uniform_real_distribution<float> value(0, 1);
+  for (int i = 0; i < image.width * image.height; ++i) image.texels.push_back({value(random), value(random), value(random), 1});
+  const std::string key = "layout_" + stable_hash(image.texels.data(), image.texels.size() * 16);
+  fs::remove(mipmap_cache_path(key));  // made now, not left by an earlier run
+  const std::string file = make_mipmap(image, key, "test");
+  EXPECT_EQ(file, mipmap_cache_path(key));
+  auto input = OIIO::ImageInput::open(file);
+  ASSERT_TRUE(input) << OIIO::geterror();
+  const OIIO::ImageSpec spec = input->spec(0, 0);
+  EXPECT_EQ(spec.get_string_attribute("compression"), "none");
+  EXPECT_EQ(spec.format, OIIO::TypeDesc::FLOAT);
+  EXPECT_EQ(spec.tile_width, 64);
+  EXPECT_EQ(spec.nchannels, 3);  // opaque colour: no alpha channel kept
+  std::vector<float> level0(size_t(image.width) * image.height * 3);
+  ASSERT_TRUE(input->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, level0.data()));
+  for (size_t i = 0; i < image.texels.size(); ++i)
+    for (int c = 0; c < 3; ++c) ASSERT_EQ(level0[3 * i + size_t(c)], image.texels[i][c]) << "texel " << i;
+}
+
 TEST(Textures, EveryFormatAndDepthLoads) {
   struct format {
     const char* name;
