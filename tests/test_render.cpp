@@ -7,6 +7,7 @@
 #include "integrator.h"
 #include "render_scene.h"
 #include "scene_error.h"
+#include "sampler.h"
 #include "scene_loader.h"
 #include "texture_loader.h"
 
@@ -596,6 +597,51 @@ TEST(Render, DicingAovShowsTheRequestedEdgeLength) {
     EXPECT_GT(median, 0.5f * rate);
     EXPECT_LT(median, 1.5f * rate);
   }
+}
+
+// Each pixel's dicing AOV is the mean of the dicing rates of the triangles its samples hit (the
+// renderer keeps the last few at hand): traced again here, sample by sample, as the renderer does.
+TEST(Render, DicingAovAveragesTheTrianglesEverySampleHit) {
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/subdiv_creases.json");
+  const int width = 64, height = 32;
+  render_options options;
+  options.spp = 24;  // three packets of 8 camera rays
+  options.quiet = true;
+  render_stats stats;
+  auto rs = prepare_render_scene(s, width, height);
+  film f = render_image(*rs, options, stats);
+  size_t compared = 0, differ = 0, pixels_with_many = 0;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      double sum = 0;
+      int hits = 0;
+      std::vector<std::pair<int, int>> seen;
+      for (int first = 0; first < options.spp; first += 8) {
+        vec3 origins[8], directions[8];
+        ray_hit packet[8];
+        for (int k = 0; k < 8; ++k) {
+          pixel_sampler sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(first + k));
+          glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();
+          ray_data r = generate_camera_ray(rs->camera, film_position, sampler.next_2d());
+          origins[k] = r.origin, directions[k] = r.direction;
+        }
+        rs->embree->intersect8(8, origins, directions, std::numeric_limits<float>::infinity(), packet);
+        for (const ray_hit& hit : packet) {
+          if (hit.object < 0) continue;
+          sum += triangle_dicing_px(*rs, hit.object, hit.triangle), ++hits;
+          if (std::find(seen.begin(), seen.end(), std::make_pair(hit.object, hit.triangle)) == seen.end())
+            seen.emplace_back(hit.object, hit.triangle);
+        }
+      }
+      const float expected = hits > 0 ? float(sum / hits) : 0;
+      const float got = f.dicing[size_t(y) * width + x];
+      ++compared;
+      pixels_with_many += seen.size() > 8;  // more than the renderer keeps at hand
+      if (got != expected && differ++ == 0)
+        ADD_FAILURE() << "pixel " << x << ", " << y << ": dicing AOV " << got << ", its samples' mean " << expected;
+    }
+  EXPECT_EQ(differ, 0u) << "pixels of " << compared << " differ";
+  std::printf("%zu pixels, %zu whose samples hit more than 8 triangles\n", compared, pixels_with_many);
 }
 
 TEST(Render, TessellateWritesTheMeshesAsTraced) {
