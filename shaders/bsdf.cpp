@@ -48,19 +48,20 @@ glm::vec3 sample_ggx_visible_normal(glm::vec3 wo, float alpha, glm::vec2 u) {
   return glm::normalize(glm::vec3(alpha * nh.x, alpha * nh.y, std::max(1e-6f, nh.z)));
 }
 
+// The functions below take D(h) and Lambda(wo) from their caller: a shading point computes Lambda(wo)
+// once, and the BSDF's value and pdf at a direction share D.
+
 // Pdf of the visible normal h seen from wo: G1(wo) max(0, wo.h) D(h) / wo.z (Heitz 2018, eq. 2).
-static float visible_normal_pdf(glm::vec3 wo, glm::vec3 h, float alpha) {
-  float g1 = 1 / (1 + ggx_lambda(wo, alpha));
-  return g1 * std::max(0.0f, glm::dot(wo, h)) * ggx_d(h, alpha) / wo.z;
+static float visible_normal_pdf(glm::vec3 wo, glm::vec3 h, float d, float lambda_o) {
+  float g1 = 1 / (1 + lambda_o);
+  return g1 * std::max(0.0f, glm::dot(wo, h)) * d / wo.z;
 }
 
-static float smith_g2(glm::vec3 wo, glm::vec3 wi, float alpha) {
-  return 1 / (1 + ggx_lambda(wo, alpha) + ggx_lambda(wi, alpha));
-}
+static float smith_g2(float lambda_o, glm::vec3 wi, float alpha) { return 1 / (1 + lambda_o + ggx_lambda(wi, alpha)); }
 
 // Microfacet reflection without Fresnel, D G2 / (4 wo.z wi.z); both directions above the surface.
-static float ggx_reflection(glm::vec3 wo, glm::vec3 wi, glm::vec3 h, float alpha) {
-  return ggx_d(h, alpha) * smith_g2(wo, wi, alpha) / (4 * wo.z * wi.z);
+static float ggx_reflection(glm::vec3 wo, glm::vec3 wi, float d, float alpha, float lambda_o) {
+  return d * smith_g2(lambda_o, wi, alpha) / (4 * wo.z * wi.z);
 }
 
 // Microfacet transmission without Fresnel (Walter et al., "Microfacet Models for Refraction through
@@ -70,9 +71,9 @@ static float ggx_reflection(glm::vec3 wo, glm::vec3 wi, glm::vec3 h, float alpha
 // interface, so light entering glass is concentrated by eta^2 and leaving it is spread by 1/eta^2.
 // (Importance, i.e. flux, would not have it; then f(wo, wi) / n(wo)^2 = f(wi, wo) / n(wi)^2 below.)
 // G2 is the same height-correlated form as for reflection, as in pbrt-v4 and Mitsuba 3.
-static float ggx_transmission(glm::vec3 wo, glm::vec3 wi, glm::vec3 h, float eta, float alpha) {
+static float ggx_transmission(glm::vec3 wo, glm::vec3 wi, glm::vec3 h, float eta, float d, float alpha, float lambda_o) {
   float denom = glm::dot(wi, h) + glm::dot(wo, h) / eta;
-  return ggx_d(h, alpha) * smith_g2(wo, wi, alpha) * std::abs(glm::dot(wi, h) * glm::dot(wo, h)) /
+  return d * smith_g2(lambda_o, wi, alpha) * std::abs(glm::dot(wi, h) * glm::dot(wo, h)) /
          (std::abs(wi.z) * wo.z * denom * denom * eta * eta);
 }
 
@@ -384,6 +385,7 @@ bsdf_context make_context(const bsdf_params& p, glm::vec3 wo) {
   c.wo = c.inside ? mirror(wo) : wo;
   c.eta = c.inside ? 1 / ior : ior;
   c.alpha = ggx_alpha(p.roughness);
+  c.lambda_o = ggx_lambda(c.wo, c.alpha);
   c.f0 = dielectric_f0(ior);
   c.metallic = std::clamp(p.metallic, 0.0f, 1.0f);
   c.transmission = std::clamp(p.transmission, 0.0f, 1.0f);
@@ -414,9 +416,8 @@ bsdf_context make_context(const bsdf_params& p, glm::vec3 wo) {
 }
 
 // Within the GGX lobes, the chance that the microfacet h reflects rather than refracts, from the
-// reflected and transmitted fractions there. cos_h = wo.h.
-float reflect_probability(const bsdf_context& c, const bsdf_params& p, float cos_h) {
-  float f = fresnel_dielectric(cos_h, c.eta, c.f0);
+// reflected and transmitted fractions there. cos_h = wo.h, f the dielectric Fresnel term there.
+float reflect_probability(const bsdf_context& c, const bsdf_params& p, float cos_h, float f) {
   float transmitted = (1 - f) * luminance(p.base_color);
   if (c.inside) return f + transmitted > 0 ? f / (f + transmitted) : 1;
   float reflected = c.metallic * luminance(schlick(p.base_color, cos_h)) +
@@ -425,47 +426,57 @@ float reflect_probability(const bsdf_context& c, const bsdf_params& p, float cos
   return reflected + transmitted > 0 ? reflected / (reflected + transmitted) : 1;
 }
 
-// f(wo, wi) with wo and wi in the context's (possibly mirrored) frame.
-glm::vec3 eval_context(const bsdf_context& c, const bsdf_params& p, glm::vec3 wi) {
-  glm::vec3 wo = c.wo;
+// f(wo, wi) and the pdf of sampling wi, as asked, with wo and wi in the context's (possibly
+// mirrored) frame: one function, so that a BSDF sample, which needs both, computes the half vector,
+// D and the Fresnel term once.
+struct bsdf_value {
+  glm::vec3 f{0};
+  float pdf = 0;
+};
+// (A template: each of the three callers gets its own copy, without the branches it does not need.)
+template <bool want_f, bool want_any_pdf>
+bsdf_value evaluate_context(const bsdf_context& c, const bsdf_params& p, glm::vec3 wi) {
+  bsdf_value v;
+  const glm::vec3 wo = c.wo;
+  const float ps = c.microfacet_probability;
+  const bool want_pdf = want_any_pdf && !(c.inside && c.transmissive <= 0);
   if (wi.z > 0) {
     glm::vec3 h = glm::normalize(wo + wi);
     float cos_h = glm::dot(wo, h);
-    float specular = ggx_reflection(wo, wi, h, c.alpha);
+    float d = ggx_d(h, c.alpha);
     float f_dielectric = fresnel_dielectric(cos_h, c.eta, c.f0);
+    if (want_pdf) {
+      if (!c.inside) v.pdf += (1 - ps) * cosine_hemisphere_pdf(wi.z);
+      v.pdf += ps * reflect_probability(c, p, cos_h, f_dielectric) * visible_normal_pdf(wo, h, d, c.lambda_o) / (4 * cos_h);
+    }
+    if constexpr (!want_f) return v;
+    float specular = ggx_reflection(wo, wi, d, c.alpha, c.lambda_o);
     float glass = c.glass_scale * f_dielectric * specular;
-    if (c.inside) return glm::vec3(c.transmissive * glass);
-
+    if (c.inside) {
+      v.f = glm::vec3(c.transmissive * glass);
+      return v;
+    }
     albedo ai = lookup_albedo(p.roughness, wi.z);
     float ms = energy_lobe(c.e_o, ai.e, c.e_avg);
     glm::vec3 metal = schlick(p.base_color, cos_h) * specular + c.metal_ms_tint * ms;
     glm::vec3 diffuse = p.base_color * energy_lobe(c.layer_o, layer_albedo(c, ai), c.layer_avg);
     glm::vec3 plastic = glm::vec3(f_dielectric * specular + c.dielectric_ms_tint * ms) + diffuse;
-    return c.metallic * metal + (1 - c.metallic) * ((1 - c.transmission) * plastic + glm::vec3(c.transmission * glass));
+    v.f = c.metallic * metal + (1 - c.metallic) * ((1 - c.transmission) * plastic + glm::vec3(c.transmission * glass));
+    return v;
   }
   // Refraction, tinted by the base colour (KHR_materials_transmission).
   glm::vec3 h;
-  if (c.transmissive <= 0 || wi.z == 0 || !refraction_half_vector(wo, wi, c.eta, h)) return glm::vec3(0);
-  float f = fresnel_dielectric(glm::dot(wo, h), c.eta, c.f0);
-  return p.base_color * (c.transmissive * c.glass_scale * (1 - f) * ggx_transmission(wo, wi, h, c.eta, c.alpha));
-}
-
-float pdf_context(const bsdf_context& c, const bsdf_params& p, glm::vec3 wi) {
-  if (c.inside && c.transmissive <= 0) return 0;
-  float ps = c.microfacet_probability;
-  float pdf = 0;
-  if (wi.z > 0) {
-    if (!c.inside) pdf += (1 - ps) * cosine_hemisphere_pdf(wi.z);
-    glm::vec3 h = glm::normalize(c.wo + wi);
-    float cos_h = glm::dot(c.wo, h);
-    pdf += ps * reflect_probability(c, p, cos_h) * visible_normal_pdf(c.wo, h, c.alpha) / (4 * cos_h);
-  } else {
-    glm::vec3 h;
-    if (wi.z == 0 || !refraction_half_vector(c.wo, wi, c.eta, h)) return pdf;
-    float refract_probability = 1 - reflect_probability(c, p, glm::dot(c.wo, h));
-    pdf += ps * refract_probability * visible_normal_pdf(c.wo, h, c.alpha) * refraction_jacobian(c.wo, wi, h, c.eta);
-  }
-  return pdf;
+  if (!want_pdf && c.transmissive <= 0) return v;
+  if (wi.z == 0 || !refraction_half_vector(wo, wi, c.eta, h)) return v;
+  float cos_h = glm::dot(wo, h);
+  float f = fresnel_dielectric(cos_h, c.eta, c.f0);
+  float d = ggx_d(h, c.alpha);
+  if (want_pdf)
+    v.pdf += ps * (1 - reflect_probability(c, p, cos_h, f)) * visible_normal_pdf(wo, h, d, c.lambda_o) *
+             refraction_jacobian(wo, wi, h, c.eta);
+  if (want_f && c.transmissive > 0)
+    v.f = p.base_color * (c.transmissive * c.glass_scale * (1 - f) * ggx_transmission(wo, wi, h, c.eta, d, c.alpha, c.lambda_o));
+  return v;
 }
 
 }  // namespace
@@ -491,7 +502,7 @@ glm::vec3 eval_bsdf(const bsdf_closure& b, glm::vec3 wi) {
   if (p.lambert_only) return b.wo.z > 0 && wi.z > 0 ? p.base_color * inv_pi : glm::vec3(0);
   if (!b.has_context) return glm::vec3(0);
   const bsdf_context& c = b.context;
-  return eval_context(c, p, c.inside ? mirror(wi) : wi);
+  return evaluate_context<true, false>(c, p, c.inside ? mirror(wi) : wi).f;
 }
 
 float pdf_bsdf(const bsdf_closure& b, glm::vec3 wi) {
@@ -499,7 +510,7 @@ float pdf_bsdf(const bsdf_closure& b, glm::vec3 wi) {
   if (p.lambert_only) return b.wo.z > 0 ? cosine_hemisphere_pdf(wi.z) : 0;
   if (!b.has_context) return 0;
   const bsdf_context& c = b.context;
-  return pdf_context(c, p, c.inside ? mirror(wi) : wi);
+  return evaluate_context<false, true>(c, p, c.inside ? mirror(wi) : wi).pdf;
 }
 
 bsdf_sample sample_bsdf(const bsdf_closure& b, float u_lobe, glm::vec2 u) {
@@ -522,7 +533,7 @@ bsdf_sample sample_bsdf(const bsdf_closure& b, float u_lobe, glm::vec2 u) {
     float cos_h = glm::dot(c.wo, h);
     if (!(cos_h > 0)) return s;
     // u_lobe is uniform in [0, microfacet_probability) here: reuse it to choose reflect or refract.
-    if (u_lobe < c.microfacet_probability * reflect_probability(c, p, cos_h)) {
+    if (u_lobe < c.microfacet_probability * reflect_probability(c, p, cos_h, fresnel_dielectric(cos_h, c.eta, c.f0))) {
       wi = glm::reflect(-c.wo, h);
       if (wi.z <= 0) return s;  // reflected below the surface
     } else {
@@ -535,10 +546,10 @@ bsdf_sample sample_bsdf(const bsdf_closure& b, float u_lobe, glm::vec2 u) {
     if (wi.z <= 0) return s;
     s.spread = 1;
   }
-  float pdf = pdf_context(c, p, wi);
-  if (!(pdf > 0)) return bsdf_sample{};
-  s.pdf = pdf;
-  s.weight = eval_context(c, p, wi) * (std::abs(wi.z) / pdf);
+  bsdf_value v = evaluate_context<true, true>(c, p, wi);
+  if (!(v.pdf > 0)) return bsdf_sample{};
+  s.pdf = v.pdf;
+  s.weight = v.f * (std::abs(wi.z) / v.pdf);
   s.wi = c.inside ? mirror(wi) : wi;
   return s;
 }

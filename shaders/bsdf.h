@@ -40,6 +40,7 @@ struct bsdf_context {
   glm::vec3 wo;          // wo, mirrored up when inside
   float eta = 1;         // n(other side) / n(wo side)
   float alpha = 1;
+  float lambda_o = 0;    // Smith's Lambda(wo), in every G1 and G2 at this point
   float f0 = 0.04f;      // dielectric F0
   float metallic = 0, transmission = 0;
   float transmissive = 0;  // (1 - metallic) transmission: the glass part
