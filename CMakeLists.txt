@@ -42,6 +42,35 @@ add_library(opensubdiv INTERFACE)
 target_link_libraries(opensubdiv INTERFACE ${OSD_CPU_LIBRARY})
 target_include_directories(opensubdiv INTERFACE ${OSD_INCLUDE_DIR})
 
+# Start-up time. Debian's OpenImageIO loads about 260 shared libraries, and the dynamic loader binds
+# their 155,000 symbol references at start-up by searching the loaded libraries in load order for
+# each. A few libraries take most of the bindings, many of them references to themselves (OpenVDB
+# 57,000, Xerces 8,600, GDAL 6,500), yet load 30th to 260th, so each such lookup first passes every
+# library before them. Linking them first puts them at the front of that search: `relief --help`
+# went from 975 M to 613 M instructions (0.44 s to 0.31 s, medians of 10), and every relief run and
+# test process starts that much sooner. The list is the top of scripts/rank_startup_libraries.sh on
+# Debian 12; libraries not installed are skipped. Where several libraries carry a copy of the same
+# inline C++ function, a different (identical) copy may be the one bound; nothing else changes.
+# Not with the sanitizers, whose runtime must load first.
+set(RELIEF_EARLY_LIBRARIES libopenvdb.so.10.0 libxerces-c-3.2.so libc.so.6 libgdal.so.32 libstdc++.so.6
+    libgeos.so.3.11.1 libcrypto.so.3 libproj.so.25 libOpenImageIO.so.2.4 libdcmdata.so.17 libpoppler.so.126
+    libgdcmMSFF.so.3.0)
+add_library(early_loaded_libraries INTERFACE)
+if(NOT RELIEF_SANITIZE AND NOT RELIEF_FUZZ)
+  set(early_paths "")
+  foreach(name IN LISTS RELIEF_EARLY_LIBRARIES)
+    string(MAKE_C_IDENTIFIER "EARLY_${name}" variable)
+    find_library(${variable} NAMES ${name})
+    if(${variable})
+      list(APPEND early_paths "${${variable}}")
+    endif()
+  endforeach()
+  if(early_paths)
+    target_link_options(early_loaded_libraries INTERFACE "LINKER:--push-state,--no-as-needed" ${early_paths}
+                        "LINKER:--pop-state")
+  endif()
+endif()
+
 add_subdirectory(shaders)
 add_subdirectory(renderer)
 

@@ -7,7 +7,7 @@ add_library(relief_renderer STATIC
 target_include_directories(relief_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(relief_renderer PUBLIC
   relief_shaders embree TBB::tbb PkgConfig::OIIO nlohmann_json::nlohmann_json
-  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF opensubdiv glm::glm)
+  tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF opensubdiv glm::glm early_loaded_libraries)
 target_compile_definitions(relief_renderer PUBLIC RELIEF_VERSION="${PROJECT_VERSION}")
 
 add_executable(relief main.cpp)

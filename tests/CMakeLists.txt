@@ -65,6 +65,11 @@ relief_cli_test(regress_report 0 "1 cases: 1 passed, 0 failed"
 relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metric: unknown metric 'psnr'"
                 regress tests/bad_inputs/bad_suite.json)
 
+# Start-up: the libraries linked first for the dynamic loader's sake (CMakeLists.txt) come first.
+if(early_paths)
+  add_test(NAME build.early_loaded_libraries
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/startup_order_test.sh $<TARGET_FILE:relief> ${early_paths})
+endif()
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
 # The bad-input corpus (tests/bad_inputs/expected.json): one test per file.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/expected.json bad_inputs)
