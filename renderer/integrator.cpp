@@ -412,10 +412,7 @@ film render_image(const render_scene& rs, const render_options& options, render_
 
   int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
-  const bool glass = std::any_of(rs.materials.begin(), rs.materials.end(),
-                                 [](const material_data& m) { return m.transmission.factor > 0; });
   arena.execute([&] {
-    prepare_bsdf_tables(glass);
     tbb::parallel_for(tbb::blocked_range<int>(0, tile_count, 1), [&](const tbb::blocked_range<int>& range) {
       for (int tile = range.begin(); tile != range.end(); ++tile) render_tile(tile);
     });

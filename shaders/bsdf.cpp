@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace relief {
 
@@ -295,22 +296,79 @@ glass_tables build_glass_tables() {
   return t;
 }
 
-// Built once at first use (function-local statics are thread-safe): about 30 ms of one core's time
-// for reflection, and 100 ms for glass, which scenes without transmission never build.
-const reflection_tables& get_reflection_tables() {
-  static const reflection_tables t = build_reflection_tables();
-  return t;
+// The tables as shipped: integrated once by the functions above and stored as data, because
+// integrating them took every render 160 M instructions at start-up, 474 M with glass (a quarter of
+// a small glass scene's render). shipped_bsdf_tables_error checks the data against the integrals.
+#include "bsdf_tables.inc"
+
+const reflection_tables& get_reflection_tables() { return shipped_reflection_tables; }
+const glass_tables& get_glass_tables() { return shipped_glass_tables; }
+
+// Six to a line, nine significant digits: a float prints and reads back to the same bits.
+void append_floats(std::string& out, const float* values, int count, const std::string& indent) {
+  char text[32];
+  for (int i = 0; i < count; ++i) {
+    if (i % 6 == 0) out += indent;
+    std::snprintf(text, sizeof(text), "%.8ef,", values[i]);
+    out += text;
+    out += i % 6 == 5 || i + 1 == count ? "\n" : " ";
+  }
 }
-const glass_tables& get_glass_tables() {
-  static const glass_tables t = build_glass_tables();
-  return t;
+
+// A braced list of `count` rows of `size` floats each, at `indent`.
+void append_rows(std::string& out, const float* rows, int count, int size, const std::string& indent) {
+  for (int i = 0; i < count; ++i) {
+    out += indent + "{\n";
+    append_floats(out, rows + size_t(i) * size, size, indent + "  ");
+    out += indent + "},\n";
+  }
 }
 
 }  // namespace
 
-void prepare_bsdf_tables(bool glass) {
-  get_reflection_tables();
-  if (glass) get_glass_tables();
+std::string integrated_bsdf_tables_source() {
+  const reflection_tables r = build_reflection_tables();
+  const glass_tables g = build_glass_tables();
+  std::string out =
+      "// The energy-compensation tables of bsdf.cpp, integrated by its build_reflection_tables and\n"
+      "// build_glass_tables. Generated: build/shaders/make_bsdf_tables > shaders/bsdf_tables.inc\n\n"
+      "constexpr reflection_tables shipped_reflection_tables = {\n";
+  for (const auto* table : {&r.e, &r.e_schlick}) {
+    out += "  {\n";
+    append_rows(out, &(*table)[0][0], table_size, table_size, "    ");
+    out += "  },\n";
+  }
+  append_rows(out, r.e_avg, 1, table_size, "  ");
+  append_rows(out, r.e_schlick_avg, 1, table_size, "  ");
+  out += "};\n\nconstexpr glass_tables shipped_glass_tables = {{\n";
+  for (const auto& side : g.e) {
+    out += "  {\n";
+    for (const auto& ior : side) {
+      out += "    {\n";
+      append_rows(out, &ior[0][0], glass_size, glass_size, "      ");
+      out += "    },\n";
+    }
+    out += "  },\n";
+  }
+  out += "}};\n";
+  return out;
+}
+
+float shipped_bsdf_tables_error() {
+  const reflection_tables r = build_reflection_tables();
+  const glass_tables g = build_glass_tables();
+  const reflection_tables& rs = get_reflection_tables();
+  const glass_tables& gs = get_glass_tables();
+  float error = 0;
+  auto compare = [&](const float* a, const float* b, size_t count) {
+    for (size_t i = 0; i < count; ++i) error = std::max(error, std::abs(a[i] - b[i]));
+  };
+  compare(&r.e[0][0], &rs.e[0][0], sizeof(r.e) / sizeof(float));
+  compare(&r.e_schlick[0][0], &rs.e_schlick[0][0], sizeof(r.e_schlick) / sizeof(float));
+  compare(r.e_avg, rs.e_avg, table_size);
+  compare(r.e_schlick_avg, rs.e_schlick_avg, table_size);
+  compare(&g.e[0][0][0][0], &gs.e[0][0][0][0], sizeof(g.e) / sizeof(float));
+  return error;
 }
 
 namespace {

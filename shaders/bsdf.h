@@ -14,6 +14,8 @@
 
 #include <glm/glm.hpp>
 
+#include <string>
+
 namespace relief {
 
 struct bsdf_params {
@@ -61,10 +63,11 @@ struct bsdf_closure {
   bsdf_context context;
   bool has_context = false;  // false for Lambert, and where the BSDF is zero whatever wi
 };
-// Builds the energy-compensation tables (with `glass`, the rough-glass ones too) on the calling
-// arena's threads. Shading builds them at first use anyway; the renderer calls this before its
-// threads start shading, so that they build the tables together instead of waiting for one.
-void prepare_bsdf_tables(bool glass);
+// The energy-compensation tables are integrated offline and shipped as data (bsdf_tables.inc).
+// The integrals as that file's C++ source (shaders/make_bsdf_tables.cpp prints it), and the largest
+// difference between them and the shipped data (a test: they must agree).
+std::string integrated_bsdf_tables_source();
+float shipped_bsdf_tables_error();
 
 bsdf_closure prepare_bsdf(const bsdf_params& p, glm::vec3 wo);
 glm::vec3 eval_bsdf(const bsdf_closure& b, glm::vec3 wi);

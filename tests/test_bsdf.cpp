@@ -359,6 +359,11 @@ TEST(Bsdf, AlbedoTablesMatchIntegration) {
   EXPECT_GT(ggx_average_albedo(0.3f), ggx_average_albedo(0.7f));
 }
 
+// The tables ship as data (shaders/bsdf_tables.inc): they must be what bsdf.cpp's integrals give.
+// Bit for bit with the same compiler and libm; the tolerance leaves room for another libm's last bit.
+// Fails when the integration changes and the file is not regenerated (shaders/make_bsdf_tables.cpp).
+TEST(Bsdf, ShippedTablesAreTheIntegrals) { EXPECT_LE(shipped_bsdf_tables_error(), 1e-6f); }
+
 TEST(Bsdf, SpreadIsTheSampledLobeWidth) {
   bsdf_params lambert;
   lambert.lambert_only = true;
