@@ -266,8 +266,8 @@ float row_average(const float* row) {
   return float(sum / k);
 }
 
-// The tables are built in parallel, each entry by one task (the same bits on any thread count),
-// isolated: a thread waiting for the build must not pick up a shading task that waits for it too.
+// The tables are integrated (by make_bsdf_tables and the test) in parallel, each entry by one task,
+// so they have the same bits on any thread count; isolated, so a waiting thread takes no other work.
 reflection_tables build_reflection_tables() {
   reflection_tables t;
   tbb::this_task_arena::isolate([&] {
