@@ -80,6 +80,42 @@ TEST(Detail, BumpAndDisplacedNormalsMatchTheAnalyticNormal) {
   EXPECT_LT(worst_displaced, 1e-3);
 }
 
+// Magnified (many pixels to a texel), bump shading must stay continuous across texel edges. The
+// central differences over half a texel each side vary smoothly there; the bilinear patch's own
+// derivative (what one lookup with OpenImageIO's derivatives gives) is constant across a texel and
+// jumps at its edges, which shows the texel grid as stair steps. That lookup made bump renders a
+// quarter faster and was not adopted; this test is why.
+TEST(Detail, MagnifiedBumpShadingShowsNoTexelSteps) {
+  texture_image image;
+  image.width = image.height = 8;
+  for (int i = 0; i < 64; ++i) {
+    float h = float((i * 37 + 11) % 17) / 16;  // uneven heights, so the slope changes at every texel edge
+    image.texels.push_back(glm::vec4(h, h, h, 1));
+  }
+  std::vector<texture_binding> textures{bind_texture_file(
+      make_mipmap(image, "bump_steps_" + stable_hash(image.texels.data(), image.texels.size() * 16), "test"))};
+  textures[0].width = textures[0].height = 8;  // as the renderer binds it: the steps are half a texel
+  const material_data m = sine_material(0, 0.05f);
+  bump_input in;
+  in.n = {0, 1, 0};
+  in.dpdu = {1, 0, 0};
+  in.dpdv = {0, 0, -1};  // footprint zero: the finest level, bilinear
+  const int steps = 400;
+  std::vector<double> change;
+  vec3 previous(0);
+  for (int i = 0; i <= steps; ++i) {  // across texels 2 to 6 at a fixed v
+    in.uv = {(2.1f + 3.8f * i / steps) / 8, 3.3f / 8};
+    vec3 n = bump_normal(m, textures, in);
+    if (i > 0) change.push_back(glm::length(n - previous));
+    previous = n;
+  }
+  double mean = 0, largest = 0;
+  for (double c : change) mean += c / change.size(), largest = std::max(largest, c);
+  std::printf("magnified bump: largest normal change per step %.2e, mean %.2e\n", largest, mean);
+  EXPECT_GT(mean, 0);
+  EXPECT_LT(largest, 10 * mean) << "the normal jumps at texel edges";
+}
+
 // The same through the whole tessellator: a one-quad plane displaced by the sine.
 TEST(Detail, TessellatedDisplacementHasTheAnalyticNormals) {
   auto image = sine_height();
