@@ -49,8 +49,10 @@ target_include_directories(opensubdiv INTERFACE ${OSD_INCLUDE_DIR})
 # library before them. Linking them first puts them at the front of that search: `relief --help`
 # went from 975 M to 613 M instructions (0.40 s to 0.30 s, means of 10), and every relief run and
 # test process starts that much sooner. The list is the top of scripts/rank_startup_libraries.sh on
-# Debian 12; libraries not installed are skipped. Where several libraries carry a copy of the same
-# inline C++ function, a different (identical) copy may be the one bound; nothing else changes.
+# Debian 12; libraries not installed are skipped. Of the bindings, 559 now go to another library's copy
+# of the same symbol (LD_DEBUG=bindings before and after): 554 weak C++ copies (inline functions,
+# templates, typeinfo), and BLAS's and LAPACK's duplicate xerbla_/lsame_ and NetCDF's own strlcat,
+# which only linear-algebra and NetCDF code inside GDAL and OpenCV reaches.
 # Not with the sanitizers, whose runtime must load first.
 set(RELIEF_EARLY_LIBRARIES libopenvdb.so.10.0 libxerces-c-3.2.so libc.so.6 libgdal.so.32 libstdc++.so.6
     libgeos.so.3.11.1 libcrypto.so.3 libproj.so.25 libOpenImageIO.so.2.4 libdcmdata.so.17 libpoppler.so.126
