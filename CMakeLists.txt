@@ -47,7 +47,7 @@ target_include_directories(opensubdiv INTERFACE ${OSD_INCLUDE_DIR})
 # each. A few libraries take most of the bindings, many of them references to themselves (OpenVDB
 # 57,000, Xerces 8,600, GDAL 6,500), yet load 30th to 260th, so each such lookup first passes every
 # library before them. Linking them first puts them at the front of that search: `relief --help`
-# went from 975 M to 613 M instructions (0.40 s to 0.30 s, means of 10), and every relief run and
+# went from 975 M to 595 M instructions (0.40 s to 0.30 s, means of 10), and every relief run and
 # test process starts that much sooner. The list is the top of scripts/rank_startup_libraries.sh on
 # Debian 12; libraries not installed are skipped. Of the bindings, 559 now go to another library's copy
 # of the same symbol (LD_DEBUG=bindings before and after): 554 weak C++ copies (inline functions,
