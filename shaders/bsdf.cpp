@@ -2,9 +2,6 @@
 
 #include "sampling.h"
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -266,33 +263,27 @@ float row_average(const float* row) {
   return float(sum / k);
 }
 
-// The tables are integrated (by make_bsdf_tables and the test) in parallel, each entry by one task,
-// so they have the same bits on any thread count; isolated, so a waiting thread takes no other work.
+// The tables, integrated entry by entry (offline: by make_bsdf_tables, and by the test).
 reflection_tables build_reflection_tables() {
   reflection_tables t;
-  tbb::this_task_arena::isolate([&] {
-    tbb::parallel_for(0, table_size, [&](int i) {
-      float alpha = ggx_alpha(float(i) / (table_size - 1));
-      for (int j = 0; j < table_size; ++j) {
-        albedo a = integrate_albedo(grid_mu(j, table_size), alpha);
-        t.e[i][j] = a.e;
-        t.e_schlick[i][j] = a.e_schlick;
-      }
-      t.e_avg[i] = row_average(t.e[i]);
-      t.e_schlick_avg[i] = row_average(t.e_schlick[i]);
-    });
-  });
+  for (int i = 0; i < table_size; ++i) {
+    float alpha = ggx_alpha(float(i) / (table_size - 1));
+    for (int j = 0; j < table_size; ++j) {
+      albedo a = integrate_albedo(grid_mu(j, table_size), alpha);
+      t.e[i][j] = a.e;
+      t.e_schlick[i][j] = a.e_schlick;
+    }
+    t.e_avg[i] = row_average(t.e[i]);
+    t.e_schlick_avg[i] = row_average(t.e_schlick[i]);
+  }
   return t;
 }
 
 glass_tables build_glass_tables() {
   glass_tables t;
-  tbb::this_task_arena::isolate([&] {
-    tbb::parallel_for(0, glass_size * glass_size, [&](int k) {
-      const int i = k / glass_size, j = k % glass_size;
+  for (int i = 0; i < glass_size; ++i)
+    for (int j = 0; j < glass_size; ++j)
       integrate_glass(grid_mu(j, glass_size), ggx_alpha(float(i) / (glass_size - 1)), i, j, t);
-    });
-  });
   return t;
 }
 
@@ -300,9 +291,6 @@ glass_tables build_glass_tables() {
 // integrating them took every render 160 M instructions at start-up, 474 M with glass (a quarter of
 // a small glass scene's render). shipped_bsdf_tables_error checks the data against the integrals.
 #include "bsdf_tables.inc"
-
-const reflection_tables& get_reflection_tables() { return shipped_reflection_tables; }
-const glass_tables& get_glass_tables() { return shipped_glass_tables; }
 
 // Six to a line, nine significant digits: a float prints and reads back to the same bits.
 void append_floats(std::string& out, const float* values, int count, const std::string& indent) {
@@ -357,8 +345,8 @@ std::string integrated_bsdf_tables_source() {
 float shipped_bsdf_tables_error() {
   const reflection_tables r = build_reflection_tables();
   const glass_tables g = build_glass_tables();
-  const reflection_tables& rs = get_reflection_tables();
-  const glass_tables& gs = get_glass_tables();
+  const reflection_tables& rs = shipped_reflection_tables;
+  const glass_tables& gs = shipped_glass_tables;
   float error = 0;
   auto compare = [&](const float* a, const float* b, size_t count) {
     for (size_t i = 0; i < count; ++i) error = std::max(error, std::abs(a[i] - b[i]));
@@ -375,7 +363,7 @@ namespace {
 
 // Bilinear in (roughness, sqrt(mu)); the four rows read share one position on the mu axis.
 albedo lookup_albedo(float roughness, float mu) {
-  const reflection_tables& tab = get_reflection_tables();
+  const reflection_tables& tab = shipped_reflection_tables;
   grid_position g = locate(roughness, table_size), m = locate(std::sqrt(mu), table_size);
   return {lerp_at(tab.e[g.i], m) * (1 - g.t) + lerp_at(tab.e[g.i + 1], m) * g.t,
           lerp_at(tab.e_schlick[g.i], m) * (1 - g.t) + lerp_at(tab.e_schlick[g.i + 1], m) * g.t};
@@ -383,14 +371,14 @@ albedo lookup_albedo(float roughness, float mu) {
 
 // Linear in roughness like the rows, so it stays the exact average of lookup_albedo.
 albedo lookup_average(float roughness) {
-  const reflection_tables& tab = get_reflection_tables();
+  const reflection_tables& tab = shipped_reflection_tables;
   grid_position g = locate(roughness, table_size);
   return {lerp_at(tab.e_avg, g), lerp_at(tab.e_schlick_avg, g)};
 }
 
 // Trilinear in (ior, roughness, sqrt(mu)); eta = n(other side) / n(wo side).
 float lookup_glass(float roughness, float mu, float eta) {
-  const glass_tables& tab = get_glass_tables();
+  const glass_tables& tab = shipped_glass_tables;
   int side = eta < 1;
   float ior = side ? 1 / eta : eta;
   grid_position gk = locate((ior - 1) / (ior + 1) / glass_max_r, glass_iors);
