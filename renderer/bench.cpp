@@ -14,7 +14,6 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
-#include <functional>
 #include <filesystem>
 #include <fstream>
 #include <tuple>
@@ -235,26 +234,25 @@ std::string bench_json(const std::vector<bench_result>& results) {
 
 namespace {
 
-struct timed_render {
-  double prepare = 0, tessellation = 0, render = 0;
-  size_t triangles = 0, mesh_bytes = 0;
-};
-
-timed_render time_scene(const scene_data& scene, int width, int height, int spp, float dicing_rate, detail_mode detail, int threads,
-                        bool render) {
-  timed_render t;
+// `scene` prepared at `width` x `height` with `dicing_rate` and `detail`, and rendered at `spp` when
+// asked: the fastest of `repeat` runs, stage by stage (the counts are the same every run).
+scaling_row time_scene(const scene_data& scene, int width, int height, int spp, float dicing_rate, detail_mode detail,
+                       int threads, int repeat, bool render) {
+  scaling_row best;
   prepare_options options;
   options.dicing = scene_dicing_settings(scene);
   options.dicing.dicing_rate = dicing_rate;
   options.detail = detail;
   tbb::task_arena arena(threads);
-  std::unique_ptr<render_scene> rs;
-  auto start = std::chrono::steady_clock::now();
-  arena.execute([&] { rs = prepare_render_scene(scene, width, height, options); });
-  t.prepare = seconds_since(start);
-  for (const render_object& o : rs->objects) t.tessellation += o.tessellation.seconds, t.mesh_bytes += mesh_bytes(o.mesh);
-  t.triangles = rs->triangle_count;
-  if (render) {
+  for (int run = 0; run < repeat; ++run) {
+    std::unique_ptr<render_scene> rs;
+    arena.execute([&] { rs = prepare_render_scene(scene, width, height, options); });
+    double tessellation = 0;
+    best.mesh_bytes = 0;
+    for (const render_object& o : rs->objects) tessellation += o.tessellation.seconds, best.mesh_bytes += mesh_bytes(o.mesh);
+    best.triangles = rs->triangle_count;
+    best.tessellation_seconds = run == 0 ? tessellation : std::min(best.tessellation_seconds, tessellation);
+    if (!render) continue;
     render_options ro;
     ro.spp = spp;
     ro.max_bounces = scene.render.max_bounces;
@@ -262,65 +260,77 @@ timed_render time_scene(const scene_data& scene, int width, int height, int spp,
     ro.quiet = true;
     render_stats stats;
     render_image(*rs, ro, stats);
-    t.render = stats.seconds;
-  }
-  return t;
-}
-
-// The fastest of `repeat` runs, stage by stage (the counts are the same every run).
-timed_render fastest_of(int repeat, const std::function<timed_render()>& run) {
-  timed_render best = run();
-  for (int i = 1; i < repeat; ++i) {
-    timed_render t = run();
-    best.prepare = std::min(best.prepare, t.prepare);
-    best.tessellation = std::min(best.tessellation, t.tessellation);
-    best.render = std::min(best.render, t.render);
+    best.render_seconds = run == 0 ? stats.seconds : std::min(best.render_seconds, stats.seconds);
   }
   return best;
 }
 
+scene_data load_cow(const std::string& root) { return load_scene((std::filesystem::path(root) / "scenes/default.json").string()); }
+
+int resolved_threads(int threads) { return threads > 0 ? threads : tbb::this_task_arena::max_concurrency(); }
+
 }  // namespace
 
-std::string bench_scaling_markdown(int threads, int repeat) {
-  threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+std::vector<scaling_row> dicing_rate_scaling(int threads, int repeat, const std::string& root) {
+  const scene_data cow = load_cow(root);
+  std::vector<scaling_row> rows;
+  for (float rate : {4.0f, 2.0f, 1.0f, 0.5f, 0.25f}) {
+    rows.push_back(time_scene(cow, 480, 360, 1, rate, detail_mode::scene, resolved_threads(threads), repeat, false));
+    rows.back().changed = format("%.2f px", rate);
+  }
+  return rows;
+}
+
+std::vector<scaling_row> cage_scaling(int threads, int repeat, const std::string& root) {
+  const scene_data cow = load_cow(root);
+  std::vector<scaling_row> rows;
+  for (const char* mesh : {"scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj", "scenes/assets/subdiv/keenan_spot/spot_quadrangulated.obj"}) {
+    scene_data s = cow;
+    size_t faces = 0;
+    for (object_data& o : s.objects)
+      if (o.name == "spot") {
+        s.meshes[size_t(o.mesh)] = load_obj((std::filesystem::path(root) / mesh).string());
+        faces = s.meshes[size_t(o.mesh)].face_sizes.size();
+        o.subdivision.creases.clear(), o.subdivision.corners.clear(), o.subdivision.holes.clear();  // the other cage's
+      }
+    rows.push_back(time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, resolved_threads(threads), repeat, false));
+    rows.back().changed = std::filesystem::path(mesh).filename().string();
+    rows.back().cage_faces = faces;
+  }
+  return rows;
+}
+
+std::string bench_scaling_markdown(int threads, int repeat, const std::string& root) {
+  threads = resolved_threads(threads);
   std::ostringstream md;
-  scene_data cow = load_scene("scenes/default.json");
+  const scene_data cow = load_cow(root);
   md << "# How Relief's cost grows\n\nMade by `relief bench --scaling docs/performance.md` (" << threads
      << " threads, the fastest of " << repeat << " runs each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
 
   md << "## Render time against pixels x spp (should be linear)\n\n| image | spp | samples | render | per million samples |\n|---|---|---|---|---|\n";
   for (const auto& size : {std::tuple<int, int, int>{240, 180, 8}, {480, 360, 8}, {480, 360, 32}, {960, 720, 8}}) {
-    const int w = std::get<0>(size), h = std::get<1>(size), spp = std::get<2>(size);  // C++17 lambdas cannot capture bindings
-    timed_render t = fastest_of(repeat, [&] { return time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, true); });
+    const int w = std::get<0>(size), h = std::get<1>(size), spp = std::get<2>(size);
+    scaling_row t = time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, repeat, true);
     double samples = double(w) * h * spp;
-    md << format("| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render, t.render / (samples * 1e-6));
+    md << format("| %dx%d | %d | %.2f M | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.render_seconds,
+                 t.render_seconds / (samples * 1e-6));
   }
 
+  auto memory = [](const scaling_row& t) {
+    return format("%.1f MiB | %.0f", t.mesh_bytes / 1048576.0, double(t.mesh_bytes) / std::max<size_t>(t.triangles, 1));
+  };
   md << "\n## Tessellation against the dicing rate (480x360, displaced)\n\n"
         "| dicing rate | triangles | tessellation | M triangles/s | mesh memory | bytes per triangle |\n|---|---|---|---|---|---|\n";
-  for (float rate : {4.0f, 2.0f, 1.0f, 0.5f, 0.25f}) {
-    timed_render t = fastest_of(repeat, [&] { return time_scene(cow, 480, 360, 1, rate, detail_mode::scene, threads, false); });
-    md << format("| %.2f px | %zu | %.3f s | %.2f | %.1f MiB | %.0f |\n", rate, t.triangles, t.tessellation,
-                  t.triangles / std::max(t.tessellation, 1e-9) * 1e-6, t.mesh_bytes / 1048576.0, double(t.mesh_bytes) / std::max<size_t>(t.triangles, 1));
-  }
+  for (const scaling_row& t : dicing_rate_scaling(threads, repeat, root))
+    md << format("| %s | %zu | %.3f s | %.2f | %s |\n", t.changed.c_str(), t.triangles, t.tessellation_seconds,
+                 t.triangles / std::max(t.tessellation_seconds, 1e-9) * 1e-6, memory(t).c_str());
 
   md << "\n## Tessellation against the cage at the same screen coverage (480x360, 1 px, no displacement)\n\n"
         "Adaptive dicing should depend on what the object covers on screen, not on its cage.\n\n"
-        "| cage | cage faces | triangles | tessellation |\n|---|---|---|---|\n";
-  for (const char* mesh : {"scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj", "scenes/assets/subdiv/keenan_spot/spot_quadrangulated.obj"}) {
-    scene_data s = cow;
-    for (size_t i = 0; i < s.objects.size(); ++i)
-      if (s.objects[i].name == "spot") {
-        polygon_mesh cage = load_obj(mesh);
-        s.meshes[size_t(s.objects[i].mesh)] = cage;
-        s.objects[i].subdivision.creases.clear(), s.objects[i].subdivision.corners.clear(), s.objects[i].subdivision.holes.clear();
-      }
-    size_t faces = 0;
-    for (const object_data& o : s.objects)
-      if (o.name == "spot") faces = s.meshes[size_t(o.mesh)].face_sizes.size();
-    timed_render t = fastest_of(repeat, [&] { return time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, threads, false); });
-    md << format("| `%s` | %zu | %zu | %.3f s |\n", std::filesystem::path(mesh).filename().c_str(), faces, t.triangles, t.tessellation);
-  }
+        "| cage | cage faces | triangles | tessellation | mesh memory | bytes per triangle |\n|---|---|---|---|---|---|\n";
+  for (const scaling_row& t : cage_scaling(threads, repeat, root))
+    md << format("| `%s` | %zu | %zu | %.3f s | %s |\n", t.changed.c_str(), t.cage_faces, t.triangles, t.tessellation_seconds,
+                 memory(t).c_str());
   return md.str();
 }
 

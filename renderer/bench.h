@@ -36,6 +36,19 @@ std::string bench_json(const std::vector<bench_result>& results);
 // How cost grows, as markdown tables (docs/performance.md is made by `relief bench --scaling`): render
 // time against pixels x spp, tessellation time, triangles and memory against the dicing rate, and
 // against the cage's size at the same screen coverage (Spot's 180-face cage and its 2928-quad cage).
-std::string bench_scaling_markdown(int threads, int repeat);
+// The scenes are read from `root` (the repository's top folder; empty: the current folder).
+std::string bench_scaling_markdown(int threads, int repeat, const std::string& root = "");
+
+// One row of those tables: a preparation of the default scene with one thing changed, rendered or not;
+// the timed stages are the fastest of `repeat` runs.
+struct scaling_row {
+  std::string changed;  // what the row varies: "240x180, 8 spp", "0.25 px", the cage's file name
+  size_t cage_faces = 0, triangles = 0, mesh_bytes = 0;
+  double tessellation_seconds = 0, render_seconds = 0;
+};
+// Tessellation (with displacement, 480x360) at dicing rates from 4 px down to 0.25 px.
+std::vector<scaling_row> dicing_rate_scaling(int threads, int repeat, const std::string& root = "");
+// Tessellation of Spot's two cages (without displacement, 480x360, 1 px) at the same view.
+std::vector<scaling_row> cage_scaling(int threads, int repeat, const std::string& root = "");
 
 }  // namespace relief

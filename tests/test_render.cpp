@@ -442,6 +442,40 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   EXPECT_EQ(plain.displacement_seconds, 0);
 }
 
+TEST(Bench, ScalingTablesFollowScreenCoverageNotTheCage) {
+  // The figures behind docs/performance.md's tessellation tables. At the same view and dicing rate,
+  // Spot's 2928-quad cage and its 180-face cage give about the same number of triangles (a uniform
+  // subdivision level would give 16 times as many for the finer cage); each halving of the dicing
+  // rate gives up to 4 times as many, and mesh memory grows with the triangles.
+  const std::string root = RELIEF_SOURCE_DIR;
+  const std::vector<scaling_row> cages = cage_scaling(2, 1, root);
+  ASSERT_EQ(cages.size(), 2u);
+  const double face_ratio = double(cages[1].cage_faces) / cages[0].cage_faces;
+  const double triangle_ratio = double(cages[1].triangles) / cages[0].triangles;
+  std::printf("%s: %zu faces, %zu triangles; %s: %zu faces, %zu triangles (x%.2f faces, x%.3f triangles)\n",
+              cages[0].changed.c_str(), cages[0].cage_faces, cages[0].triangles, cages[1].changed.c_str(),
+              cages[1].cage_faces, cages[1].triangles, face_ratio, triangle_ratio);
+  EXPECT_GT(face_ratio, 15);
+  EXPECT_GT(triangle_ratio, 1 / 1.5);
+  EXPECT_LT(triangle_ratio, 1.5);  // measured 1.298
+  for (const scaling_row& cage : cages) {
+    EXPECT_GT(cage.mesh_bytes, 0u) << cage.changed;
+    EXPECT_LT(double(cage.mesh_bytes) / cage.triangles, 60) << cage.changed;  // measured 34 and 39
+  }
+
+  const std::vector<scaling_row> rates = dicing_rate_scaling(2, 1, root);
+  ASSERT_EQ(rates.size(), 5u);
+  for (size_t i = 1; i < rates.size(); ++i) {
+    const double growth = double(rates[i].triangles) / rates[i - 1].triangles;
+    std::printf("%s -> %s: x%.2f triangles, %.0f bytes each\n", rates[i - 1].changed.c_str(), rates[i].changed.c_str(),
+                growth, double(rates[i].mesh_bytes) / rates[i].triangles);
+    EXPECT_GT(growth, 2.5) << rates[i].changed;  // measured x2.76 to x3.77
+    EXPECT_LT(growth, 4.5) << rates[i].changed;
+    EXPECT_LT(double(rates[i].mesh_bytes) / rates[i].triangles, 60) << rates[i].changed;  // measured 34 to 54
+    EXPECT_GT(rates[i].tessellation_seconds, 0) << rates[i].changed;
+  }
+}
+
 TEST(Render, RectLightSeenOnlyFromItsFront) {
   // The rect faces down: a plane below is lit, and flipping the light leaves it dark but for the sky.
   scene_data s = lit_scene();
