@@ -308,11 +308,12 @@ std::string bench_scaling_markdown(int threads, int repeat, const std::string& r
      << " threads, the fastest of " << repeat << " runs each: compare within a table, not across machines). Scene: `scenes/default.json` (the displaced stone cow).\n\n";
 
   md << "## Render time against pixels x spp (should be linear)\n\n"
-        "Each image is tessellated at the scene's dicing rate in its own pixels: the larger image has more triangles.\n\n"
+        "The same tessellation for every image: the dicing rate, in pixels, is scaled with the image's width.\n\n"
         "| image | spp | samples | triangles | render | per million samples |\n|---|---|---|---|---|---|\n";
   for (const auto& size : {std::tuple<int, int, int>{240, 180, 8}, {480, 360, 8}, {480, 360, 32}, {960, 720, 8}}) {
     const int w = std::get<0>(size), h = std::get<1>(size), spp = std::get<2>(size);
-    scaling_row t = time_scene(cow, w, h, spp, cow.render.dicing_rate, detail_mode::scene, threads, repeat, true);
+    const float rate = cow.render.dicing_rate * float(w) / float(cow.film.width);
+    scaling_row t = time_scene(cow, w, h, spp, rate, detail_mode::scene, threads, repeat, true);
     double samples = double(w) * h * spp;
     md << format("| %dx%d | %d | %.2f M | %zu | %.2f s | %.3f s |\n", w, h, spp, samples * 1e-6, t.triangles, t.render_seconds,
                  t.render_seconds / (samples * 1e-6));
