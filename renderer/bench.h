@@ -42,7 +42,7 @@ std::string bench_scaling_markdown(int threads, int repeat, const std::string& r
 // One row of those tables: a preparation of the default scene with one thing changed, rendered or not;
 // the timed stages are the fastest of `repeat` runs.
 struct scaling_row {
-  std::string changed;  // what the row varies: "240x180, 8 spp", "0.25 px", the cage's file name
+  std::string changed;  // what the row varies: the dicing rate ("0.25 px") or the cage (its file name)
   size_t cage_faces = 0, triangles = 0, mesh_bytes = 0;
   double tessellation_seconds = 0, render_seconds = 0;
 };

@@ -101,7 +101,7 @@ relief_cli_test(bench_exact_runs 0 "the fastest of 2 preparations and 2 renders"
 relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB \\(this scene's\\), meshes [0-9]+ bytes per triangle"
                 bench scenes/tests/./././././././././././././././././././././././././././././emissive.json --spp 1
                 --repeat 1 --min-seconds 0)
-# --scaling writes docs/performance.md's three tables to the file and prints them.
+# --scaling prints the three tables of docs/performance.md as it writes them.
 relief_cli_test(bench_scaling 0 "\\| 960x720 \\| 8 \\| 5\\.53 M \\| [0-9]+ \\| [0-9.]+ s .*\\| 0\\.25 px \\| [0-9]+ \\| [0-9.]+ s .*\\| `spot_quadrangulated\\.obj` \\| 2928 \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ MiB \\| [0-9]+ \\|"
                 bench --scaling ${out}/performance.md --repeat 1)
 relief_cli_test(bench_short_stages_run_on 0 "the fastest of 10 preparations and 10 renders" bench scenes/tests/emissive.json
