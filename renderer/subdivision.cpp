@@ -4,6 +4,7 @@
 #include "scene_error.h"
 
 #include <opensubdiv/far/error.h>
+#include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 
 #include <mutex>
@@ -126,6 +127,60 @@ std::unique_ptr<Far::TopologyRefiner> build_topology_refiner(const polygon_mesh&
     log_warning(cage.source + ": " + where + ": " + std::to_string(nonmanifold) +
                 " non-manifold edge(s) (3 or more faces): OpenSubdiv's non-manifold rules treat them as creases");
   return std::unique_ptr<Far::TopologyRefiner>(refiner);
+}
+
+namespace {
+// A point as PrimvarRefiner combines it.
+template <typename vector>
+struct refined_value {
+  vector v{0};
+  void Clear(void* = nullptr) { v = vector(0); }
+  void AddWithWeight(const refined_value& from, float weight) { v += weight * from.v; }
+};
+
+template <typename vector>
+std::vector<vector> refine_values(const Far::TopologyRefiner& refiner, const std::vector<vector>& base, bool face_varying) {
+  std::vector<refined_value<vector>> from(base.size()), to;
+  for (size_t i = 0; i < base.size(); ++i) from[i].v = base[i];
+  Far::PrimvarRefiner primvar(refiner);
+  for (int level = 1; level <= refiner.GetMaxLevel(); ++level) {
+    const Far::TopologyLevel& refined = refiner.GetLevel(level);
+    to.assign(size_t(face_varying ? refined.GetNumFVarValues(0) : refined.GetNumVertices()), {});
+    refined_value<vector>* destination = to.data();  // PrimvarRefiner takes the destination by reference
+    if (face_varying) primvar.InterpolateFaceVarying(level, from.data(), destination, 0);
+    else primvar.Interpolate(level, from.data(), destination);
+    std::swap(from, to);
+  }
+  std::vector<vector> values(from.size());
+  for (size_t i = 0; i < from.size(); ++i) values[i] = from[i].v;
+  return values;
+}
+}  // namespace
+
+polygon_mesh refine_cage(const polygon_mesh& cage, const subdivision_settings& settings, int levels,
+                         const std::string& object_name) {
+  subdivision_settings smooth = settings;
+  smooth.creases.clear(), smooth.corners.clear(), smooth.holes.clear();
+  std::unique_ptr<Far::TopologyRefiner> refiner = build_topology_refiner(cage, smooth, object_name);
+  refiner->RefineUniform(Far::TopologyRefiner::UniformOptions(levels));
+  polygon_mesh out;
+  out.source = cage.source;
+  out.tags = cage.tags;  // the interpolation rules; not the tags on the cage's own edges and faces
+  out.tags.creases.clear(), out.tags.corners.clear(), out.tags.holes.clear();
+  out.positions = refine_values(*refiner, cage.positions, false);
+  const bool has_uv = !cage.face_uvs.empty() && refiner->GetNumFVarChannels() > 0;
+  if (has_uv) out.uvs = refine_values(*refiner, cage.uvs, true);
+  const Far::TopologyLevel& last = refiner->GetLevel(refiner->GetMaxLevel());
+  for (int f = 0; f < last.GetNumFaces(); ++f) {
+    Far::ConstIndexArray vertices = last.GetFaceVertices(f);
+    out.face_sizes.push_back(vertices.size());
+    out.face_vertices.insert(out.face_vertices.end(), vertices.begin(), vertices.end());
+    if (has_uv) {
+      Far::ConstIndexArray uvs = last.GetFaceFVarValues(f, 0);
+      out.face_uvs.insert(out.face_uvs.end(), uvs.begin(), uvs.end());
+    }
+  }
+  return out;
 }
 
 }  // namespace relief

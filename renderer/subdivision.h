@@ -23,4 +23,10 @@ std::unique_ptr<OpenSubdiv::Far::TopologyRefiner> build_topology_refiner(const p
                                                                          const subdivision_settings& settings,
                                                                          const std::string& object_name);
 
+// The cage refined `levels` times by OpenSubdiv (positions by the scheme, UVs by the face-varying
+// rule): a finer cage with the same limit surface (Catmull-Clark makes each quad four quads, each
+// n-gon n). Creases, corners and holes are not carried over, so it is for cages without them.
+polygon_mesh refine_cage(const polygon_mesh& cage, const subdivision_settings& settings, int levels,
+                         const std::string& object_name);
+
 }  // namespace relief

@@ -24,6 +24,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <tuple>
 
 #include "subdivision.h"
 
@@ -790,3 +791,38 @@ TEST(Tessellation, TangentsAlignWithTheUvGradient) {
 }
 
 }  // namespace
+
+TEST(Tessellation, RefinedCageHasTheSameLimitSurface) {
+  // refine_cage (the bench's finer cage) must keep the limit surface and the UVs' limit: Spot's quads
+  // at a uniform level 3 and the once-refined cage at level 2 sample the same points, so the enclosed
+  // volume, the area and the UV area agree to float round-off (measured: 7 digits, 5e-7 of the area).
+  // Refining the cage linearly instead (bilinear rules) moves them by 0.7%, 0.8% and 0.2%.
+  const polygon_mesh cage = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/subdiv/keenan_spot/spot_quadrangulated.obj");
+  subdivision_settings s = settings_for(cage, subdivision_scheme::catmull_clark);
+  s.adaptive = false;
+  const polygon_mesh refined = refine_cage(cage, s, 1, "spot");
+  ASSERT_EQ(refined.face_sizes.size(), 4 * cage.face_sizes.size());
+  ASSERT_EQ(refined.face_uvs.size(), refined.face_vertices.size());
+  auto measures = [&](const polygon_mesh& c, int level) {
+    subdivision_settings at = s;
+    at.level = level;
+    triangle_mesh m = tessellate_subdivision(c, at, dicing_settings{}, {}, "spot");
+    double volume = 0, area = 0, uv_area = 0;
+    for (const glm::uvec3& t : m.triangles) {
+      const glm::dvec3 a = m.positions[t[0]], b = m.positions[t[1]], c3 = m.positions[t[2]];
+      volume += glm::dot(a, glm::cross(b, c3)) / 6;
+      area += glm::length(glm::cross(b - a, c3 - a)) / 2;
+      const glm::dvec2 p = m.uvs[t[0]], q = m.uvs[t[1]], r = m.uvs[t[2]];
+      uv_area += std::abs((q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x)) / 2;
+    }
+    return std::tuple<size_t, double, double, double>{m.triangles.size(), volume, area, uv_area};
+  };
+  const auto [triangles, volume, area, uv_area] = measures(cage, 3);
+  const auto [refined_triangles, refined_volume, refined_area, refined_uv_area] = measures(refined, 2);
+  std::printf("%zu vs %zu triangles; volume %.7f vs %.7f, area %.7f vs %.7f, UV area %.7f vs %.7f\n", triangles,
+              refined_triangles, volume, refined_volume, area, refined_area, uv_area, refined_uv_area);
+  EXPECT_EQ(refined_triangles, triangles);
+  EXPECT_NEAR(refined_volume, volume, 1e-5 * std::abs(volume));
+  EXPECT_NEAR(refined_area, area, 1e-5 * area);
+  EXPECT_NEAR(refined_uv_area, uv_area, 1e-5 * uv_area);
+}
