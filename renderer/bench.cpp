@@ -6,6 +6,7 @@
 #include "render_scene.h"
 #include "scene_info.h"
 #include "scene_loader.h"
+#include "subdivision.h"
 
 #include <malloc.h>
 #include <nlohmann/json.hpp>
@@ -284,17 +285,25 @@ std::vector<scaling_row> dicing_rate_scaling(int threads, int repeat, const std:
 std::vector<scaling_row> cage_scaling(int threads, int repeat, const std::string& root) {
   const scene_data cow = load_cow(root);
   std::vector<scaling_row> rows;
-  for (const char* mesh : {"scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj", "scenes/assets/subdiv/keenan_spot/spot_quadrangulated.obj"}) {
+  // The last is the 2928-quad cage refined once by OpenSubdiv: four times the quads, the same surface.
+  struct cage_choice {
+    const char* file;
+    bool refined;
+  };
+  for (const cage_choice& cage : {cage_choice{"spot_control_mesh.obj", false}, {"spot_quadrangulated.obj", false},
+                                  {"spot_quadrangulated.obj", true}}) {
     scene_data s = cow;
     size_t faces = 0;
     for (object_data& o : s.objects)
       if (o.name == "spot") {
-        s.meshes[size_t(o.mesh)] = load_obj((std::filesystem::path(root) / mesh).string());
-        faces = s.meshes[size_t(o.mesh)].face_sizes.size();
+        polygon_mesh& mesh = s.meshes[size_t(o.mesh)];
+        mesh = load_obj((std::filesystem::path(root) / "scenes/assets/subdiv/keenan_spot" / cage.file).string());
         o.subdivision.creases.clear(), o.subdivision.corners.clear(), o.subdivision.holes.clear();  // the other cage's
+        if (cage.refined) mesh = refine_cage(mesh, o.subdivision, 1, o.name);
+        faces = mesh.face_sizes.size();
       }
     rows.push_back(time_scene(s, 480, 360, 1, 1.0f, detail_mode::none, resolved_threads(threads), repeat, false));
-    rows.back().changed = std::filesystem::path(mesh).filename().string();
+    rows.back().changed = std::string(cage.file) + (cage.refined ? " refined once" : "");
     rows.back().cage_faces = faces;
   }
   return rows;

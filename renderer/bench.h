@@ -35,7 +35,8 @@ std::string bench_json(const std::vector<bench_result>& results);
 
 // How cost grows, as markdown tables (docs/performance.md is made by `relief bench --scaling`): render
 // time against pixels x spp, tessellation time, triangles and memory against the dicing rate, and
-// against the cage's size at the same screen coverage (Spot's 180-face cage and its 2928-quad cage).
+// against the cage's size at the same screen coverage (Spot's 180-face cage, its 2928-quad cage, and that
+// cage refined once).
 // The scenes are read from `root` (the repository's top folder; empty: the current folder).
 std::string bench_scaling_markdown(int threads, int repeat, const std::string& root = "");
 
@@ -48,7 +49,8 @@ struct scaling_row {
 };
 // Tessellation (with displacement, 480x360) at dicing rates from 4 px down to 0.25 px.
 std::vector<scaling_row> dicing_rate_scaling(int threads, int repeat, const std::string& root = "");
-// Tessellation of Spot's two cages (without displacement, 480x360, 1 px) at the same view.
+// Tessellation of Spot's two cages and the finer one refined once (without displacement, 480x360,
+// 1 px) at the same view.
 std::vector<scaling_row> cage_scaling(int threads, int repeat, const std::string& root = "");
 
 }  // namespace relief

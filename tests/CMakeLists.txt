@@ -102,7 +102,7 @@ relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB \\(th
                 bench scenes/tests/./././././././././././././././././././././././././././././emissive.json --spp 1
                 --repeat 1 --min-seconds 0)
 # --scaling prints the three tables of docs/performance.md as it writes them.
-relief_cli_test(bench_scaling 0 "\\| 960x720 \\| 8 \\| 5\\.53 M \\| [0-9]+ \\| [0-9.]+ s .*\\| 0\\.25 px \\| [0-9]+ \\| [0-9.]+ s .*\\| `spot_quadrangulated\\.obj` \\| 2928 \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ MiB \\| [0-9]+ \\|"
+relief_cli_test(bench_scaling 0 "\\| 960x720 \\| 8 \\| 5\\.53 M \\| [0-9]+ \\| [0-9.]+ s .*\\| 0\\.25 px \\| [0-9]+ \\| [0-9.]+ s .*\\| `spot_quadrangulated\\.obj` \\| 2928 \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ MiB \\| [0-9]+ \\|.*\\| `spot_quadrangulated\\.obj refined once` \\| 11712 \\|"
                 bench --scaling ${out}/performance.md --repeat 1)
 relief_cli_test(bench_short_stages_run_on 0 "the fastest of 10 preparations and 10 renders" bench scenes/tests/emissive.json
                 --spp 1 --repeat 1 --min-seconds 1000)

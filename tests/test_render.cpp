@@ -444,23 +444,25 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
 
 TEST(Bench, ScalingTablesFollowScreenCoverageNotTheCage) {
   // The figures behind docs/performance.md's tessellation tables. At the same view and dicing rate,
-  // Spot's 2928-quad cage and its 180-face cage give about the same number of triangles (a uniform
-  // subdivision level would give 16 times as many for the finer cage); each halving of the dicing
-  // rate gives up to 4 times as many, and mesh memory grows with the triangles.
+  // Spot's 180-face cage, its 2928-quad cage and that cage refined once give about the same number
+  // of triangles (a uniform subdivision level would give 16 and 4 times as many from one to the
+  // next); each halving of the dicing rate gives up to 4 times as many, and mesh memory grows with
+  // the triangles.
   const std::string root = RELIEF_SOURCE_DIR;
   const std::vector<scaling_row> cages = cage_scaling(2, 1, root);
-  ASSERT_EQ(cages.size(), 2u);
-  const double face_ratio = double(cages[1].cage_faces) / cages[0].cage_faces;
-  const double triangle_ratio = double(cages[1].triangles) / cages[0].triangles;
-  std::printf("%s: %zu faces, %zu triangles; %s: %zu faces, %zu triangles (x%.2f faces, x%.3f triangles)\n",
-              cages[0].changed.c_str(), cages[0].cage_faces, cages[0].triangles, cages[1].changed.c_str(),
-              cages[1].cage_faces, cages[1].triangles, face_ratio, triangle_ratio);
-  EXPECT_GT(face_ratio, 15);
-  EXPECT_GT(triangle_ratio, 1 / 1.5);
-  EXPECT_LT(triangle_ratio, 1.5);  // measured 1.298
-  for (const scaling_row& cage : cages) {
+  ASSERT_EQ(cages.size(), 3u);
+  EXPECT_GT(double(cages[1].cage_faces) / cages[0].cage_faces, 15);
+  EXPECT_EQ(cages[2].cage_faces, 4 * cages[1].cage_faces);
+  for (size_t i = 0; i < cages.size(); ++i) {
+    const scaling_row& cage = cages[i];
+    std::printf("%s: %zu faces, %zu triangles, %.0f bytes each\n", cage.changed.c_str(), cage.cage_faces, cage.triangles,
+                double(cage.mesh_bytes) / cage.triangles);
     EXPECT_GT(cage.mesh_bytes, 0u) << cage.changed;
-    EXPECT_LT(double(cage.mesh_bytes) / cage.triangles, 60) << cage.changed;  // measured 34 and 39
+    EXPECT_LT(double(cage.mesh_bytes) / cage.triangles, 60) << cage.changed;  // measured 34, 39, 45
+    if (i == 0) continue;
+    const double triangle_ratio = double(cage.triangles) / cages[i - 1].triangles;
+    EXPECT_GT(triangle_ratio, 1 / 1.5) << cage.changed;
+    EXPECT_LT(triangle_ratio, 1.5) << cage.changed;  // measured 1.298 and 1.208
   }
 
   const std::vector<scaling_row> rates = dicing_rate_scaling(2, 1, root);
