@@ -790,8 +790,6 @@ TEST(Tessellation, TangentsAlignWithTheUvGradient) {
   }
 }
 
-}  // namespace
-
 TEST(Tessellation, RefinedCageHasTheSameLimitSurface) {
   // refine_cage (the bench's finer cage) must keep the limit surface and the UVs' limit: Spot's quads
   // at a uniform level 3 and the once-refined cage at level 2 sample the same points, so the enclosed
@@ -826,3 +824,5 @@ TEST(Tessellation, RefinedCageHasTheSameLimitSurface) {
   EXPECT_NEAR(refined_area, area, 1e-5 * area);
   EXPECT_NEAR(refined_uv_area, uv_area, 1e-5 * uv_area);
 }
+
+}  // namespace
