@@ -1,6 +1,6 @@
 // Prints the energy-compensation tables, integrated, as the C++ source of bsdf_tables.inc:
 //   build/shaders/make_bsdf_tables > shaders/bsdf_tables.inc
-// (after changing how bsdf.cpp integrates them; the test BsdfTables.ShippedTablesAreTheIntegrals
+// (after changing how bsdf.cpp integrates them; the test Bsdf.ShippedTablesAreTheIntegrals
 // fails until the file is regenerated).
 #include "bsdf.h"
 
