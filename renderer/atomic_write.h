@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <stdexcept>
 #include <string>
 
 namespace relief {
@@ -25,6 +27,14 @@ template <typename Write> void write_atomically(const std::string& path, Write w
     fs::remove(temporary, ignored);
     throw;
   }
+}
+
+inline void write_text_file(const std::string& path, const std::string& text) {
+  write_atomically(path, [&](const std::string& temporary) {
+    std::ofstream file(temporary);
+    file << text;
+    if (!file) throw std::runtime_error(path + ": write failed");
+  });
 }
 
 }  // namespace relief

@@ -20,7 +20,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -187,14 +186,6 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
   OIIO::ImageBufAlgo::copy(out, sheet, OIIO::TypeDesc::UINT8);
   write_atomically(path, [&](const std::string& temporary) {
     if (!out.write(temporary)) throw std::runtime_error(path + ": " + out.geterror());
-  });
-}
-
-void write_text_file(const std::string& path, const std::string& text) {
-  write_atomically(path, [&](const std::string& temporary) {
-    std::ofstream file(temporary);
-    file << text;
-    if (!file) throw std::runtime_error(path + ": write failed");
   });
 }
 

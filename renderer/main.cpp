@@ -431,14 +431,17 @@ struct bench_command {
 
 int run_bench_command(const bench_command& cmd) {
   set_quiet(true);
+  // Outputs and scenes are checked before minutes of measuring, not after.
+  for (const std::string& output : {cmd.scaling, cmd.json})
+    if (!output.empty()) check_output_path(output);
+  const bool default_scenes = cmd.scenes == bench_command{}.scenes;
+  for (const std::string& scene : cmd.scenes)
+    if (default_scenes && !std::filesystem::exists(scene))
+      throw std::runtime_error(scene + ": file not found (the default scenes are the repository's: run relief bench "
+                               "from the repository's root, or name the scenes)");
   if (!cmd.scaling.empty()) {
-    check_output_path(cmd.scaling);
     std::string text = bench_scaling_markdown(cmd.threads, cmd.repeat);
-    write_atomically(cmd.scaling, [&](const std::string& temporary) {
-      std::ofstream file(temporary);
-      file << text;
-      if (!file) throw std::runtime_error(cmd.scaling + ": write failed");
-    });
+    write_text_file(cmd.scaling, text);
     std::printf("%s", text.c_str());
     return 0;
   }
@@ -448,13 +451,7 @@ int run_bench_command(const bench_command& cmd) {
     results.push_back(run_bench(scene, cmd.threads, cmd.spp, cmd.repeat, cmd.min_seconds));
   }
   std::printf("%s", bench_table(results).c_str());
-  if (!cmd.json.empty()) {
-    FILE* file = std::fopen(cmd.json.c_str(), "w");
-    if (!file) throw std::runtime_error(cmd.json + ": cannot open for writing");
-    std::string text = bench_json(results);
-    std::fwrite(text.data(), 1, text.size(), file);
-    std::fclose(file);
-  }
+  if (!cmd.json.empty()) write_text_file(cmd.json, bench_json(results));
   return 0;
 }
 

@@ -354,11 +354,7 @@ void write_report(const std::string& dir, const std::string& suite, const std::s
   }
   h << "</body></html>\n";
   std::string text = h.str();
-  write_atomically((fs::path(dir) / "index.html").string(), [&](const std::string& temporary) {
-    std::ofstream f(temporary);
-    f << text;
-    if (!f) throw std::runtime_error(dir + "/index.html: write failed");
-  });
+  write_text_file((fs::path(dir) / "index.html").string(), text);
 }
 
 case_result compare_case(const regress_case& c, const film& f, int spp, const std::string& out_dir) {

@@ -16,14 +16,18 @@ add_dependencies(test_compare relief)
 include(image_tests.cmake)
 relief_regress_suite(reference_images/suite.json)
 relief_regress_suite(reference_images/peer/suite.json)
-# Command-line tests: exit codes and messages a user sees.
+# Command-line tests: exit codes and messages a user sees. They run in the repository's root unless
+# cli_working_dir names another folder.
 function(relief_cli_test name exit expect)
   string(REPLACE ";" "|" args "${ARGN}")  # a list cannot cross the command line; run_cli_test splits it
+  if(NOT DEFINED cli_working_dir)
+    set(cli_working_dir ${PROJECT_SOURCE_DIR})
+  endif()
   add_test(NAME cli.${name}
            COMMAND ${CMAKE_COMMAND} -DRELIEF=$<TARGET_FILE:relief> "-DARGS=${args}" -DEXIT=${exit}
                    "-DEXPECT=${expect}" -DNO_FILE=${CMAKE_CURRENT_BINARY_DIR}/cli_output/${name}.exr
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/run_cli_test.cmake
-           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+           WORKING_DIRECTORY ${cli_working_dir})
 endfunction()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cli_output)
 set(out ${CMAKE_CURRENT_BINARY_DIR}/cli_output)
@@ -104,6 +108,13 @@ relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB \\(th
 # --scaling prints the three tables of docs/performance.md as it writes them.
 relief_cli_test(bench_scaling 0 "\\| 960x720 \\| 8 \\| 5\\.53 M \\| [0-9]+ \\| [0-9.]+ s .*\\| 0\\.25 px \\| [0-9]+ \\| [0-9.]+ s .*\\| `spot_quadrangulated\\.obj` \\| 2928 \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ MiB \\| [0-9]+ \\|.*\\| `spot_quadrangulated\\.obj refined once` \\| 11712 \\|"
                 bench --scaling ${out}/performance.md --repeat 1)
+# Outputs and default scenes are checked before any measuring.
+relief_cli_test(bench_json_output_folder 1 "nowhere/bench.json: output folder does not exist"
+                bench scenes/tests/emissive.json --json ${out}/nowhere/bench.json)
+set(cli_working_dir ${out})
+relief_cli_test(bench_default_scenes_elsewhere 1 "scenes/default.json: file not found \\(the default scenes are the repository's: run relief bench from the repository's root"
+                bench)
+unset(cli_working_dir)
 relief_cli_test(bench_short_stages_run_on 0 "the fastest of 10 preparations and 10 renders" bench scenes/tests/emissive.json
                 --spp 1 --repeat 1 --min-seconds 1000)
 add_test(NAME cli.frames COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/frames_test.sh $<TARGET_FILE:relief> ${out})

@@ -13,6 +13,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
@@ -440,6 +441,20 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   EXPECT_NE(table.find("displacement "), std::string::npos) << table;
   EXPECT_EQ(plain.displacement_calls, 0u);
   EXPECT_EQ(plain.displacement_seconds, 0);
+
+  // --json: one object per scene with the table's figures, so runs can be compared by a script.
+  nlohmann::json json = nlohmann::json::parse(bench_json({cow, plain}));
+  ASSERT_EQ(json.size(), 2u);
+  EXPECT_EQ(json[0]["scene"], dir + "default.json");
+  EXPECT_EQ(json[0]["triangles"], cow.triangles);
+  EXPECT_EQ(json[1]["triangles"], 50u);
+  EXPECT_EQ(json[0]["camera_rays"], cow.camera_rays);
+  EXPECT_EQ(json[0]["camera_rays"], 480u * 360u * 4u);
+  EXPECT_GT(json[0]["bounce_rays"].get<double>(), 0);
+  EXPECT_GT(json[0]["shadow_rays"].get<double>(), 0);
+  EXPECT_DOUBLE_EQ(json[0]["ratio_to_bare_embree"].get<double>(), cow.replay_seconds / cow.render_seconds);
+  EXPECT_DOUBLE_EQ(json[1]["peak_mib"].get<double>(), plain.peak_mib);
+  EXPECT_EQ(json[1]["displacement_calls"], 0u);
 }
 
 TEST(Bench, ScalingTablesFollowScreenCoverageNotTheCage) {
