@@ -112,6 +112,22 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   render_image(*rs, options, stats);  // records the rays (recording costs time: not the timed run)
   options.record_rays = nullptr;
   r.camera_rays = stats.camera_rays, r.bounce_rays = stats.bounce_rays, r.shadow_rays = stats.shadow_rays;
+  auto replay = [&](tbb::task_arena& threads) {
+    auto replay_start = std::chrono::steady_clock::now();
+    std::atomic<uint64_t> sink{0};
+    threads.execute([&] {
+      tbb::parallel_for(size_t(0), (rays.size() + 4095) / 4096, [&](size_t chunk) {
+        uint64_t local = 0;
+        for (size_t i = chunk * 4096; i < std::min(rays.size(), (chunk + 1) * 4096); ++i) {
+          const recorded_ray& ray = rays[i];
+          if (ray.occlusion) local += rs->embree->occluded(ray.origin, ray.direction, 0, ray.tmax);
+          else local += uint64_t(rs->embree->intersect(ray.origin, ray.direction, 0, ray.tmax).object + 1);
+        }
+        sink += local;  // keeps the compiler from dropping the work
+      });
+    });
+    return seconds_since(replay_start);
+  };
   for (double spent = 0; more_runs(r.render_runs, spent); ++r.render_runs) {
     options.threads = r.threads;
     render_image(*rs, options, stats);
@@ -123,20 +139,11 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
     spent += stats.seconds;
 
     // The yardstick: the same rays through bare Embree, in chunks over the same number of threads.
-    start = std::chrono::steady_clock::now();
-    std::atomic<uint64_t> sink{0};
-    arena.execute([&] {
-      tbb::parallel_for(size_t(0), (rays.size() + 4095) / 4096, [&](size_t chunk) {
-        uint64_t local = 0;
-        for (size_t i = chunk * 4096; i < std::min(rays.size(), (chunk + 1) * 4096); ++i) {
-          const recorded_ray& ray = rays[i];
-          if (ray.occlusion) local += rs->embree->occluded(ray.origin, ray.direction, 0, ray.tmax);
-          else local += uint64_t(rs->embree->intersect(ray.origin, ray.direction, 0, ray.tmax).object + 1);
-        }
-        sink += local;  // keeps the compiler from dropping the work
-      });
-    });
-    keep_fastest(r.replay_seconds, seconds_since(start));
+    keep_fastest(r.replay_seconds, replay(arena));
+    // And on one thread: the replay's chunks share nothing, so its scaling is what the machine gives
+    // these threads right now, the ceiling to read the render's scaling against.
+    tbb::task_arena one(1);
+    keep_fastest(r.replay_one_thread_seconds, replay(one));
   }
   r.peak_mib = peak_mib();
 
@@ -191,13 +198,15 @@ std::string bench_table(const std::vector<bench_result>& results) {
                   "  load %.3f s, %s, BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
-                  "  1 thread: render %.3f s, scaling x%.2f on %d threads%s\n"
+                  "  1 thread: render %.3f s, scaling x%.2f on %d threads (the bare replay, whose chunks share nothing, "
+                  "x%.2f)%s\n"
                   "  peak memory %.0f MiB (this scene's), meshes %.0f bytes per triangle\n",
                   r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.prepare_runs, r.render_runs, r.load_seconds,
                   tessellation.c_str(), r.build_seconds, r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6,
                   rays / r.render_seconds * 1e-6, r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6,
                   r.replay_seconds, 100 * r.replay_seconds / r.render_seconds, r.render_one_thread_seconds,
-                  r.render_one_thread_seconds / r.render_seconds, r.threads, tessellation_scaling.c_str(), r.peak_mib,
+                  r.render_one_thread_seconds / r.render_seconds, r.threads,
+                  r.replay_one_thread_seconds / r.replay_seconds, tessellation_scaling.c_str(), r.peak_mib,
                   r.mesh_bytes_per_triangle);
   }
   return out.str();
@@ -227,6 +236,7 @@ std::string bench_json(const std::vector<bench_result>& results) {
                    {"bounce_rays", r.bounce_rays},
                    {"shadow_rays", r.shadow_rays},
                    {"replay_seconds", r.replay_seconds},
+                   {"replay_one_thread_seconds", r.replay_one_thread_seconds},
                    {"ratio_to_bare_embree", r.replay_seconds / r.render_seconds},
                    {"peak_mib", r.peak_mib},
                    {"mesh_bytes_per_triangle", r.mesh_bytes_per_triangle}});

@@ -22,6 +22,7 @@ struct bench_result {
   double tessellation_one_thread_seconds = 0;
   unsigned long long camera_rays = 0, bounce_rays = 0, shadow_rays = 0;
   double replay_seconds = 0;  // the same rays through bare Embree, same thread count
+  double replay_one_thread_seconds = 0;  // and on one thread: the machine's own scaling for that work
   size_t triangles = 0;
   double peak_mib = 0;
   double mesh_bytes_per_triangle = 0;

@@ -424,6 +424,9 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   EXPECT_NE(table.find("50 triangles"), std::string::npos) << table;
   EXPECT_NE(table.find("nothing to tessellate"), std::string::npos) << "no rate or scaling for plain meshes\n" << table;
   EXPECT_EQ(table.find("x0.00"), std::string::npos) << table;
+  // The render's scaling beside the bare replay's, the machine's own for the same rays, in one run.
+  EXPECT_NE(table.find("(the bare replay, whose chunks share nothing, x"), std::string::npos) << table;
+  EXPECT_GT(cow.replay_one_thread_seconds, 0.8 * cow.replay_seconds) << "one thread is not faster than two";
 
   // Displacement's part of the tessellation: one shader call for each vertex the dicer evaluates, and
   // a few more for measuring the edges, timed alone; none in a scene that does not displace.
@@ -453,6 +456,7 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   EXPECT_GT(json[0]["bounce_rays"].get<double>(), 0);
   EXPECT_GT(json[0]["shadow_rays"].get<double>(), 0);
   EXPECT_DOUBLE_EQ(json[0]["ratio_to_bare_embree"].get<double>(), cow.replay_seconds / cow.render_seconds);
+  EXPECT_DOUBLE_EQ(json[0]["replay_one_thread_seconds"].get<double>(), cow.replay_one_thread_seconds);
   EXPECT_DOUBLE_EQ(json[1]["peak_mib"].get<double>(), plain.peak_mib);
   EXPECT_EQ(json[1]["displacement_calls"], 0u);
 }
