@@ -75,10 +75,12 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   };
 
   // One thread and all threads take turns, so a busy spell of the machine slows both alike.
+  // On one thread there is no scaling to measure, and the one-thread runs would repeat the timed ones.
+  const bool scaling = r.threads > 1;
   std::unique_ptr<render_scene> rs;
   for (double spent = 0; more_runs(r.prepare_runs, spent); ++r.prepare_runs) {
     rs.reset();
-    {
+    if (scaling) {
       // Tessellation on one thread, for its scaling (released before the timed preparation).
       tbb::task_arena one(1);
       std::unique_ptr<render_scene> single;
@@ -96,6 +98,7 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
     keep_fastest(r.build_seconds, std::max(0.0, prepare - tessellation));
     spent += tessellation;
   }
+  if (!scaling) r.tessellation_one_thread_seconds = r.tessellation_seconds;
   for (const render_object& o : rs->objects) r.mesh_bytes_per_triangle += double(mesh_bytes(o.mesh));
   r.triangles = rs->triangle_count;
   r.mesh_bytes_per_triangle /= std::max<size_t>(1, r.triangles);
@@ -133,18 +136,23 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
     render_image(*rs, options, stats);
     keep_fastest(r.render_seconds, stats.seconds);
     spent += stats.seconds;
-    options.threads = 1;
-    render_image(*rs, options, stats);
-    keep_fastest(r.render_one_thread_seconds, stats.seconds);
-    spent += stats.seconds;
+    if (scaling) {
+      options.threads = 1;
+      render_image(*rs, options, stats);
+      keep_fastest(r.render_one_thread_seconds, stats.seconds);
+      spent += stats.seconds;
+    }
 
     // The yardstick: the same rays through bare Embree, in chunks over the same number of threads.
     keep_fastest(r.replay_seconds, replay(arena));
     // And on one thread: the replay's chunks share nothing, so its scaling is what the machine gives
     // these threads right now, the ceiling to read the render's scaling against.
-    tbb::task_arena one(1);
-    keep_fastest(r.replay_one_thread_seconds, replay(one));
+    if (scaling) {
+      tbb::task_arena one(1);
+      keep_fastest(r.replay_one_thread_seconds, replay(one));
+    }
   }
+  if (!scaling) r.render_one_thread_seconds = r.render_seconds, r.replay_one_thread_seconds = r.replay_seconds;
   r.peak_mib = peak_mib();
 
   // Displacement runs inside the tessellation, a shader call per vertex: its share is timed by
@@ -194,19 +202,26 @@ std::string bench_table(const std::vector<bench_result>& results) {
         tessellated ? format("; tessellation %.3f s, scaling x%.2f", r.tessellation_one_thread_seconds,
                              r.tessellation_one_thread_seconds / r.tessellation_seconds)
                     : "";
-    out << format("%s: %dx%d, %d spp, %d threads, times the fastest of %d preparations and %d renders\n"
+    std::string scaling =
+        r.threads > 1
+            ? format("  1 thread: render %.3f s, scaling x%.2f on %d threads (the bare replay, whose chunks share "
+                     "nothing, x%.2f)%s\n",
+                     r.render_one_thread_seconds, r.render_one_thread_seconds / r.render_seconds, r.threads,
+                     r.replay_one_thread_seconds / r.replay_seconds, tessellation_scaling.c_str())
+            : "  1 thread: no scaling to measure\n";
+    auto plural = [](int n, const char* one, const char* many) { return format("%d %s", n, n == 1 ? one : many); };
+    out << format("%s: %dx%d, %d spp, %s, times the fastest of %s and %s\n"
                   "  load %.3f s, %s, BVH build %.3f s, %zu triangles\n"
                   "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
-                  "  1 thread: render %.3f s, scaling x%.2f on %d threads (the bare replay, whose chunks share nothing, "
-                  "x%.2f)%s\n"
+                  "%s"
                   "  peak memory %.0f MiB (this scene's), meshes %.0f bytes per triangle\n",
-                  r.scene.c_str(), r.width, r.height, r.spp, r.threads, r.prepare_runs, r.render_runs, r.load_seconds,
-                  tessellation.c_str(), r.build_seconds, r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6,
+                  r.scene.c_str(), r.width, r.height, r.spp, plural(r.threads, "thread", "threads").c_str(),
+                  plural(r.prepare_runs, "preparation", "preparations").c_str(),
+                  plural(r.render_runs, "render", "renders").c_str(), r.load_seconds, tessellation.c_str(),
+                  r.build_seconds, r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6,
                   rays / r.render_seconds * 1e-6, r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6,
-                  r.replay_seconds, 100 * r.replay_seconds / r.render_seconds, r.render_one_thread_seconds,
-                  r.render_one_thread_seconds / r.render_seconds, r.threads,
-                  r.replay_one_thread_seconds / r.replay_seconds, tessellation_scaling.c_str(), r.peak_mib,
+                  r.replay_seconds, 100 * r.replay_seconds / r.render_seconds, scaling.c_str(), r.peak_mib,
                   r.mesh_bytes_per_triangle);
   }
   return out.str();

@@ -108,6 +108,9 @@ relief_cli_test(bench_long_path 0 "emissive.json: .*peak memory [0-9]+ MiB \\(th
 # --scaling prints the three tables of docs/performance.md as it writes them.
 relief_cli_test(bench_scaling 0 "\\| 960x720 \\| 8 \\| 5\\.53 M \\| [0-9]+ \\| [0-9.]+ s .*\\| 0\\.25 px \\| [0-9]+ \\| [0-9.]+ s .*\\| `spot_quadrangulated\\.obj` \\| 2928 \\| [0-9]+ \\| [0-9.]+ s \\| [0-9.]+ MiB \\| [0-9]+ \\|.*\\| `spot_quadrangulated\\.obj refined once` \\| 11712 \\|"
                 bench --scaling ${out}/performance.md --repeat 1)
+# On one thread the one-thread runs would repeat the timed ones: none are made, no scaling is shown.
+relief_cli_test(bench_one_thread 0 "emissive.json: 128x96, 1 spp, 1 thread, times the fastest of 1 preparation and 1 render\n.*  1 thread: no scaling to measure\n"
+                bench scenes/tests/emissive.json --spp 1 --threads 1 --repeat 1 --min-seconds 0)
 # Outputs and default scenes are checked before any measuring.
 relief_cli_test(bench_json_output_folder 1 "nowhere/bench.json: output folder does not exist"
                 bench scenes/tests/emissive.json --json ${out}/nowhere/bench.json)
