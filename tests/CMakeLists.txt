@@ -111,6 +111,9 @@ relief_cli_test(bench_scaling 0 "\\| 960x720 \\| 8 \\| 5\\.53 M \\| [0-9]+ \\| [
 # On one thread the one-thread runs would repeat the timed ones: none are made, no scaling is shown.
 relief_cli_test(bench_one_thread 0 "emissive.json: 128x96, 1 spp, 1 thread, times the fastest of 1 preparation and 1 render\n.*  1 thread: no scaling to measure\n"
                 bench scenes/tests/emissive.json --spp 1 --threads 1 --repeat 1 --min-seconds 0)
+# The scaling tables have their own scene: scenes given with --scaling are an error, not ignored.
+relief_cli_test(bench_scaling_takes_no_scenes 2 "scenes excludes --scaling"
+                bench --scaling ${out}/never.md scenes/tests/emissive.json)
 # Outputs and default scenes are checked before any measuring.
 relief_cli_test(bench_json_output_folder 1 "nowhere/bench.json: output folder does not exist"
                 bench scenes/tests/emissive.json --json ${out}/nowhere/bench.json)
