@@ -212,7 +212,8 @@ std::string bench_table(const std::vector<bench_result>& results) {
     auto plural = [](int n, const char* one, const char* many) { return format("%d %s", n, n == 1 ? one : many); };
     out << format("%s: %dx%d, %d spp, %s, times the fastest of %s and %s\n"
                   "  load %.3f s, %s, BVH build %.3f s, %zu triangles\n"
-                  "  render %.3f s: %.2f M samples/s, %.2f M rays/s (camera %.2f M, bounce %.2f M, shadow %.2f M)\n"
+                  "  render %.3f s: %.2f M samples/s, %.2f M rays/s: camera %.2f M/s, bounce %.2f M/s, shadow %.2f M/s "
+                  "(%.2f M, %.2f M and %.2f M rays)\n"
                   "  bare Embree replay of the same rays %.3f s: Relief runs at %.0f%% of it\n"
                   "%s"
                   "  peak memory %.0f MiB (this scene's), meshes %.0f bytes per triangle\n",
@@ -220,7 +221,9 @@ std::string bench_table(const std::vector<bench_result>& results) {
                   plural(r.prepare_runs, "preparation", "preparations").c_str(),
                   plural(r.render_runs, "render", "renders").c_str(), r.load_seconds, tessellation.c_str(),
                   r.build_seconds, r.triangles, r.render_seconds, samples / r.render_seconds * 1e-6,
-                  rays / r.render_seconds * 1e-6, r.camera_rays * 1e-6, r.bounce_rays * 1e-6, r.shadow_rays * 1e-6,
+                  rays / r.render_seconds * 1e-6, r.camera_rays / r.render_seconds * 1e-6,
+                  r.bounce_rays / r.render_seconds * 1e-6, r.shadow_rays / r.render_seconds * 1e-6, r.camera_rays * 1e-6,
+                  r.bounce_rays * 1e-6, r.shadow_rays * 1e-6,
                   r.replay_seconds, 100 * r.replay_seconds / r.render_seconds, scaling.c_str(), r.peak_mib,
                   r.mesh_bytes_per_triangle);
   }

@@ -424,6 +424,10 @@ TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
   EXPECT_NE(table.find("50 triangles"), std::string::npos) << table;
   EXPECT_NE(table.find("nothing to tessellate"), std::string::npos) << "no rate or scaling for plain meshes\n" << table;
   EXPECT_EQ(table.find("x0.00"), std::string::npos) << table;
+  // Rays per second by kind, then how many of each.
+  EXPECT_NE(table.find(" M rays/s: camera "), std::string::npos) << table;
+  EXPECT_NE(table.find(" M/s, shadow "), std::string::npos) << table;
+  EXPECT_NE(table.find(" M rays)\n"), std::string::npos) << table;
   // The render's scaling beside the bare replay's, the machine's own for the same rays, in one run.
   EXPECT_NE(table.find("(the bare replay, whose chunks share nothing, x"), std::string::npos) << table;
   EXPECT_GT(cow.replay_one_thread_seconds, 0);  // no bound on the ratio: tests share the machine's cores
