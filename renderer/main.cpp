@@ -531,16 +531,16 @@ int main(int argc, char** argv) {
   bench_command bench;
   CLI::App* bench_app = app.add_subcommand(
       "bench", "Measure each stage, ray rates by kind, thread scaling, and the ratio to bare Embree on the same rays");
-  CLI::Option* bench_scenes =
+  CLI::Option* bench_scenes_option =
       bench_app->add_option("scenes", bench.scenes, "Scenes (default: the showcase scenes and a plain-triangle scene)");
-  CLI::Option* bench_json = bench_app->add_option("--json", bench.json, "Also write the figures as JSON here");
+  CLI::Option* bench_json_option = bench_app->add_option("--json", bench.json, "Also write the figures as JSON here");
   bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
-  CLI::Option* bench_spp =
+  CLI::Option* bench_spp_option =
       bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
   bench_app->add_option("--repeat", bench.repeat, "Run each timed stage at least this many times and keep the fastest")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
-  CLI::Option* bench_min_seconds =
+  CLI::Option* bench_min_seconds_option =
       bench_app->add_option("--min-seconds", bench.min_seconds,
                             "A stage shorter than this in all runs on, up to 10x --repeat runs (0: exactly --repeat)")
           ->capture_default_str()
@@ -550,10 +550,10 @@ int main(int argc, char** argv) {
       ->add_option("--scaling", bench.scaling,
                    "Instead: measure how cost grows (pixels x spp, dicing rate, cage size) and write the tables here "
                    "(markdown); takes --threads and --repeat only")
-      ->excludes(bench_scenes)
-      ->excludes(bench_json)
-      ->excludes(bench_spp)
-      ->excludes(bench_min_seconds);
+      ->excludes(bench_scenes_option)
+      ->excludes(bench_json_option)
+      ->excludes(bench_spp_option)
+      ->excludes(bench_min_seconds_option);
 
   compare_command compare;
   CLI::App* compare_app = app.add_subcommand(
