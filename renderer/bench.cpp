@@ -23,6 +23,8 @@
 
 namespace relief {
 
+static int resolved_threads(int threads) { return threads > 0 ? threads : tbb::this_task_arena::max_concurrency(); }
+
 static double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -57,7 +59,7 @@ static double peak_mib() {
 bench_result run_bench(const std::string& path, int threads, int spp, int repeat, double min_seconds) {
   bench_result r;
   r.scene = path;
-  r.threads = threads > 0 ? threads : tbb::this_task_arena::max_concurrency();
+  r.threads = resolved_threads(threads);
   r.repeat = std::max(1, repeat);
   tbb::task_arena arena(r.threads);
   if (!reset_peak_memory()) log_warning("bench: cannot reset the peak memory figure, so it is the process's peak so far");
@@ -295,8 +297,6 @@ scaling_row time_scene(const scene_data& scene, int width, int height, int spp, 
 }
 
 scene_data load_cow(const std::string& root) { return load_scene((std::filesystem::path(root) / "scenes/default.json").string()); }
-
-int resolved_threads(int threads) { return threads > 0 ? threads : tbb::this_task_arena::max_concurrency(); }
 
 }  // namespace
 

@@ -435,10 +435,11 @@ int run_bench_command(const bench_command& cmd) {
   for (const std::string& output : {cmd.scaling, cmd.json})
     if (!output.empty()) check_output_path(output);
   const bool default_scenes = cmd.scenes == bench_command{}.scenes;
-  for (const std::string& scene : cmd.scenes)
-    if (default_scenes && !std::filesystem::exists(scene))
-      throw std::runtime_error(scene + ": file not found (the default scenes are the repository's: run relief bench "
-                               "from the repository's root, or name the scenes)");
+  if (default_scenes)
+    for (const std::string& scene : cmd.scenes)
+      if (!std::filesystem::exists(scene))
+        throw std::runtime_error(scene + ": file not found (the default scenes are the repository's: run relief bench "
+                                 "from the repository's root, or name the scenes)");
   if (!cmd.scaling.empty()) {
     std::string text = bench_scaling_markdown(cmd.threads, cmd.repeat);
     write_text_file(cmd.scaling, text);
