@@ -110,10 +110,15 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   options.max_bounces = scene.render.max_bounces;
   options.seed = scene.render.seed;
   options.quiet = true;
-  std::vector<recorded_ray> rays;
-  options.record_rays = &rays;
   options.threads = r.threads;
   render_stats stats;
+  // A first render, untimed, warms the caches and gives the peak memory figure: the render's own,
+  // read before the bench records its rays (32 bytes a ray: the default scene's 14.9 M take 455 MiB,
+  // more than the scene and its render together).
+  render_image(*rs, options, stats);
+  r.peak_mib = peak_mib();
+  std::vector<recorded_ray> rays;
+  options.record_rays = &rays;
   render_image(*rs, options, stats);  // records the rays (recording costs time: not the timed run)
   options.record_rays = nullptr;
   r.camera_rays = stats.camera_rays, r.bounce_rays = stats.bounce_rays, r.shadow_rays = stats.shadow_rays;
@@ -155,12 +160,11 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
     }
   }
   if (!scaling) r.render_one_thread_seconds = r.render_seconds, r.replay_one_thread_seconds = r.replay_seconds;
-  r.peak_mib = peak_mib();
 
   // Displacement runs inside the tessellation, a shader call per vertex: its share is timed by
   // recording every call of one more (untimed) preparation and running the shader alone on those
-  // inputs, over the same threads, the fastest of as many runs as the preparations had. Last, so the
-  // recording (~130 bytes a call) stays out of the peak memory figure.
+  // inputs, over the same threads, the fastest of as many runs as the preparations had. The recording
+  // (~130 bytes a call) comes after the peak memory figure was read, as the rays' did.
   {
     displacement_log log;
     prepare_options recording = scene_prepare_options(scene);

@@ -410,14 +410,31 @@ TEST(Render, StochasticTexturesChangeOnlyTheNoise) {
 }
 
 TEST(Bench, EachSceneReportsItsOwnPeakMemoryAndDisplacementTime) {
-  // The tessellated cow, with its recorded rays, then 50 plain triangles: the second scene's peak is
-  // its own (the process's peak so far was reported for every scene after the largest, once).
+  // The tessellated cow at 4 and at 16 spp, then 50 plain triangles. Each figure is the render's own:
+  // read before the bench records the rays for its replay (32 bytes a ray), and from that scene alone
+  // (Linux's high-water mark is reset before each scene).
   const std::string dir = std::string(RELIEF_SOURCE_DIR) + "/scenes/";
   bench_result cow = run_bench(dir + "default.json", 2, 4, 1, 0);
-  bench_result plain = run_bench(dir + "tests/materials.json", 2, 1, 1, 0);
-  std::printf("peak memory: cow %.0f MiB, then the plain scene %.0f MiB\n", cow.peak_mib, plain.peak_mib);
 #if !RELIEF_ASAN  // AddressSanitizer quarantines freed memory: the resident size does not fall between scenes
-  EXPECT_LT(plain.peak_mib, cow.peak_mib - 20);  // measured 74 MiB apart
+  bench_result cow16 = run_bench(dir + "default.json", 2, 16, 1, 0);
+#endif
+  bench_result plain = run_bench(dir + "tests/materials.json", 2, 1, 1, 0);
+#if !RELIEF_ASAN
+  auto rays_mib = [](const bench_result& b) {
+    return double(b.camera_rays + b.bounce_rays + b.shadow_rays) * sizeof(recorded_ray) / (1 << 20);
+  };
+  std::printf("peak memory: cow at 4 spp %.0f MiB, at 16 spp %.0f MiB (which records %.0f MiB of rays after), then the "
+              "plain scene %.0f MiB\n",
+              cow.peak_mib, cow16.peak_mib, rays_mib(cow16), plain.peak_mib);
+  // Four times the samples record four times the rays, 171 MiB more: when the figure included them,
+  // it grew from 249 to 684 MiB (the recording's vectors grow by doubling). The render itself grows a
+  // little: with more samples its texture footprints narrow, and each thread's cache reads finer MIP
+  // levels (measured 12-24 MiB more).
+  const double more_rays = rays_mib(cow16) - rays_mib(cow);
+  EXPECT_GT(more_rays, 100);
+  EXPECT_LT(std::abs(cow16.peak_mib - cow.peak_mib), more_rays / 3);
+  // The process reached the cow's peak and its recorded rays; the plain scene's figure has neither.
+  EXPECT_LT(plain.peak_mib, cow16.peak_mib + rays_mib(cow16) / 2);
 #endif
   const std::string table = bench_table({cow, plain});
   EXPECT_NE(table.find("tessellation 0."), std::string::npos) << table;
