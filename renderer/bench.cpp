@@ -163,8 +163,8 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
 
   // Displacement runs inside the tessellation, a shader call per vertex: its share is timed by
   // recording every call of one more (untimed) preparation and running the shader alone on those
-  // inputs, over the same threads, the fastest of as many runs as the preparations had. The recording
-  // (~130 bytes a call) comes after the peak memory figure was read, as the rays' did.
+  // inputs, over the same threads, the fastest of as many runs as the preparations had. Like the rays,
+  // this recording (~130 bytes a call) is made after the peak memory figure was read.
   {
     displacement_log log;
     prepare_options recording = scene_prepare_options(scene);
