@@ -336,7 +336,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       for (int size : cage.face_sizes) {
         float mean_rate = 0, dicing_px = 0;
         for (int k = 0; k < size; ++k) mean_rate += float(rates[corner + k]) / size, dicing_px += corner_px[corner + k] / rates[corner + k] / size;
-        ro.face_micro_step.push_back(1 / std::max(mean_rate, 1.0f));
+        ro.face_micro_step.push_back(micro_quad_size(&rates[corner], size, true));
         ro.face_dicing_px.push_back(dicing_px);
         // Embree dices a quad into a grid of about rate x rate quads, another face into `size` quads
         // of half the rate.
@@ -408,7 +408,7 @@ static vec3 unit_normal(vec3 dpdu, vec3 dpdv, vec3 fallback) {
 
 displacement_input embree_displacement_input(const render_object& object, unsigned face, const subdivision_point& q) {
   vec3 n = unit_normal(q.dpdu, q.dpdv, vec3(0, 0, 1));
-  float step = face < object.face_micro_step.size() ? object.face_micro_step[face] : 0.0f;
+  vec2 step = face < object.face_micro_step.size() ? object.face_micro_step[face] : vec2(0);
   return limit_displacement_input(q.p, n, q.dpdu, q.dpdv, q.dpduu, q.dpduv, q.dpdvv, q.uv,
                                   q.has_uv ? q.duv_du : vec2(1, 0), q.has_uv ? q.duv_dv : vec2(0, 1), step);
 }

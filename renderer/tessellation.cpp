@@ -109,7 +109,7 @@ glm::vec4 limit_tangent(const limit_sample& s) {
   return s.has_uv ? uv_aligned_tangent(s.n, s.dpdu, s.dpdv, s.duv_du, s.duv_dv) : glm::vec4(0);
 }
 
-limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const displacement_settings& d, float micro_step) {
+limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const displacement_settings& d, vec2 micro_step) {
   patch_sample q;
   e.evaluate(coord, bool(d.displace), q);
   limit_sample out;
@@ -390,7 +390,7 @@ patch_measure measure_patch_surface(const patch_surface& patches, const subdivis
     const int first = patches.face_offset[f], n = param.GetFaceSize();
     // Displaced when the material displaces: the dicing sees the displaced size.
     auto world_at = [&](const float uv[2]) {
-      vec3 p = displacement.displace ? evaluate_limit(e, uv, displacement, 0.25f).p : e.position(uv);
+      vec3 p = displacement.displace ? evaluate_limit(e, uv, displacement, vec2(0.25f)).p : e.position(uv);
       return vec3(view.world_from_object * vec4(p, 1));
     };
     for (int i = 0; i < n; ++i) {
@@ -531,6 +531,15 @@ std::vector<int> corner_rates(const measured_surface& m, const dicing_settings& 
   return rates;
 }
 
+glm::vec2 micro_quad_size(const int* rates, int count, bool embree_grid) {
+  if (count == 4 && embree_grid)
+    return 1.0f / glm::max(vec2(std::max(rates[0], rates[2]), std::max(rates[1], rates[3])), vec2(1));
+  if (count == 4) return 1.0f / glm::max(vec2((rates[0] + rates[2]) / 2, (rates[1] + rates[3]) / 2), vec2(1));
+  float mean_rate = 0;
+  for (int k = 0; k < count; ++k) mean_rate += float(rates[k]) / count;
+  return vec2(1 / std::max(mean_rate, 1.0f));
+}
+
 triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tessellation_stats* stats) {
   auto start = std::chrono::steady_clock::now();
   const patch_surface& patches = m.patches;
@@ -644,10 +653,7 @@ triangle_mesh dice(const measured_surface& m, const dicing_settings& dicing, tes
     }
     face_copies[f] = int(std::count(roles.begin(), roles.end(), copy_owner));
 
-    // The micro-triangle's size on the patch, for filtering displacement lookups.
-    float mean_rate = 0;
-    for (int r : s.rates) mean_rate += float(r) / n;
-    float micro_step = 1 / std::max(mean_rate, 1.0f);
+    const vec2 micro_step = micro_quad_size(s.rates.data(), n);
     auto evaluate = [&](patch_evaluator& ev, const float* coords, const int* boundary_ids, const char* roles,
                         int boundary_count, int k0, int k1) {
       for (int k = k0; k < k1; ++k) {

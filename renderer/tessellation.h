@@ -135,6 +135,12 @@ triangle_mesh dice(const measured_surface& surface, const dicing_settings& dicin
 // screen (adaptive only, else 0).
 std::vector<int> corner_rates(const measured_surface& surface, const dicing_settings& dicing, std::vector<float>* corner_px = nullptr);
 
+// A micro-quad's size on a face's patch along u and v, from the face's edge rates, for filtering
+// displacement lookups. A quad's columns and rows follow its opposite edges (0 and 2 along u, 1 and 3
+// along v): Bfr takes each pair's mean as the inner rate, Embree's grid the larger of the two. Other
+// faces use their mean rate both ways.
+glm::vec2 micro_quad_size(const int* rates, int count, bool embree_grid = false);
+
 // Measures and dices in one go.
 triangle_mesh dice_patches(const patch_surface& patches, const subdivision_settings& settings, const dicing_settings& dicing,
                            const dicing_view& view, tessellation_stats* stats = nullptr,

@@ -25,11 +25,11 @@ struct displacement_output {
 };
 
 // The input at a point of a limit surface from its patch derivatives, first and second (dN/du from
-// d(dP/du x dP/dv)/du); `micro_step` is the micro-triangle's size on the patch, which filters the
-// height lookup. One construction for both subdivision back ends.
+// d(dP/du x dP/dv)/du); `micro_step` is the micro-quad's size on the patch along u and v, which
+// filters the height lookup. One construction for both subdivision back ends.
 // Inline: once per displaced vertex, and the arguments would otherwise all go through memory.
 inline displacement_input limit_displacement_input(vec3 p, vec3 n, vec3 dpdu, vec3 dpdv, vec3 dpduu, vec3 dpduv,
-                                                   vec3 dpdvv, vec2 uv, vec2 duv_du, vec2 duv_dv, float micro_step) {
+                                                   vec3 dpdvv, vec2 uv, vec2 duv_du, vec2 duv_dv, vec2 micro_step) {
   displacement_input in;
   vec3 c = glm::cross(dpdu, dpdv);
   float length = glm::length(c);
@@ -46,7 +46,8 @@ inline displacement_input limit_displacement_input(vec3 p, vec3 n, vec3 dpdu, ve
   in.uv = uv;
   in.duv_du = duv_du;
   in.duv_dv = duv_dv;
-  in.footprint = {duv_du * micro_step, duv_dv * micro_step};
+  in.footprint.duv_dx = duv_du * micro_step.x;
+  in.footprint.duv_dy = duv_dv * micro_step.y;
   return in;
 }
 

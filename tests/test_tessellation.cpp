@@ -308,6 +308,58 @@ TEST(Tessellation, ScreenSpaceDicing) {
   EXPECT_NEAR(farther, 0.25, 0.05);
 }
 
+TEST(Tessellation, DisplacementLookupsAreFilteredOverTheirOwnMicroQuad) {
+  // A 16 x 1 quad seen face-on is diced into about square micro-quads: many columns along u, few rows
+  // along v. The height lookup's footprint is one micro-quad: as long on the surface as it is wide.
+  // (With the face's mean rate for both sides it was 16 times longer along v than along u.)
+  polygon_mesh strip;
+  strip.source = "strip";
+  strip.positions = {{-8, -0.5f, 0}, {8, -0.5f, 0}, {8, 0.5f, 0}, {-8, 0.5f, 0}};
+  strip.face_sizes = {4};
+  strip.face_vertices = {0, 1, 2, 3};
+  strip.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  strip.face_uvs = {0, 1, 2, 3};
+  subdivision_settings s;
+  s.scheme = subdivision_scheme::bilinear;
+  s.max_level = 10;
+  camera_data c;
+  c.from = {0, 0, 20};  // the whole strip on screen: off-screen edges are diced coarser
+  c.to = {0, 0, 0};
+  c.yfov = 40;
+  camera_model camera = make_camera_model(c, 320, 240);
+  std::mutex mutex;
+  std::vector<texture_footprint> footprints;
+  displacement_settings record;
+  record.displace = [&](const displacement_input& in) {
+    std::lock_guard<std::mutex> lock(mutex);
+    footprints.push_back(in.footprint);
+    return displacement_output{in.p, in.dpdu, in.dpdv, 0};
+  };
+  dicing_settings d;
+  d.dicing_rate = 2;
+  measured_surface measured = measure_subdivision(strip, s, d, {&camera, mat4(1)}, "strip", record);
+  footprints.clear();  // the measuring pass's lookups: coarse, on purpose
+  tessellation_stats stats;
+  dice(measured, d, &stats);
+  ASSERT_FALSE(footprints.empty());
+  double worst = 1;
+  for (const texture_footprint& f : footprints) {
+    // The UVs span the quad: a unit of u is 16 long on the surface, a unit of v 1 long.
+    double along_u = 16.0 * glm::length(f.duv_dx), along_v = 1.0 * glm::length(f.duv_dy);
+    worst = std::max({worst, along_u / along_v, along_v / along_u});
+  }
+  std::printf("strip: rates %d-%d, %zu lookups, footprint's sides on the surface differ by at most x%.3f\n",
+              stats.min_rate, stats.max_rate, footprints.size(), worst);
+  EXPECT_GT(stats.max_rate, 8 * stats.min_rate);
+  EXPECT_LT(worst, 1.25);
+
+  // Embree's grid takes the larger rate of each pair of opposite edges; other faces the mean rate.
+  const int quad[4] = {3, 5, 7, 4}, triangle[3] = {2, 4, 6};
+  EXPECT_EQ(micro_quad_size(quad, 4), vec2(1.0f / 5, 1.0f / 4));
+  EXPECT_EQ(micro_quad_size(quad, 4, true), vec2(1.0f / 7, 1.0f / 5));
+  EXPECT_EQ(micro_quad_size(triangle, 3), vec2(1.0f / 4));
+}
+
 TEST(Tessellation, OffscreenGeometryIsCoarserButNotDropped) {
   dicing_case c;
   camera_data away;
