@@ -311,7 +311,7 @@ TEST(Tessellation, ScreenSpaceDicing) {
 TEST(Tessellation, DisplacementLookupsAreFilteredOverTheirOwnMicroQuad) {
   // A 16 x 1 quad seen face-on is diced into about square micro-quads: many columns along u, few rows
   // along v. The height lookup's footprint is one micro-quad: as long on the surface as it is wide.
-  // (With the face's mean rate for both sides it was 16 times longer along v than along u.)
+  // (With the face's mean rate for both sides it was 16 times longer along u than along v.)
   polygon_mesh strip;
   strip.source = "strip";
   strip.positions = {{-8, -0.5f, 0}, {8, -0.5f, 0}, {8, 0.5f, 0}, {-8, 0.5f, 0}};
