@@ -72,7 +72,7 @@ std::vector<regress_case> read_suite(const std::string& suite) {
   json root;
   try {
     root = json::parse(file, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number past a double's range
     throw std::runtime_error(path + ": malformed JSON: " + e.what());
   }
   check_keys(path, "suite", root, {"relief_suite", "cases", "about"});

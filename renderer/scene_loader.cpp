@@ -16,6 +16,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -70,6 +71,8 @@ struct json_reader {
     if (!j.is_number()) fail(path, "expected a number");
     double v = j.get<double>();
     if (!std::isfinite(v)) fail(path, "expected a finite number");
+    // Every number of the format is kept as a float: past its range it would become infinite.
+    if (std::abs(v) > std::numeric_limits<float>::max()) fail(path, "value " + j.dump() + " does not fit a 32-bit float");
     return v;
   }
   float number_in(const json& j, const std::string& path, double lo, double hi) const {
@@ -126,6 +129,8 @@ camera_data read_camera(const json_reader& r, const json& j) {
   if (j.contains("focus_distance"))
     c.focus_distance = r.number_in(j["focus_distance"], "camera.focus_distance", 0, 1e9);
   if (glm::length(c.to - c.from) <= 0) r.fail("camera", "'from' and 'to' are the same point");
+  if (!std::isfinite(glm::length(c.to - c.from)))
+    r.fail("camera", "'from' and 'to' are too far apart: their distance overflows a float");
   if (glm::length(glm::cross(c.to - c.from, c.up)) <= 1e-12f * glm::length(c.to - c.from))
     r.fail("camera.up", "'up' is parallel to the viewing direction");
   return c;
@@ -561,6 +566,12 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
     auto colon = message.find("parse error");
     throw scene_error(path, "line " + std::to_string(line) + ", column " + std::to_string(column),
                       "malformed JSON (" + message.substr(colon == std::string::npos ? 0 : colon) + ")");
+  } catch (const json::exception& e) {
+    // A number past a double's range (1e400) is not a syntax error to nlohmann::json, which throws
+    // out_of_range without a position: drop its "[json.exception...] " prefix and still name the file.
+    std::string message = e.what();
+    auto bracket = message.find("] ");
+    throw scene_error(path, "", "malformed JSON (" + message.substr(bracket == std::string::npos ? 0 : bracket + 2) + ")");
   }
 
   json_reader r{path, fs::path(path).parent_path()};

@@ -168,6 +168,20 @@ TEST(SceneLoader, MalformedJsonGivesLineAndColumn) {
   EXPECT_NE(error_of("{ \"relief\": 1, ", "cut.json").find("cut.json: line 1"), std::string::npos);
 }
 
+TEST(SceneLoader, NumbersPastTheirRangeNameTheFileAndThePlace) {
+  // Past a double's range nlohmann::json throws out_of_range, not parse_error: still the file's message.
+  std::string e = error_of(R"({ "relief": 1, "camera": { "yfov": 1e400 } })", "big.json");
+  EXPECT_NE(e.find("big.json: malformed JSON (number overflow parsing '1e400')"), std::string::npos) << e;
+  // Past a float's range every number would turn infinite when stored.
+  e = error_of(R"({ "relief": 1, "camera": { "from": [0, 0, -1e39] } })", "big.json");
+  EXPECT_NE(e.find("big.json: camera.from[2]: value -1e+39 does not fit a 32-bit float"), std::string::npos) << e;
+  e = error_of(R"({ "relief": 1, "camera": { "from": [0, 0, 3e38] } })", "big.json");
+  EXPECT_NE(e.find("big.json: camera: 'from' and 'to' are too far apart"), std::string::npos) << e;
+  EXPECT_EQ(error_of(R"({ "relief": 1, "lights": [ { "type": "directional", "direction": [0, -1, 0],
+                                                       "irradiance": [3e38, 1, 1] } ] })"),
+            "<no error>") << "the largest floats still load";
+}
+
 TEST(SceneLoader, RelativePathsAndTexturesFromTheSceneFolder) {
   namespace fs = std::filesystem;
   fs::path dir = fs::temp_directory_path() / "relief_scene_loader_test";
