@@ -7,8 +7,10 @@
 #include <tiny_obj_loader.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace relief {
@@ -64,25 +66,41 @@ static void read_tag(const tinyobj::tag_t& tag, const std::string& path, subdivi
   }
 }
 
-// tinyobjloader reads "nan" or "inf" coordinates as 0 without a word: find them first.
-static void check_vertex_lines(const std::string& text, const std::string& path) {
+// tinyobjloader reads "nan" or "inf" as 0, and a number past a float's range as inf, without a word:
+// check the numbers of v, vt and vn lines, and the sharpness values of crease and corner tags, in
+// the text first.
+static void check_number_lines(const std::string& text, const std::string& path) {
   std::istringstream lines(text);
   std::string line;
   for (int number = 1; std::getline(lines, line); ++number) {
-    if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
-    std::istringstream tokens(line.substr(2));
-    std::string token;
-    while (tokens >> token) {
+    auto fail = [&](const std::string& problem) { throw scene_error(path, "line " + std::to_string(number), problem); };
+    auto check = [&](const std::string& what, const std::string& token) {
       char* end = nullptr;
       double value = std::strtod(token.c_str(), &end);
-      if (end == token.c_str() || *end != '\0' || !std::isfinite(value))
-        throw scene_error(path, "line " + std::to_string(number), "vertex coordinate '" + token + "' is not a finite number");
+      if (end == token.c_str() || *end != '\0' || !std::isfinite(value)) fail(what + " '" + token + "' is not a finite number");
+      if (std::abs(value) > std::numeric_limits<float>::max()) fail(what + " '" + token + "' does not fit a 32-bit float");
+      return value;
+    };
+    std::istringstream tokens(line);
+    std::string keyword, token;
+    tokens >> keyword;
+    const char* what = keyword == "v" ? "vertex coordinate" : keyword == "vt" ? "texture coordinate" : keyword == "vn" ? "normal component" : nullptr;
+    if (what) {
+      while (tokens >> token) check(what, token);
+    } else if (keyword == "t") {  // t NAME nint/nfloat/nstring ints... floats... strings...
+      std::string name, counts;
+      int ints = 0, floats = 0;
+      if (!(tokens >> name >> counts) || std::sscanf(counts.c_str(), "%d/%d", &ints, &floats) != 2) continue;  // read_tag decides
+      for (int i = 0; i < ints && tokens >> token; ++i) {}
+      for (int i = 0; i < floats && tokens >> token; ++i)
+        if (check("tag '" + name + "' value", token) < 0 && (name == "crease" || name == "corner"))
+          fail("tag '" + name + "': sharpness " + token + " is negative");
     }
   }
 }
 
 polygon_mesh parse_obj(const std::string& text, const std::string& path) {
-  check_vertex_lines(text, path);
+  check_number_lines(text, path);
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;  // faces keep their arity: they are a subdivision cage
   config.vertex_color = false;

@@ -89,6 +89,20 @@ TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\nt hole 1/0/0 3\n").find("face index 3 out of range"), std::string::npos);
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\nt wobble 1/0/0 3\n").find("unknown OpenSubdiv tag"), std::string::npos);
   EXPECT_NE(error_of("v 0 nan 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").find("not a finite number"), std::string::npos);
+  // tinyobjloader would read these as 0 or inf without a word: the lines are checked first.
+  const std::string tri = "v 0 0 0\nv 1 0 0\nv 1 1 0\n";
+  EXPECT_NE(error_of(tri + "vn 0 0 nan\nf 1//1 2//1 3//1\n").find("cage.obj: line 4: normal component 'nan' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(error_of(tri + "vt 0 1e39\nf 1/1 2/1 3/1\n").find("line 4: texture coordinate '1e39' does not fit a 32-bit float"),
+            std::string::npos);
+  EXPECT_NE(error_of("v 0 0 -1e39\nv 1 0 0\nv 1 1 0\nf 1 2 3\n").find("line 1: vertex coordinate '-1e39' does not fit"),
+            std::string::npos);
+  EXPECT_NE(error_of(tri + "f 1 2 3\nt crease 2/1/0 0 1 nan\n").find("line 5: tag 'crease' value 'nan' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(error_of(tri + "f 1 2 3\nt corner 1/1/0 2 -1\n").find("line 5: tag 'corner': sharpness -1 is negative"),
+            std::string::npos);
+  EXPECT_EQ(parse_obj(tri + "vn 0 0 1\nvt 0.5 -2e3\nf 1/1/1 2/1/1 3/1/1\nt corner 1/1/0 2 10\n", "cage.obj").tags.corners.size(), 1u)
+      << "finite values in range still load";
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 4\n").find("some faces have texture"),
             std::string::npos);
   try {
