@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -66,6 +67,16 @@ struct import_context {
 [[noreturn]] void fail(const import_context& ctx, const std::string& where,
                        const std::string& problem) {
   throw scene_error(ctx.path, where, problem);
+}
+
+// A number of the file as the float Relief keeps it: past a float's range it would turn infinite.
+float to_float(const import_context& ctx, double value, const std::string& where) {
+  if (!std::isfinite(value) || std::abs(value) > double(std::numeric_limits<float>::max())) {
+    std::ostringstream text;
+    text << value;
+    fail(ctx, where, "value " + text.str() + " does not fit a 32-bit float");
+  }
+  return float(value);
 }
 
 void warn(const import_context& ctx, const std::string& message) {
@@ -673,7 +684,9 @@ std::string unique_material_name(const import_context& ctx, const std::string& n
 
 vec3 color_from(const import_context& ctx, const std::vector<double>& values, const std::string& where) {
   if (values.size() < 3) fail(ctx, where, "expected 3 or 4 numbers");
-  return {float(values[0]), float(values[1]), float(values[2])};
+  vec3 color;
+  for (int k = 0; k < 3; ++k) color[k] = to_float(ctx, values[size_t(k)], indexed(where, size_t(k)));
+  return color;
 }
 
 material_data import_material(import_context& ctx, int index) {
@@ -698,15 +711,17 @@ material_data import_material(import_context& ctx, int index) {
                                    pbr.metallicRoughnessTexture.texCoord,
                                    pbr.metallicRoughnessTexture.extensions, texture_colorspace::linear,
                                    pbr_where + ".metallicRoughnessTexture");
-  material.metallic = {float(pbr.metallicFactor), metal_rough, 2};
-  material.roughness = {float(pbr.roughnessFactor), metal_rough, 1};
+  material.metallic = {to_float(ctx, pbr.metallicFactor, pbr_where + ".metallicFactor"), metal_rough, 2};
+  material.roughness = {to_float(ctx, pbr.roughnessFactor, pbr_where + ".roughnessFactor"), metal_rough, 1};
 
   material.emission.factor = color_from(ctx, gltf.emissiveFactor, where + ".emissiveFactor");
   auto strength = gltf.extensions.find("KHR_materials_emissive_strength");
   if (strength != gltf.extensions.end()) {
     double value = 1;
     if (strength->second.IsObject() && read_number(strength->second, "emissiveStrength", value) && value >= 0)
-      material.emission.factor *= float(value);
+      for (int k = 0; k < 3; ++k)
+        material.emission.factor[k] = to_float(ctx, material.emission.factor[k] * value,
+                                               where + ".extensions.KHR_materials_emissive_strength (times emissiveFactor)");
     else
       warn(ctx, where + ".extensions.KHR_materials_emissive_strength is malformed; ignored");
   }
@@ -717,8 +732,8 @@ material_data import_material(import_context& ctx, int index) {
   // Cut-outs: base colour alpha (factor times the base colour texture's alpha).
   if (gltf.alphaMode == "MASK" || gltf.alphaMode == "BLEND") {
     material.alpha = gltf.alphaMode == "MASK" ? alpha_mode::mask : alpha_mode::blend;
-    material.alpha_cutoff = float(gltf.alphaCutoff);
-    material.opacity = {pbr.baseColorFactor.size() > 3 ? float(pbr.baseColorFactor[3]) : 1.0f,
+    material.alpha_cutoff = to_float(ctx, gltf.alphaCutoff, where + ".alphaCutoff");
+    material.opacity = {pbr.baseColorFactor.size() > 3 ? to_float(ctx, pbr.baseColorFactor[3], pbr_where + ".baseColorFactor[3]") : 1.0f,
                         material.base_color.texture, 3};
   }
   material.double_sided = gltf.doubleSided;
@@ -745,7 +760,7 @@ material_data import_material(import_context& ctx, int index) {
   int normal_texture = import_texture(ctx, normal.index, normal.texCoord, normal.extensions,
                                       texture_colorspace::linear, where + ".normalTexture");
   if (normal_texture >= 0) {
-    material.normal_map = {normal_texture, float(normal.scale), normal_map_convention::opengl};
+    material.normal_map = {normal_texture, to_float(ctx, normal.scale, where + ".normalTexture.scale"), normal_map_convention::opengl};
     material.detail = detail_mode::normal;
   }
   return material;
@@ -881,11 +896,11 @@ void import_light(import_context& ctx, int node_index, const mat4& world) {
   vec3 color(1);
   if (!light.color.empty()) {
     if (light.color.size() != 3) fail(ctx, light_where + ".color", "expected 3 numbers");
-    color = {float(light.color[0]), float(light.color[1]), float(light.color[2])};
+    for (int k = 0; k < 3; ++k) color[k] = to_float(ctx, light.color[size_t(k)], indexed(light_where + ".color", size_t(k)));
   }
   // glTF gives candela (point, spot) and lux (directional); 683 lm/W, the luminous efficacy that
   // defines the candela, turns them into W/sr and W/m^2 as Blender's importer does.
-  vec3 radiometric = color * float(light.intensity / 683.0);
+  vec3 radiometric = color * to_float(ctx, light.intensity / 683.0, light_where + ".intensity");
 
   light_data data;
   if (light.type == "point") {

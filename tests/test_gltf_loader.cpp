@@ -453,6 +453,22 @@ TEST_F(GltfLoaderTest, NanPosition) {
   EXPECT_NE(message.find("NaN"), std::string::npos) << message;
 }
 
+TEST_F(GltfLoaderTest, FactorsPastAFloatsRange) {
+  // JSON numbers are doubles: past a float's range a factor would turn infinite and every sample NaN.
+  quad_buffer buffer;
+  const std::string mesh = R"({"primitives": [{"attributes": {"POSITION": 0}, "indices": 2, "mode": 5, "material": 0}]})";
+  auto with_material = [&](const std::string& name, const std::string& material) {
+    return import_error(write(name, quad_gltf(buffer, 4, mesh, R"("nodes": [{"mesh": 0}], "materials": [)" + material + "]")));
+  };
+  std::string message = with_material("emissive.gltf", R"({"emissiveFactor": [1e39, 0, 0]})");
+  EXPECT_NE(message.find("materials[0].emissiveFactor[0]: value 1e+39 does not fit a 32-bit float"), std::string::npos) << message;
+  message = with_material("strength.gltf", R"({"emissiveFactor": [1, 1, 1],
+      "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1e39}}})");
+  EXPECT_NE(message.find("KHR_materials_emissive_strength (times emissiveFactor): value 1e+39"), std::string::npos) << message;
+  message = with_material("rough.gltf", R"({"pbrMetallicRoughness": {"roughnessFactor": -1e39}})");
+  EXPECT_NE(message.find("pbrMetallicRoughness.roughnessFactor: value -1e+39"), std::string::npos) << message;
+}
+
 TEST_F(GltfLoaderTest, NodeCycle) {
   quad_buffer buffer;
   std::string message = import_error(write(
