@@ -363,6 +363,16 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     if (ro.detail == detail_mode::normal && m.tangents.empty() && !m.uvs.empty() && !m.normals.empty())
       m.tangents = generate_tangents(m.positions, m.normals, m.uvs, m.triangles);
     if (!ro.embree_subdivision) move_mesh_to_world(ro);
+    // A finite transform or displacement can still take vertices past a float's range, whose
+    // triangles Embree would drop without a word (Embree's cages: their vertices, transformed).
+    auto finite = [&](vec3 p) {
+      if (ro.embree_subdivision) p = vec3(ro.world_from_object * vec4(p, 1));
+      return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+    };
+    const std::vector<vec3>& points = ro.embree_subdivision ? ro.cage->positions : ro.mesh.positions;
+    if (!std::all_of(points.begin(), points.end(), finite))
+      throw scene_error(scene.path, "object '" + ro.name + "'",
+                        "its transform or displacement takes vertices past a float's range (infinite positions)");
     rs->triangle_count += ro.mesh.triangles.size();
     measured[i].reset();  // its refiner and Bfr factories are done with
   }
