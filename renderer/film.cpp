@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -21,6 +22,14 @@ void check_output_path(const std::string& path) {
   if (!fs::is_directory(folder)) throw std::runtime_error(path + ": output folder does not exist: " + folder.string());
   if (access(folder.c_str(), W_OK) != 0) throw std::runtime_error(path + ": output folder is not writable: " + folder.string());
   if (fs::is_directory(path)) throw std::runtime_error(path + ": is a directory");
+}
+
+void check_exr_output_path(const std::string& path) {
+  check_output_path(path);
+  std::string extension = fs::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  if (extension != ".exr")
+    throw std::runtime_error(path + ": the render's 16 channels (beauty and AOVs) need an .exr file; --png writes a preview");
 }
 
 static void write_image(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type) {

@@ -51,5 +51,8 @@ float linear_to_srgb(float c);
 
 // Fails early, before a long render, when the output folder is missing or not writable.
 void check_output_path(const std::string& path);
+// The same, for the 16-channel render (beauty and AOVs): only an .exr holds it, which is checked
+// before the render, not found when writing it.
+void check_exr_output_path(const std::string& path);
 
 }  // namespace relief

@@ -225,7 +225,7 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
 int run_render(const render_command& cmd) {
   set_quiet(cmd.quiet);
   if (cmd.frames.empty()) {
-    check_output_path(cmd.output);
+    check_exr_output_path(cmd.output);
     if (!cmd.png.empty()) check_output_path(cmd.png);
     return render_one(cmd, std::nullopt, cmd.output, cmd.png);
   }
@@ -233,7 +233,7 @@ int run_render(const render_command& cmd) {
   for (int frame = range.first; frame <= range.last; ++frame) {
     std::string output = frame_output_path(cmd.output, frame);
     std::string png = cmd.png.empty() ? "" : frame_output_path(cmd.png, frame);
-    check_output_path(output);
+    check_exr_output_path(output);
     if (!png.empty()) check_output_path(png);
     if (!cmd.quiet && range.last > range.first)
       std::fprintf(stderr, "relief: frame %d (%d of %d)\n", frame, frame - range.first + 1, range.last - range.first + 1);
@@ -370,7 +370,7 @@ struct merge_command {
 // Assembles tiles (`render --region/--tile`) into the whole image: each tile's data window says where
 // it goes; every pixel must be covered exactly once, and all tiles must come from the same render.
 int run_merge(const merge_command& cmd) {
-  check_output_path(cmd.output);
+  check_exr_output_path(cmd.output);
   int full_w = 0, full_h = 0, channels = 0;
   std::string hash;
   std::vector<std::string> names;
@@ -658,6 +658,10 @@ int main(int argc, char** argv) {
   } catch (const image_error& e) {
     std::fprintf(stderr, "relief: error: %s\n", e.what());
     return 2;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "relief: error: out of memory: the scene, its tessellation or the film needs more than this "
+                         "machine can give (lower the resolution or max_level, or raise dicing_rate)\n");
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "relief: error: %s\n", e.what());
     return 1;

@@ -75,6 +75,7 @@ if(early_paths)
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/startup_order_test.sh $<TARGET_FILE:relief> ${early_paths})
 endif()
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.out_of_memory COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_memory_test.sh $<TARGET_FILE:relief> ${out})
 # The bad-input corpus (tests/bad_inputs/expected.json): one test per file.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/expected.json bad_inputs)
 string(JSON bad_count LENGTH "${bad_inputs}" cases)
@@ -93,6 +94,9 @@ foreach(i RANGE ${bad_last})
                   render tests/bad_inputs/${bad_file} -o ${bad_output} --spp 1 --width 32 --height 32)
 endforeach()
 add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_test.sh $<TARGET_FILE:relief> ${out})
+# The render's 16 channels need an EXR: a .png output is refused before rendering, not when writing.
+relief_cli_test(render_png_output 1 "render_png_output.png: the render's 16 channels \\(beauty and AOVs\\) need an .exr file"
+                render scenes/tests/materials.json -o ${out}/render_png_output.png --spp 1)
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
