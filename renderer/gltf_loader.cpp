@@ -17,7 +17,6 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -69,9 +68,9 @@ struct import_context {
   throw scene_error(ctx.path, where, problem);
 }
 
-// A number of the file as the float Relief keeps it: past a float's range it would turn infinite.
+// A number of the file as the float Relief keeps it.
 float to_float(const import_context& ctx, double value, const std::string& where) {
-  if (!std::isfinite(value) || std::abs(value) > double(std::numeric_limits<float>::max())) {
+  if (!fits_float(value)) {
     std::ostringstream text;
     text << value;
     fail(ctx, where, "value " + text.str() + " does not fit a 32-bit float");

@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <limits>
 #include <sstream>
 
 namespace relief {
@@ -78,7 +77,7 @@ static void check_number_lines(const std::string& text, const std::string& path)
       char* end = nullptr;
       double value = std::strtod(token.c_str(), &end);
       if (end == token.c_str() || *end != '\0' || !std::isfinite(value)) fail(what + " '" + token + "' is not a finite number");
-      if (std::abs(value) > std::numeric_limits<float>::max()) fail(what + " '" + token + "' does not fit a 32-bit float");
+      if (!fits_float(value)) fail(what + " '" + token + "' does not fit a 32-bit float");
       return value;
     };
     std::istringstream tokens(line);

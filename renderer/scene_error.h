@@ -3,6 +3,8 @@
 // and an exit code, so tests can assert on the message.
 #pragma once
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -25,5 +27,9 @@ struct scene_error : std::runtime_error {
     return out + ": " + problem;
   }
 };
+
+// Scene numbers are kept as floats: a finite double past a float's range (1e39) would turn
+// infinite, which every loader reports as an error ("does not fit a 32-bit float").
+inline bool fits_float(double v) { return std::isfinite(v) && std::abs(v) <= double(std::numeric_limits<float>::max()); }
 
 }  // namespace relief

@@ -71,8 +71,7 @@ struct json_reader {
     if (!j.is_number()) fail(path, "expected a number");
     double v = j.get<double>();
     if (!std::isfinite(v)) fail(path, "expected a finite number");
-    // Every number of the format is kept as a float: past its range it would become infinite.
-    if (std::abs(v) > std::numeric_limits<float>::max()) fail(path, "value " + j.dump() + " does not fit a 32-bit float");
+    if (!fits_float(v)) fail(path, "value " + j.dump() + " does not fit a 32-bit float");
     return v;
   }
   float number_in(const json& j, const std::string& path, double lo, double hi) const {
