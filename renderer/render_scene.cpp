@@ -20,6 +20,14 @@
 
 namespace relief {
 
+// Embree rejects rays whose origin has a coordinate past about 1.8e18 (its FLT_LARGE; Debian's build
+// aborts on them): ray origins are the camera and points on the geometry, both kept within 1e18.
+static bool within_embree_range(vec3 p) {
+  constexpr float limit = 1e18f;
+  return std::abs(p.x) <= limit && std::abs(p.y) <= limit && std::abs(p.z) <= limit;
+}
+
+
 // The tessellator's bookkeeping (patch derivatives and coordinates, shared-point ids) is for tests and
 // tools; shading interpolates the rest. 36 bytes a vertex back before rendering.
 static void release_tessellation_bookkeeping(triangle_mesh& mesh) {
@@ -188,6 +196,8 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
   auto rs = std::make_unique<render_scene>();
   rs->scene = &scene;
   rs->camera = make_camera_model(scene.camera.value_or(camera_data{}), width, height);
+  if (!within_embree_range(rs->camera.position))
+    throw scene_error(scene.path, "camera", "'from' lies more than 1e18 from the origin, beyond the coordinates Embree traces");
   rs->materials = scene.materials;
   rs->materials.push_back(default_material());
   int default_id = int(rs->materials.size()) - 1;
@@ -364,15 +374,18 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       m.tangents = generate_tangents(m.positions, m.normals, m.uvs, m.triangles);
     if (!ro.embree_subdivision) move_mesh_to_world(ro);
     // A finite transform or displacement can still take vertices past a float's range, whose
-    // triangles Embree would drop without a word (Embree's cages: their vertices, transformed).
-    auto finite = [&](vec3 p) {
-      if (ro.embree_subdivision) p = vec3(ro.world_from_object * vec4(p, 1));
-      return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-    };
+    // triangles Embree would drop without a word, or past the coordinates Embree traces, where its
+    // rays fail (Embree's cages: their vertices, transformed).
     const std::vector<vec3>& points = ro.embree_subdivision ? ro.cage->positions : ro.mesh.positions;
-    if (!std::all_of(points.begin(), points.end(), finite))
-      throw scene_error(scene.path, "object '" + ro.name + "'",
-                        "its transform or displacement takes vertices past a float's range (infinite positions)");
+    for (vec3 p : points) {
+      if (ro.embree_subdivision) p = vec3(ro.world_from_object * vec4(p, 1));
+      if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)))
+        throw scene_error(scene.path, "object '" + ro.name + "'",
+                          "its transform or displacement takes vertices past a float's range (infinite positions)");
+      if (!within_embree_range(p))
+        throw scene_error(scene.path, "object '" + ro.name + "'",
+                          "a vertex lies more than 1e18 from the origin, beyond the coordinates Embree traces");
+    }
     rs->triangle_count += ro.mesh.triangles.size();
     measured[i].reset();  // its refiner and Bfr factories are done with
   }
