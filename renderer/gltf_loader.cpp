@@ -144,6 +144,27 @@ bool read_regular_file(std::vector<unsigned char>* out, std::string* error, cons
 
 std::string unexpanded_path(const std::string& path, void*) { return path; }  // URIs are paths, not shell words
 
+// How deep the JSON's objects and arrays nest (strings skipped). tinygltf turns `extras` and
+// extensions into its Value tree by recursion, which a file nested 50,000 deep overflowed the stack.
+size_t json_nesting_depth(const char* text, size_t size) {
+  size_t depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < size; ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '{' || c == '[') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == '}' || c == ']') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   std::string extension = lowercase(fs::path(path).extension().string());
@@ -168,6 +189,22 @@ tinygltf::Model load_model(const std::string& path) {
                             " bytes, the file has " + std::to_string(size));
   }
 
+  {
+    // The JSON: a .gltf file, or a .glb's first chunk (after the 12-byte header, its length and type).
+    std::vector<unsigned char> bytes;
+    std::string ignored;
+    if (read_regular_file(&bytes, &ignored, path, nullptr)) {
+      size_t begin = 0, size = bytes.size();
+      if (extension == ".glb") {
+        size = bytes.size() >= 20 ? size_t(bytes[12] | bytes[13] << 8 | bytes[14] << 16 | uintmax_t(bytes[15]) << 24) : 0;
+        begin = 20;
+        size = std::min(size, bytes.size() > begin ? bytes.size() - begin : 0);
+      }
+      constexpr size_t max_depth = 1000;
+      if (json_nesting_depth(reinterpret_cast<const char*>(bytes.data()) + begin, size) > max_depth)
+        throw scene_error(path, "", "cannot read glTF: its JSON nests deeper than " + std::to_string(max_depth) + " levels");
+    }
+  }
   tinygltf::TinyGLTF loader;
   loader.SetFsCallbacks({regular_file_exists, unexpanded_path, read_regular_file, tinygltf::WriteWholeFile, nullptr});
   tinygltf::Model model;

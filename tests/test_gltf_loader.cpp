@@ -469,6 +469,25 @@ TEST_F(GltfLoaderTest, FactorsPastAFloatsRange) {
   EXPECT_NE(message.find("pbrMetallicRoughness.roughnessFactor: value -1e+39"), std::string::npos) << message;
 }
 
+TEST_F(GltfLoaderTest, DeeplyNestedJson) {
+  // tinygltf converts extras by recursion: 50,000 levels overflowed the stack (a segfault).
+  const std::string deep = R"({"asset": {"version": "2.0"}, "extras": )" + std::string(50000, '[') + std::string(50000, ']') + "}";
+  std::string message = import_error(write("deep.gltf", deep));
+  EXPECT_NE(message.find("its JSON nests deeper than 1000 levels"), std::string::npos) << message;
+  // The same JSON as a .glb's first chunk.
+  std::string json = deep + std::string((4 - deep.size() % 4) % 4, ' ');
+  auto u32 = [](uint32_t v) { return std::string{char(v), char(v >> 8), char(v >> 16), char(v >> 24)}; };
+  std::string glb = "glTF" + u32(2) + u32(uint32_t(12 + 8 + json.size())) + u32(uint32_t(json.size())) + "JSON" + json;
+  message = import_error(write("deep.glb", glb));
+  EXPECT_NE(message.find("its JSON nests deeper than 1000 levels"), std::string::npos) << message;
+  // Strings do not count, escaped quotes included.
+  quad_buffer buffer;
+  const std::string nested_strings = R"("extras": {"a": "\"[[[[{{{{", "b": [[[[1]]]]})";
+  scene_data scene;
+  import_gltf(write("strings.gltf", quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}], )" + nested_strings)), scene, {});
+  EXPECT_EQ(scene.objects.size(), 1u);
+}
+
 TEST_F(GltfLoaderTest, NodeCycle) {
   quad_buffer buffer;
   std::string message = import_error(write(
