@@ -3,7 +3,9 @@
 #include "scene_error.h"
 
 #include <algorithm>
-#include <cstdio>
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <stdexcept>
@@ -147,14 +149,28 @@ json scene_json_at_frame(const json& root, int frame, const std::string& path) {
 }
 
 frame_range parse_frame_range(const std::string& text) {
+  // Frame numbers within +-10^6: sscanf's %d wrapped 99999999999 to another frame, and a range
+  // ending at INT_MAX looped forever.
+  constexpr long long limit = 1000000;
+  auto frame = [&](const std::string& part, int& out) {
+    char* end = nullptr;
+    errno = 0;
+    long long value = std::strtoll(part.c_str(), &end, 10);
+    if (part.empty() || end != part.c_str() + part.size() || errno == ERANGE || std::isspace((unsigned char)part[0]))
+      return false;
+    if (value < -limit || value > limit)
+      throw std::runtime_error("--frames " + text + ": frame numbers must be within -1000000..1000000");
+    out = int(value);
+    return true;
+  };
   frame_range r;
-  char tail = 0;
-  if (std::sscanf(text.c_str(), "%d..%d%c", &r.first, &r.last, &tail) == 2 && r.first <= r.last) return r;
-  if (std::sscanf(text.c_str(), "%d%c", &r.first, &tail) == 1 && text.find("..") == std::string::npos) {
-    r.last = r.first;
-    return r;
-  }
-  throw std::runtime_error("--frames " + text + ": expected A..B (A <= B) or a single frame");
+  const size_t dots = text.find("..");
+  const bool ok = dots == std::string::npos
+                      ? frame(text, r.first)
+                      : frame(text.substr(0, dots), r.first) && frame(text.substr(dots + 2), r.last) && r.first <= r.last;
+  if (!ok) throw std::runtime_error("--frames " + text + ": expected A..B (A <= B) or a single frame");
+  if (dots == std::string::npos) r.last = r.first;
+  return r;
 }
 
 std::string frame_output_path(const std::string& pattern, int frame) {

@@ -96,6 +96,13 @@ TEST(Animation, FrameRangesAndOutputNames) {
   EXPECT_EQ(parse_frame_range("12").last, 12);
   EXPECT_THROW(parse_frame_range("7..3"), std::runtime_error);
   EXPECT_THROW(parse_frame_range("a..b"), std::runtime_error);
+  EXPECT_EQ(parse_frame_range("-5..-2").first, -5);
+  // sscanf's %d wrapped these to other frames, and a range ending at INT_MAX never ended.
+  EXPECT_THROW(parse_frame_range("99999999999"), std::runtime_error);
+  EXPECT_THROW(parse_frame_range("1..2147483647"), std::runtime_error);
+  EXPECT_THROW(parse_frame_range("1...3"), std::runtime_error);
+  EXPECT_THROW(parse_frame_range("3x"), std::runtime_error);
+  EXPECT_THROW(parse_frame_range(""), std::runtime_error);
   EXPECT_THROW(parse_frame_range("3..7x"), std::runtime_error);
   EXPECT_EQ(frame_output_path("out/t_####.exr", 7), "out/t_0007.exr");
   EXPECT_EQ(frame_output_path("out/t_#.exr", 12), "out/t_12.exr");
