@@ -222,8 +222,16 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
   return 0;
 }
 
+// The render and its preview in one file: the preview, written second, replaced the render.
+static void check_distinct_outputs(const std::string& output, const std::string& png) {
+  namespace fs = std::filesystem;
+  if (!png.empty() && fs::weakly_canonical(fs::absolute(output)) == fs::weakly_canonical(fs::absolute(png)))
+    throw std::runtime_error(png + ": --png names the render's own output (-o); give the preview a .png file of its own");
+}
+
 int run_render(const render_command& cmd) {
   set_quiet(cmd.quiet);
+  check_distinct_outputs(cmd.output, cmd.png);
   if (cmd.frames.empty()) {
     check_exr_output_path(cmd.output);
     if (!cmd.png.empty()) check_output_path(cmd.png);

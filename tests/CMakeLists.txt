@@ -97,6 +97,9 @@ add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_tes
 # The render's 16 channels need an EXR: a .png output is refused before rendering, not when writing.
 relief_cli_test(render_png_output 1 "render_png_output.png: the render's 16 channels \\(beauty and AOVs\\) need an .exr file"
                 render scenes/tests/materials.json -o ${out}/render_png_output.png --spp 1)
+# The preview must not be the render's own file: written second, it replaced the 16-channel EXR.
+relief_cli_test(png_is_output 1 "--png names the render's own output \\(-o\\)"
+                render scenes/tests/materials.json -o ${out}/png_is_output.exr --png ${out}/png_is_output.exr --spp 1)
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
