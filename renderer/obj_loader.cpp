@@ -6,11 +6,15 @@
 
 #include <tiny_obj_loader.h>
 
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
+#include <vector>
 
 namespace relief {
 
@@ -86,14 +90,34 @@ static void check_number_lines(const std::string& text, const std::string& path)
     const char* what = keyword == "v" ? "vertex coordinate" : keyword == "vt" ? "texture coordinate" : keyword == "vn" ? "normal component" : nullptr;
     if (what) {
       while (tokens >> token) check(what, token);
+    } else if (keyword == "f") {
+      // tinyobjloader keeps a face's size in a byte (300 vertices read as 44) and its indices as
+      // wrapping ints (99999999999, 1.5 and 3x all read as some vertex).
+      int size = 0;
+      for (; tokens >> token; ++size) {
+        std::istringstream parts(token);
+        std::string part;
+        while (std::getline(parts, part, '/')) {
+          if (part.empty()) continue;  // f v//vn
+          char* end = nullptr;
+          errno = 0;
+          long long index = std::strtoll(part.c_str(), &end, 10);
+          if (end != part.c_str() + part.size() || errno == ERANGE || index < INT_MIN + 1 || index > INT_MAX)
+            fail("face index '" + token + "' is not an integer within 32 bits");
+        }
+      }
+      if (size > 255) fail("a face of " + std::to_string(size) + " vertices: the OBJ reader (tinyobjloader) takes at most 255");
     } else if (keyword == "t") {  // t NAME nint/nfloat/nstring ints... floats... strings...
       std::string name, counts;
-      int ints = 0, floats = 0;
-      if (!(tokens >> name >> counts) || std::sscanf(counts.c_str(), "%d/%d", &ints, &floats) != 2) continue;  // read_tag decides
-      for (int i = 0; i < ints && tokens >> token; ++i) {}
-      for (int i = 0; i < floats && tokens >> token; ++i)
-        if (check("tag '" + name + "' value", token) < 0 && (name == "crease" || name == "corner"))
-          fail("tag '" + name + "': sharpness " + token + " is negative");
+      int ints = 0, floats = 0, strings = 0;
+      if (!(tokens >> name >> counts) || std::sscanf(counts.c_str(), "%d/%d/%d", &ints, &floats, &strings) != 3) continue;  // read_tag decides
+      std::vector<std::string> values{std::istream_iterator<std::string>(tokens), std::istream_iterator<std::string>()};
+      // tinyobjloader reads as many values as the counts say, past the line's end.
+      if (ints < 0 || floats < 0 || strings < 0 || size_t(ints) + size_t(floats) + size_t(strings) != values.size())
+        fail("tag '" + name + "': its counts " + counts + " do not match the " + std::to_string(values.size()) + " values on the line");
+      for (int i = ints; i < ints + floats; ++i)
+        if (check("tag '" + name + "' value", values[size_t(i)]) < 0 && (name == "crease" || name == "corner"))
+          fail("tag '" + name + "': sharpness " + values[size_t(i)] + " is negative");
     }
   }
 }

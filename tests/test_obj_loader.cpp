@@ -2,6 +2,7 @@
 #include "obj_loader.h"
 #include "scene_error.h"
 
+#include <cmath>
 #include <gtest/gtest.h>
 
 using namespace relief;
@@ -100,6 +101,18 @@ TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of(tri + "f 1 2 3\nt crease 2/1/0 0 1 nan\n").find("line 5: tag 'crease' value 'nan' is not a finite number"),
             std::string::npos);
   EXPECT_NE(error_of(tri + "f 1 2 3\nt corner 1/1/0 2 -1\n").find("line 5: tag 'corner': sharpness -1 is negative"),
+            std::string::npos);
+  // tinyobjloader keeps a face's size in a byte and wraps indices: both are errors before it reads them.
+  std::string ngon;
+  for (int i = 0; i < 300; ++i) ngon += "v " + std::to_string(std::cos(i * 0.021)) + " " + std::to_string(std::sin(i * 0.021)) + " 0\n";
+  ngon += "f";
+  for (int i = 1; i <= 300; ++i) ngon += " " + std::to_string(i);
+  EXPECT_NE(error_of(ngon + "\n").find("line 301: a face of 300 vertices: the OBJ reader (tinyobjloader) takes at most 255"),
+            std::string::npos);
+  for (const char* face : {"f 1.5 2 3\n", "f 1 2 3x\n", "f 99999999999 2 3\n", "f 1/1.0 2/1 3/1\n"})
+    EXPECT_NE(error_of(tri + "vt 0 0\n" + face).find("line 5: face index"), std::string::npos) << face;
+  // Tag counts past the line's values made tinyobjloader read on (1000000000 creases).
+  EXPECT_NE(error_of(tri + "f 1 2 3\nt crease 1000000000/1/0 0 1 2\n").find("its counts 1000000000/1/0 do not match the 3 values"),
             std::string::npos);
   EXPECT_EQ(parse_obj(tri + "vn 0 0 1\nvt 0.5 -2e3\nf 1/1/1 2/1/1 3/1/1\nt corner 1/1/0 2 10\n", "cage.obj").tags.corners.size(), 1u)
       << "finite values in range still load";
