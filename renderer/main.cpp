@@ -41,6 +41,15 @@ namespace {
 
 using namespace relief;
 
+// CLI::Range lets NaN through (every comparison with NaN is false): number options check this too.
+const CLI::Validator not_nan(
+    [](std::string& text) { return std::isnan(std::strtod(text.c_str(), nullptr)) ? std::string("NaN is not a number here") : std::string(); },
+    "", "NOT_NAN");
+// A threshold: 0 or more (NaN too fails the comparison).
+const CLI::Validator non_negative(
+    [](std::string& text) { return std::strtod(text.c_str(), nullptr) >= 0 ? std::string() : std::string("must be 0 or more"); },
+    "", "NON_NEGATIVE");
+
 // What render, info and tessellate share: the scene and the options that change its tessellation.
 struct scene_options {
   std::string scene;
@@ -56,7 +65,8 @@ struct scene_options {
     app->add_option("--width", width, "Image width (overrides film.width)")->check(CLI::Range(1, 1 << 15));
     app->add_option("--height", height, "Image height (overrides film.height)")->check(CLI::Range(1, 1 << 15));
     app->add_option("--dicing-rate", dicing_rate, "Target tessellated edge length in pixels (overrides render.dicing_rate)")
-        ->check(CLI::Range(1e-3, 1e4));
+        ->check(CLI::Range(1e-3, 1e4))
+        ->check(not_nan);
     app->add_option("--max-level", max_level, "Cap on every object's refinement level (overrides max_level)")
         ->check(CLI::Range(0, 12));
     app->add_option("--threads", threads, "Worker threads for tessellation and rendering (default: all cores)")
@@ -553,7 +563,8 @@ int main(int argc, char** argv) {
       bench_app->add_option("--min-seconds", bench.min_seconds,
                             "A stage shorter than this in all runs on, up to 10x --repeat runs (0: exactly --repeat)")
           ->capture_default_str()
-          ->check(CLI::Range(0.0, 3600.0));
+          ->check(CLI::Range(0.0, 3600.0))
+          ->check(not_nan);
   // The scaling tables have their own scene, images and sample counts: only --threads and --repeat apply.
   bench_app
       ->add_option("--scaling", bench.scaling,
@@ -577,7 +588,8 @@ int main(int argc, char** argv) {
   compare_app->add_option("--threads", compare.threads, "Worker threads per render")->check(CLI::Range(1, 4096));
   compare_app->add_option("--seed", compare.seed, "Random seed")->check(CLI::Range(0LL, 0x7fffffffLL));
   compare_app->add_option("--dicing-rate", compare.dicing_rate, "Target tessellated edge length in pixels")
-      ->check(CLI::Range(1e-3, 1e4));
+      ->check(CLI::Range(1e-3, 1e4))
+      ->check(not_nan);
   compare_app->add_option("--max-level", compare.max_level, "Cap on every object's refinement level")->check(CLI::Range(0, 12));
   compare_app->add_option("--subdivision", compare.subdivision, "Subdivision back end, osd|embree")
       ->check(CLI::IsMember({"osd", "embree"}));
@@ -627,10 +639,13 @@ int main(int argc, char** argv) {
   diff_app->add_option("a", diff.a, "Test image")->required();
   diff_app->add_option("b", diff.b, "Reference image")->required();
   diff_app->add_option("--metric", diff.metric, "rmse | relmse | flip")->capture_default_str();
-  diff_app->add_option("--fail", diff.fail, "Fail threshold T");
-  diff_app->add_option("--failpercent", diff.failpercent, "Per-pixel mode: fail when more than P% of pixels exceed T");
-  diff_app->add_option("--warn", diff.warn, "Warn threshold");
-  diff_app->add_option("--hardfail", diff.hardfail, "Fail when any single pixel's error exceeds this (idiff's -hardfail)");
+  diff_app->add_option("--fail", diff.fail, "Fail threshold T")->check(non_negative);
+  diff_app->add_option("--failpercent", diff.failpercent, "Per-pixel mode: fail when more than P% of pixels exceed T")
+      ->check(CLI::Range(0.0, 100.0))
+      ->check(not_nan);
+  diff_app->add_option("--warn", diff.warn, "Warn threshold")->check(non_negative);
+  diff_app->add_option("--hardfail", diff.hardfail, "Fail when any single pixel's error exceeds this (idiff's -hardfail)")
+      ->check(non_negative);
   diff_app->add_option("--channels", diff.channels, "Channels compared, by name")->capture_default_str();
   diff_app->add_option("--out", diff.out, "Write |A-B| of the compared channels to this EXR");
   diff_app->add_option("--downsample", diff.downsample,

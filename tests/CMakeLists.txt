@@ -100,6 +100,9 @@ relief_cli_test(render_png_output 1 "render_png_output.png: the render's 16 chan
 # The preview must not be the render's own file: written second, it replaced the 16-channel EXR.
 relief_cli_test(png_is_output 1 "--png names the render's own output \\(-o\\)"
                 render scenes/tests/materials.json -o ${out}/png_is_output.exr --png ${out}/png_is_output.exr --spp 1)
+# CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
+relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
+relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
