@@ -99,6 +99,17 @@ struct json_reader {
     for (int i = 0; i < N; ++i) v[i] = float(number(j[i], index_path(path, i)));
     return v;
   }
+  // Colours, light intensities and radiances: 0 or more (negative ones made negative pixels).
+  float nonnegative(const json& j, const std::string& path) const {
+    double v = number(j, path);
+    if (v < 0) fail(path, "value " + j.dump() + " is negative: colours and light amounts are 0 or more");
+    return float(v);
+  }
+  vec3 nonnegative_vector3(const json& j, const std::string& path) const {
+    vec3 v = vector<3>(j, path);
+    for (int i = 0; i < 3; ++i) v[i] = nonnegative(j[i], index_path(path, i));
+    return v;
+  }
   template <typename E> E enumeration(const json& j, const std::string& path) const {
     auto name = string(j, path);
     auto value = enum_from_name<E>(name);
@@ -203,8 +214,8 @@ struct material_context {
   // A colour: [r, g, b], a single number (grey), or a texture name.
   color_param color(const json& j, const std::string& path) const {
     if (j.is_string()) return {{1, 1, 1}, texture_named(j, path)};
-    if (j.is_number()) return {vec3(float(r.number(j, path))), -1};
-    return {r.vector<3>(j, path), -1};
+    if (j.is_number()) return {vec3(r.nonnegative(j, path)), -1};
+    return {r.nonnegative_vector3(j, path), -1};
   }
   float_param scalar(const json& j, const std::string& path, double lo, double hi) const {
     if (j.is_string()) return {1, texture_named(j, path), 0};
@@ -403,7 +414,7 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
     case light_type::point:
       r.check_keys(j, path, {"type", "position", "intensity"});
       l.position = r.vector<3>(required("position"), path + ".position");
-      l.intensity = r.vector<3>(required("intensity"), path + ".intensity");
+      l.intensity = r.nonnegative_vector3(required("intensity"), path + ".intensity");
       break;
     case light_type::spot:
       r.check_keys(j, path, {"type", "position", "direction", "intensity", "outer_angle", "inner_angle"});
@@ -411,7 +422,7 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
       l.direction = r.vector<3>(required("direction"), path + ".direction");
       if (glm::length(l.direction) <= 0) r.fail(path + ".direction", "direction has zero length");
       l.direction = glm::normalize(l.direction);
-      l.intensity = r.vector<3>(required("intensity"), path + ".intensity");
+      l.intensity = r.nonnegative_vector3(required("intensity"), path + ".intensity");
       if (j.contains("outer_angle")) l.outer_angle = r.number_in(j["outer_angle"], path + ".outer_angle", 0.01, 90);
       if (j.contains("inner_angle")) l.inner_angle = r.number_in(j["inner_angle"], path + ".inner_angle", 0, l.outer_angle);
       break;
@@ -419,14 +430,14 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
       r.check_keys(j, path, {"type", "center", "radius", "radiance"});
       l.center = r.vector<3>(required("center"), path + ".center");
       l.radius = r.number_in(required("radius"), path + ".radius", 1e-6, 1e9);
-      l.radiance = r.vector<3>(required("radiance"), path + ".radiance");
+      l.radiance = r.nonnegative_vector3(required("radiance"), path + ".radiance");
       break;
     case light_type::directional:
       r.check_keys(j, path, {"type", "direction", "irradiance", "angle"});
       l.direction = r.vector<3>(required("direction"), path + ".direction");
       if (glm::length(l.direction) <= 0) r.fail(path + ".direction", "direction has zero length");
       l.direction = glm::normalize(l.direction);
-      l.irradiance = r.vector<3>(required("irradiance"), path + ".irradiance");
+      l.irradiance = r.nonnegative_vector3(required("irradiance"), path + ".irradiance");
       if (j.contains("angle")) l.angle = r.number_in(j["angle"], path + ".angle", 0, 90);
       break;
     case light_type::rect:
@@ -434,7 +445,7 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
       l.center = r.vector<3>(required("center"), path + ".center");
       l.u = r.vector<3>(required("u"), path + ".u");
       l.v = r.vector<3>(required("v"), path + ".v");
-      l.radiance = r.vector<3>(required("radiance"), path + ".radiance");
+      l.radiance = r.nonnegative_vector3(required("radiance"), path + ".radiance");
       if (glm::length(glm::cross(l.u, l.v)) <= 0) r.fail(path, "rect light has zero area (u and v parallel)");
       if (std::abs(glm::dot(l.u, l.v)) > 1e-4f * glm::length(l.u) * glm::length(l.v))
         r.fail(path, "rect light edges u and v must be perpendicular");
@@ -693,7 +704,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
     const json& e = root["environment"];
     r.check_keys(e, "environment", {"color", "texture", "intensity", "rotation"});
     if (e.contains("color") && e.contains("texture")) r.fail("environment", "give either 'color' or 'texture'");
-    if (e.contains("color")) scene.environment.color = r.vector<3>(e["color"], "environment.color");
+    if (e.contains("color")) scene.environment.color = r.nonnegative_vector3(e["color"], "environment.color");
     if (e.contains("texture")) {
       std::string name = r.string(e["texture"], "environment.texture");
       auto it = texture_ids.find(name);

@@ -138,6 +138,22 @@ TEST(SceneLoader, WrongTypesAndRanges) {
   EXPECT_NE(error_of(R"([1, 2])").find("expected an object"), std::string::npos);
 }
 
+TEST(SceneLoader, NegativeColoursAndLightsAreErrors) {
+  // They rendered negative pixels (a rect light of radiance -1: R down to -0.03).
+  EXPECT_NE(error_of(R"({ "relief": 1, "lights": [ { "type": "rect", "center": [0, 1, 0], "u": [1, 0, 0], "v": [0, 0, 1],
+                                                       "radiance": [1, -1, 1] } ] })")
+                .find("lights[0].radiance[1]: value -1 is negative"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "lights": [ { "type": "point", "position": [0, 1, 0], "intensity": [-5, 1, 1] } ] })")
+                .find("lights[0].intensity[0]: value -5 is negative"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": -0.5 } } })").find("materials.m.base_color: value -0.5 is negative"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "emission": [0, 0, -1] } } })").find("materials.m.emission[2]"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "environment": { "color": [0.1, -0.2, 0.3] } })").find("environment.color[1]"),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": [0, 0.5, 1], "emission": 2 } } })"), "<no error>");
+}
+
 TEST(SceneLoader, DanglingNamesAndIndices) {
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "material": "nope" } ] })")
                 .find("objects[0].material: unknown material 'nope'"), std::string::npos);
