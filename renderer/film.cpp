@@ -17,6 +17,7 @@ namespace relief {
 namespace fs = std::filesystem;
 
 void check_output_path(const std::string& path) {
+  if (path.empty()) throw std::runtime_error("the output path is empty");
   fs::path folder = fs::path(path).parent_path();
   if (folder.empty()) folder = ".";
   if (!fs::is_directory(folder)) throw std::runtime_error(path + ": output folder does not exist: " + folder.string());

@@ -109,6 +109,8 @@ void log_tinygltf_messages(const std::string& path, const std::string& text) {
 
 std::string first_line_trimmed(const std::string& text) {
   std::string out = text;
+  // tinygltf passes nlohmann::json's message on: drop its "[json.exception.parse_error.101] ".
+  if (out.rfind("[json.exception.", 0) == 0 && out.find("] ") != std::string::npos) out = out.substr(out.find("] ") + 2);
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' '))
     out.pop_back();
   return out;
@@ -214,7 +216,7 @@ tinygltf::Model load_model(const std::string& path) {
     ok = extension == ".glb" ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
                              : loader.LoadASCIIFromFile(&model, &error, &warning, path);
   } catch (const std::exception& e) {
-    throw scene_error(path, "", std::string("cannot read glTF: ") + e.what());
+    throw scene_error(path, "", "cannot read glTF: " + first_line_trimmed(e.what()));
   }
   log_tinygltf_messages(path, warning);
   if (!ok)

@@ -124,16 +124,17 @@ double peak_memory_mib() {
 // --region x0,y0,x1,y1 or --tile K/N (the K-th of N bands of whole rows): the pixels to render.
 pixel_region parse_region(const render_command& cmd, int width, int height) {
   pixel_region r;
+  char tail = 0;  // anything after the numbers ("0,0,10,10,10", "1/2junk") is an error, not ignored
   if (!cmd.region.empty() && !cmd.tile.empty()) throw std::runtime_error("--region and --tile: give one");
   if (!cmd.region.empty()) {
-    if (std::sscanf(cmd.region.c_str(), "%d,%d,%d,%d", &r.x0, &r.y0, &r.x1, &r.y1) != 4 || r.x0 < 0 || r.y0 < 0 ||
+    if (std::sscanf(cmd.region.c_str(), "%d,%d,%d,%d%c", &r.x0, &r.y0, &r.x1, &r.y1, &tail) != 4 || r.x0 < 0 || r.y0 < 0 ||
         r.x1 > width || r.y1 > height || r.x1 <= r.x0 || r.y1 <= r.y0)
       throw std::runtime_error("--region " + cmd.region + ": expected x0,y0,x1,y1 with 0 <= x0 < x1 <= " + std::to_string(width) +
                                " and 0 <= y0 < y1 <= " + std::to_string(height));
   }
   if (!cmd.tile.empty()) {
     int k = -1, n = 0;
-    if (std::sscanf(cmd.tile.c_str(), "%d/%d", &k, &n) != 2 || n < 1 || k < 0 || k >= n || n > height)
+    if (std::sscanf(cmd.tile.c_str(), "%d/%d%c", &k, &n, &tail) != 2 || n < 1 || k < 0 || k >= n || n > height)
       throw std::runtime_error("--tile " + cmd.tile + ": expected K/N with 0 <= K < N <= the image height");
     r = {0, int(int64_t(height) * k / n), width, int(int64_t(height) * (k + 1) / n)};
   }
@@ -681,6 +682,10 @@ int main(int argc, char** argv) {
   } catch (const image_error& e) {
     std::fprintf(stderr, "relief: error: %s\n", e.what());
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // "filesystem error: status: File name too long [...]" -> the path and the reason.
+    std::fprintf(stderr, "relief: error: %s: %s\n", e.path1().c_str(), e.code().message().c_str());
+    return 1;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "relief: error: out of memory: the scene, its tessellation or the film needs more than this "
                          "machine can give (lower the resolution or max_level, or raise dicing_rate)\n");

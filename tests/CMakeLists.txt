@@ -105,6 +105,14 @@ relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
+# std::filesystem's errors name the path and the reason, not "filesystem error: status: ... [...]".
+string(REPEAT "a" 300 long_name)
+relief_cli_test(long_output_name 1 "/${long_name}.exr: File name too long"
+                render scenes/tests/materials.json -o ${out}/${long_name}.exr --spp 1)
+relief_cli_test(region_trailing 1 "--region 0,0,10,10,10: expected x0,y0,x1,y1"
+                render scenes/tests/materials.json --region 0,0,10,10,10 -o ${out}/region_trailing.exr)
+relief_cli_test(tile_trailing 1 "--tile 1/2junk: expected K/N"
+                render scenes/tests/materials.json --tile 1/2junk -o ${out}/tile_trailing.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
 relief_cli_test(bench_displacement 0 "tessellation [0-9.]+ s \\([0-9.]+ M triangles/s\\), displacement [0-9.]+ s of it \\([0-9]+ shader calls"
                 bench scenes/showcase/wall.json --spp 1 --repeat 1 --min-seconds 0)

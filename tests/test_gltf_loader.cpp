@@ -416,7 +416,10 @@ TEST_F(GltfLoaderTest, GlbThatIsText) {
 }
 
 TEST_F(GltfLoaderTest, BrokenJson) {
-  import_error(write("broken.gltf", R"({"asset": {"version": "2.0"}, "nodes": [)"));
+  std::string message = import_error(write("broken.gltf", R"({"asset": {"version": "2.0"}, "nodes": [)"));
+  // nlohmann::json's "[json.exception.parse_error.101] " is dropped: the reader's own words stay.
+  EXPECT_EQ(message.find("json.exception"), std::string::npos) << message;
+  EXPECT_NE(message.find("cannot read glTF: parse error at line 1"), std::string::npos) << message;
 }
 
 TEST_F(GltfLoaderTest, AccessorPastItsBuffer) {

@@ -2,6 +2,7 @@
 // and bit-identical images for any thread count.
 #include "bench.h"
 #include "camera.h"
+#include "film.h"
 #include "obj_loader.h"
 #include "obj_writer.h"
 #include "integrator.h"
@@ -953,6 +954,24 @@ TEST(Render, EmissiveQuadLightsLikeTheEquivalentRectLight) {
   std::printf("floor 2 m off the lamp: rect %.4f, emissive quad %.4f, through a cut-out %.4f\n", rect, quad, through);
   EXPECT_NEAR(quad, rect, 0.01 * rect);
   EXPECT_NEAR(through, rect, 0.01 * rect);
+}
+
+TEST(Render, OutputPathsAreCheckedBeforeRendering) {
+  auto error_of = [](auto check, const std::string& path) {
+    try {
+      check(path);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("<no error>");
+  };
+  auto any = [](const std::string& p) { check_output_path(p); };
+  auto exr = [](const std::string& p) { check_exr_output_path(p); };
+  EXPECT_EQ(error_of(any, ""), "the output path is empty");
+  EXPECT_NE(error_of(any, "/nonexistent/x.exr").find("output folder does not exist"), std::string::npos);
+  EXPECT_NE(error_of(exr, "x.png").find("x.png: the render's 16 channels (beauty and AOVs) need an .exr file"), std::string::npos);
+  EXPECT_EQ(error_of(exr, "x.EXR"), "<no error>");
+  EXPECT_EQ(error_of(any, "x.png"), "<no error>");
 }
 
 }  // namespace
