@@ -49,6 +49,18 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
   triangle_mesh base = tessellate_subdivision(cage, uniform, dicing_settings{}, {}, object_name);
   if (base.uvs.empty()) throw scene_error(cage.source, where, "the tessellation has no UVs to bake over");
 
+  // The map repeats over UVs past [0, 1], and every texel of every repeat is evaluated: UVs over a
+  // 1000 x 1000 range took minutes at any resolution. Tiling bakes of a few repeats are fine.
+  constexpr double max_uv_area = 64;
+  double uv_area = 0;
+  for (const glm::uvec3& t : base.triangles) {
+    vec2 d1 = base.uvs[t[1]] - base.uvs[t[0]], d2 = base.uvs[t[2]] - base.uvs[t[0]];
+    uv_area += std::abs(double(d1.x) * d2.y - double(d1.y) * d2.x) / 2;
+  }
+  if (uv_area > max_uv_area)
+    throw scene_error(cage.source, where, "its UVs cover " + std::to_string(int(std::lround(uv_area))) +
+                                              " unit squares; a bake repeats the map over at most 64");
+
   const int n = settings.resolution;
   const float texel = 1.0f / n;
   std::vector<glm::vec3> sum(size_t(n) * n, glm::vec3(0));

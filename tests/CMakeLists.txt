@@ -61,6 +61,9 @@ relief_cli_test(embree_fallback_warning 0 "warning: object '[^']+': Embree's sub
                 render scenes/tests/subdiv_schemes.json --subdivision embree --spp 1 --width 64 --height 32 -o ${out}/embree_fallback_render.exr)
 relief_cli_test(bake_normal 0 "baked object 'wall' to .*bake_normal_map.png: 64x64, directx"
                 bake-normal scenes/showcase/wall.json -o ${out}/bake_normal_map.png --resolution 64 --convention directx)
+# UVs over 100 x 100 unit squares: refused at once (every repeat was evaluated: minutes at any resolution).
+relief_cli_test(bake_normal_wide_uvs 1 "object 'wide': its UVs cover 10000 unit squares; a bake repeats the map over at most 64"
+                bake-normal scenes/tests/bake_wide_uvs.json -o ${out}/bake_wide_uvs.png --resolution 16)
 relief_cli_test(bake_normal_no_object 1 "no object named 'nobody'"
                 bake-normal scenes/showcase/wall.json -o ${out}/bake_normal_none.png --object nobody)
 # The suite tool's own tests: a malformed suite is an error naming the file, and the HTML report is written.
