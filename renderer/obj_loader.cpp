@@ -6,6 +6,7 @@
 
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <climits>
 #include <cmath>
@@ -157,15 +158,13 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
     throw scene_error(path, "", "some faces have texture coordinates (f v/vt) and others do not");
   bool use_normals = any_normal && all_normal;
 
-  size_t face_base = 0, repaired = 0, dropped = 0, zero_area = 0;
-  std::vector<tinyobj::index_t> corners;
+  size_t face_base = 0;
   for (const auto& shape : reader.GetShapes()) {
     size_t offset = 0;
     for (size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f) {
       int size = shape.mesh.num_face_vertices[f];
       std::string where = "face " + std::to_string(face_base + f) + " (object '" + shape.name + "')";
       if (size < 3) throw scene_error(path, where, "a face needs at least 3 vertices");
-      corners.clear();
       for (int k = 0; k < size; ++k) {
         const tinyobj::index_t& index = shape.mesh.indices[offset + k];
         if (index.vertex_index < 0 || size_t(index.vertex_index) >= vertex_count)
@@ -175,43 +174,17 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
           throw scene_error(path, where, "texture coordinate index out of range");
         if (use_normals && size_t(index.normal_index) >= mesh.normals.size())
           throw scene_error(path, where, "normal index out of range");
-        corners.push_back(index);
-      }
-      offset += size;
-      // Repair: a vertex repeated around a face (f 1 1 2 3) collapses an edge; drop the repeats, and
-      // the face if fewer than 3 vertices remain (a warning counts them).
-      std::vector<tinyobj::index_t> kept;
-      for (size_t k = 0; k < corners.size(); ++k) {
-        bool repeat = false;
-        for (const tinyobj::index_t& c : kept) repeat = repeat || c.vertex_index == corners[k].vertex_index;
-        if (!repeat) kept.push_back(corners[k]);
-      }
-      if (kept.size() != corners.size()) ++repaired;
-      if (kept.size() < 3) {
-        ++dropped;
-        continue;
-      }
-      glm::vec3 area(0);
-      for (size_t k = 1; k + 1 < kept.size(); ++k)
-        area += glm::cross(mesh.positions[size_t(kept[k].vertex_index)] - mesh.positions[size_t(kept[0].vertex_index)],
-                           mesh.positions[size_t(kept[k + 1].vertex_index)] - mesh.positions[size_t(kept[0].vertex_index)]);
-      zero_area += !(glm::length(area) > 0);
-      for (const tinyobj::index_t& index : kept) {
         mesh.face_vertices.push_back(index.vertex_index);
         if (any_uv) mesh.face_uvs.push_back(index.texcoord_index);
         if (use_normals) mesh.face_normals.push_back(index.normal_index);
       }
-      mesh.face_sizes.push_back(int(kept.size()));
+      offset += size;
+      mesh.face_sizes.push_back(size);
     }
     face_base += shape.mesh.num_face_vertices.size();
     for (const auto& tag : shape.mesh.tags) read_tag(tag, path, mesh.tags);
   }
-  if (repaired)
-    log_warning(path + ": " + std::to_string(repaired) + " face(s) repeat a vertex: the repeats are dropped" +
-                (dropped ? ", and " + std::to_string(dropped) + " face(s) left with fewer than 3 vertices are removed" : std::string()));
-  if (zero_area)
-    log_warning(path + ": " + std::to_string(zero_area) + " face(s) have zero area: kept (a subdivision cage may need them), "
-                "but nothing can hit them");
+  repair_polygon_faces(mesh);
   if (!use_normals) mesh.normals.clear();
   if (!any_uv) mesh.uvs.clear();
   if (mesh.face_sizes.empty()) throw scene_error(path, "", "the OBJ has no faces");
@@ -227,6 +200,47 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
     if (h < 0 || h >= face_count)
       throw scene_error(path, "tag 'hole'", "face index " + std::to_string(h) + " out of range");
   return mesh;
+}
+
+void repair_polygon_faces(polygon_mesh& mesh, const std::string& where) {
+  size_t repaired = 0, dropped = 0, zero_area = 0, corner = 0;
+  std::vector<int> sizes, vertices, uvs, normals;
+  const bool has_uvs = !mesh.face_uvs.empty(), has_normals = !mesh.face_normals.empty();
+  for (int size : mesh.face_sizes) {
+    const size_t first = vertices.size();
+    for (int k = 0; k < size; ++k, ++corner) {
+      if (std::find(vertices.begin() + long(first), vertices.end(), mesh.face_vertices[corner]) != vertices.end()) continue;
+      vertices.push_back(mesh.face_vertices[corner]);
+      if (has_uvs) uvs.push_back(mesh.face_uvs[corner]);
+      if (has_normals) normals.push_back(mesh.face_normals[corner]);
+    }
+    const int kept = int(vertices.size() - first);
+    repaired += kept != size;
+    if (kept < 3) {
+      ++dropped;
+      vertices.resize(first);
+      if (has_uvs) uvs.resize(first);
+      if (has_normals) normals.resize(first);
+      continue;
+    }
+    glm::vec3 area(0);
+    const vec3 p0 = mesh.positions[size_t(vertices[first])];
+    for (size_t k = first + 1; k + 1 < vertices.size(); ++k)
+      area += glm::cross(mesh.positions[size_t(vertices[k])] - p0, mesh.positions[size_t(vertices[k + 1])] - p0);
+    zero_area += !(glm::length(area) > 0);
+    sizes.push_back(kept);
+  }
+  mesh.face_sizes = std::move(sizes);
+  mesh.face_vertices = std::move(vertices);
+  if (has_uvs) mesh.face_uvs = std::move(uvs);
+  if (has_normals) mesh.face_normals = std::move(normals);
+  const std::string source = mesh.source + (where.empty() ? "" : ": " + where);
+  if (repaired)
+    log_warning(source + ": " + std::to_string(repaired) + " face(s) repeat a vertex: the repeats are dropped" +
+                (dropped ? ", and " + std::to_string(dropped) + " face(s) left with fewer than 3 vertices are removed" : std::string()));
+  if (zero_area)
+    log_warning(source + ": " + std::to_string(zero_area) + " face(s) have zero area: kept (a subdivision cage may need them), "
+                "but nothing can hit them");
 }
 
 polygon_mesh load_obj(const std::string& path) {

@@ -15,4 +15,10 @@ polygon_mesh load_obj(const std::string& path);
 // The same from text (for tests); `path` is used in messages only.
 polygon_mesh parse_obj(const std::string& text, const std::string& path);
 
+// What every polygon cage's loader (OBJ, inline scene meshes) does to its faces: a face repeating a
+// vertex (f 1 1 2 3) collapses an edge, so the repeats are dropped and faces left with fewer than 3
+// vertices removed; zero-area faces are kept (a subdivision cage may need them) but nothing can hit
+// them. One warning for each, naming mesh.source and `where`.
+void repair_polygon_faces(polygon_mesh& mesh, const std::string& where = "");
+
 }  // namespace relief

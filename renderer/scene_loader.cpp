@@ -346,6 +346,8 @@ polygon_mesh read_inline_mesh(const json_reader& r, const json& j, const std::st
   } else if (j.contains("uv_faces")) {
     r.fail(path + ".uv_faces", "uv_faces given without uvs");
   }
+  repair_polygon_faces(mesh, path + ".faces");
+  if (mesh.face_sizes.empty()) r.fail(path + ".faces", "no face is left with 3 different vertices");
   return mesh;
 }
 

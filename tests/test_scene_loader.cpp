@@ -1,4 +1,5 @@
 // Scene parsing: the whole format contract, and error messages that name the file and JSON path.
+#include "log.h"
 #include "scene_error.h"
 #include "scene_loader.h"
 
@@ -152,6 +153,25 @@ TEST(SceneLoader, NegativeColoursAndLightsAreErrors) {
   EXPECT_NE(error_of(R"({ "relief": 1, "environment": { "color": [0.1, -0.2, 0.3] } })").find("environment.color[1]"),
             std::string::npos);
   EXPECT_EQ(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": [0, 0.5, 1], "emission": 2 } } })"), "<no error>");
+}
+
+TEST(SceneLoader, InlineFacesAreRepairedAsOBJFacesAre) {
+  // The same repair and warnings as an OBJ cage's (repair_polygon_faces): [0, 0, 1, 2] loses its
+  // repeat, [1, 1, 1] is removed, and UVs follow their corners.
+  clear_recorded_warnings();
+  scene_data s = parse_scene_json(R"({ "relief": 1, "objects": [ { "mesh": {
+      "positions": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], "faces": [[0, 0, 1, 2], [1, 1, 1], [0, 2, 3]],
+      "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]], "uv_faces": [[3, 0, 1, 2], [1, 1, 1], [0, 2, 3]] } } ] })", "r.json");
+  ASSERT_EQ(s.meshes.size(), 1u);
+  EXPECT_EQ(s.meshes[0].face_sizes, (std::vector<int>{3, 3}));
+  EXPECT_EQ(s.meshes[0].face_vertices, (std::vector<int>{0, 1, 2, 0, 2, 3}));
+  EXPECT_EQ(s.meshes[0].face_uvs, (std::vector<int>{3, 1, 2, 0, 2, 3})) << "the first corner of vertex 0 keeps its UV";
+  auto warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("r.json: objects[0].mesh.faces: 2 face(s) repeat a vertex: the repeats are dropped, and 1 face(s) "
+                             "left with fewer than 3 vertices are removed"), std::string::npos) << warnings[0];
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { "mesh": { "positions": [[0, 0, 0], [1, 0, 0]], "faces": [[0, 0, 1]] } } ] })")
+                .find("objects[0].mesh.faces: no face is left with 3 different vertices"), std::string::npos);
 }
 
 TEST(SceneLoader, DanglingNamesAndIndices) {
