@@ -25,12 +25,15 @@ void check_output_path(const std::string& path) {
   if (fs::is_directory(path)) throw std::runtime_error(path + ": is a directory");
 }
 
-void check_exr_output_path(const std::string& path) {
+void check_output_path(const std::string& path, const std::vector<std::string>& extensions, const std::string& what) {
   check_output_path(path);
   std::string extension = fs::path(path).extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  if (extension != ".exr")
-    throw std::runtime_error(path + ": the render's 16 channels (beauty and AOVs) need an .exr file; --png writes a preview");
+  if (std::find(extensions.begin(), extensions.end(), extension) == extensions.end()) throw std::runtime_error(path + ": " + what);
+}
+
+void check_exr_output_path(const std::string& path) {
+  check_output_path(path, {".exr"}, "the render's 16 channels (beauty and AOVs) need an .exr file; --png writes a preview");
 }
 
 static void write_image(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type) {

@@ -51,8 +51,10 @@ float linear_to_srgb(float c);
 
 // Fails early, before a long render, when the output folder is missing or not writable.
 void check_output_path(const std::string& path);
-// The same, for the 16-channel render (beauty and AOVs): only an .exr holds it, which is checked
-// before the render, not found when writing it.
+// The same, and that the file's extension (any case) is one of `extensions`: what the command
+// writes (`what`) goes in no other kind of file, which is said before the work, not after it.
+void check_output_path(const std::string& path, const std::vector<std::string>& extensions, const std::string& what);
+// For the 16-channel render (beauty and AOVs): an .exr.
 void check_exr_output_path(const std::string& path);
 
 }  // namespace relief

@@ -286,7 +286,7 @@ struct tessellate_command {
 
 int run_tessellate(const tessellate_command& cmd) {
   set_quiet(cmd.quiet);
-  check_output_path(cmd.output);
+  check_output_path(cmd.output, {".obj"}, "the tessellated meshes are written as OBJ text: give an .obj file");
   scene_data scene = cmd.scene.load();
   auto rs = cmd.scene.prepare(scene);
   write_render_meshes_obj(*rs, cmd.output);
@@ -348,7 +348,7 @@ struct bake_command {
 
 int run_bake(const bake_command& cmd) {
   set_quiet(cmd.quiet);
-  check_output_path(cmd.output);
+  check_output_path(cmd.output, {".exr", ".png"}, "a normal map is written as a float .exr or a 16-bit .png");
   scene_data scene = load_scene(cmd.scene);
   prepare_options options;
   options.detail = detail_mode::none;  // only the texture bindings are needed from the render scene

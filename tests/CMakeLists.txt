@@ -64,6 +64,11 @@ relief_cli_test(bake_normal 0 "baked object 'wall' to .*bake_normal_map.png: 64x
 # UVs over 100 x 100 unit squares: refused at once (every repeat was evaluated: minutes at any resolution).
 relief_cli_test(bake_normal_wide_uvs 1 "object 'wide': its UVs cover 10000 unit squares; a bake repeats the map over at most 64"
                 bake-normal scenes/tests/bake_wide_uvs.json -o ${out}/bake_wide_uvs.png --resolution 16)
+# Each command's output kind is checked before the work: a .jpg normal map, OBJ text in a .exr.
+relief_cli_test(bake_normal_jpg 1 "bake_normal.jpg: a normal map is written as a float .exr or a 16-bit .png"
+                bake-normal scenes/showcase/wall.json -o ${out}/bake_normal.jpg --resolution 16)
+relief_cli_test(tessellate_exr 1 "tessellate_exr.exr: the tessellated meshes are written as OBJ text"
+                tessellate scenes/tests/materials.json -o ${out}/tessellate_exr.exr)
 relief_cli_test(bake_normal_no_object 1 "no object named 'nobody'"
                 bake-normal scenes/showcase/wall.json -o ${out}/bake_normal_none.png --object nobody)
 # The suite tool's own tests: a malformed suite is an error naming the file, and the HTML report is written.

@@ -972,6 +972,8 @@ TEST(Render, OutputPathsAreCheckedBeforeRendering) {
   EXPECT_NE(error_of(exr, "x.png").find("x.png: the render's 16 channels (beauty and AOVs) need an .exr file"), std::string::npos);
   EXPECT_EQ(error_of(exr, "x.EXR"), "<no error>");
   EXPECT_EQ(error_of(any, "x.png"), "<no error>");
+  EXPECT_NE(error_of([](const std::string& p) { check_output_path(p, {".obj"}, "OBJ only"); }, "x.OBJ.exr").find("x.OBJ.exr: OBJ only"),
+            std::string::npos);
 }
 
 }  // namespace
