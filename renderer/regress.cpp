@@ -121,6 +121,36 @@ std::vector<regress_case> read_suite(const std::string& suite) {
     } catch (const json::exception& e) {
       suite_error(path, where, e.what());
     }
+    // The same ranges as the scene file and the command line: unchecked, a width of -4 failed deep in
+    // the renderer and an spp of 99999999999 wrapped to a render of hours.
+    auto integer_in = [&](const json& block, const char* key, const std::string& at, long long lo, long long hi) {
+      if (!block.contains(key)) return;
+      const json& v = block[key];
+      if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
+        suite_error(path, at + "." + key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], not " + v.dump());
+    };
+    integer_in(j, "spp", where, 1, 1 << 24);
+    integer_in(j, "full_spp", where, 1, 1 << 24);
+    integer_in(j, "reference_spp", where, 1, 1 << 24);
+    integer_in(j, "reference_seeds", where, 1, 1024);
+    integer_in(j, "seed", where, 0, 0x7fffffff);
+    integer_in(c.render, "width", where + ".render", 1, 1 << 15);
+    integer_in(c.render, "height", where + ".render", 1, 1 << 15);
+    integer_in(c.render, "max_bounces", where + ".render", 0, 1024);
+    if (j.contains("compare")) integer_in(j["compare"], "downsample", where + ".compare", 1, 1024);
+    if (c.render.contains("dicing_rate")) {
+      const json& v = c.render["dicing_rate"];
+      if (!v.is_number() || !(v.get<double>() >= 1e-3 && v.get<double>() <= 1e4))
+        suite_error(path, where + ".render.dicing_rate", "expected a number in [0.001, 10000], not " + v.dump());
+    }
+    if (c.render.contains("detail") && !(c.render["detail"].is_string() && enum_from_name<detail_mode>(c.render["detail"].get<std::string>())))
+      suite_error(path, where + ".render.detail", "expected " + enum_choices<detail_mode>() + ", not " + c.render["detail"].dump());
+    if (c.render.contains("subdivision") &&
+        !(c.render["subdivision"].is_string() && enum_from_name<subdivision_backend>(c.render["subdivision"].get<std::string>())))
+      suite_error(path, where + ".render.subdivision", "expected " + enum_choices<subdivision_backend>() + ", not " + c.render["subdivision"].dump());
+    for (const char* key : {"fail", "failpercent", "hardfail", "alpha", "mean_within"})
+      if (j.contains("compare") && j["compare"].contains(key) && !(j["compare"][key].is_number() && j["compare"][key].get<double>() >= 0))
+        suite_error(path, where + ".compare." + key, "expected a number, 0 or more, not " + j["compare"][key].dump());
     const std::string& metric = c.compare.metric;
     if (metric != "rmse" && metric != "relmse" && metric != "flip" && metric != "idiff" && metric != "ztest")
       suite_error(path, where + ".compare.metric", "unknown metric '" + metric + "' (rmse|relmse|flip|idiff|ztest)");

@@ -76,6 +76,8 @@ relief_cli_test(regress_report 0 "1 cases: 1 passed, 0 failed"
                 regress reference_images/suite.json --filter ^gltf_box$ --report ${CMAKE_CURRENT_BINARY_DIR}/regress_report)
 relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metric: unknown metric 'psnr'"
                 regress tests/bad_inputs/bad_suite.json)
+relief_cli_test(regress_bad_override 1 "bad_suite_override.json: case 'negative_width'.render.width: expected an integer in \\[1, 32768\\], not -4"
+                regress tests/bad_inputs/bad_suite_override.json)
 
 # Start-up: the libraries linked first for the dynamic loader's sake (CMakeLists.txt) come first.
 if(early_paths)
