@@ -76,6 +76,8 @@ std::vector<regress_case> read_suite(const std::string& suite) {
     throw std::runtime_error(path + ": malformed JSON: " + e.what());
   }
   check_keys(path, "suite", root, {"relief_suite", "cases", "about"});
+  if (!root.contains("relief_suite") || root["relief_suite"] != 1)
+    suite_error(path, "relief_suite", "expected the suite format version 1 (\"relief_suite\": 1)");
   if (!root.contains("cases") || !root["cases"].is_array()) suite_error(path, "suite", "missing 'cases' (an array)");
   fs::path base = fs::path(path).parent_path();
   std::vector<regress_case> cases;

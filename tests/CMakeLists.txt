@@ -78,6 +78,8 @@ relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metri
                 regress tests/bad_inputs/bad_suite.json)
 relief_cli_test(regress_bad_override 1 "bad_suite_override.json: case 'negative_width'.render.width: expected an integer in \\[1, 32768\\], not -4"
                 regress tests/bad_inputs/bad_suite_override.json)
+relief_cli_test(regress_bad_version 1 "bad_suite_version.json: relief_suite: expected the suite format version 1"
+                regress tests/bad_inputs/bad_suite_version.json)
 
 # Start-up: the libraries linked first for the dynamic loader's sake (CMakeLists.txt) come first.
 if(early_paths)
