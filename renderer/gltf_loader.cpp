@@ -109,8 +109,7 @@ void log_tinygltf_messages(const std::string& path, const std::string& text) {
 
 std::string first_line_trimmed(const std::string& text) {
   std::string out = text;
-  // tinygltf passes nlohmann::json's message on: drop its "[json.exception.parse_error.101] ".
-  if (out.rfind("[json.exception.", 0) == 0 && out.find("] ") != std::string::npos) out = out.substr(out.find("] ") + 2);
+  out = json_message(out);  // tinygltf passes nlohmann::json's messages on
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' '))
     out.pop_back();
   return out;

@@ -6,6 +6,7 @@
 #include "image_diff.h"
 #include "integrator.h"
 #include "render_scene.h"
+#include "scene_error.h"
 #include "scene_loader.h"
 #include "texture.h"
 
@@ -73,7 +74,7 @@ std::vector<regress_case> read_suite(const std::string& suite) {
   try {
     root = json::parse(file, nullptr, true, /*ignore_comments=*/true);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for a number past a double's range
-    throw std::runtime_error(path + ": malformed JSON: " + e.what());
+    throw std::runtime_error(path + ": malformed JSON: " + json_message(e.what()));
   }
   check_keys(path, "suite", root, {"relief_suite", "cases", "about"});
   if (!root.contains("relief_suite") || root["relief_suite"] != 1)

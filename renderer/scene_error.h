@@ -32,4 +32,10 @@ struct scene_error : std::runtime_error {
 // infinite, which every loader reports as an error ("does not fit a 32-bit float").
 inline bool fits_float(double v) { return std::isfinite(v) && std::abs(v) <= double(std::numeric_limits<float>::max()); }
 
+// nlohmann::json's messages start "[json.exception.parse_error.101] "; users get the words after it.
+inline std::string json_message(const std::string& what) {
+  const size_t bracket = what.find("] ");
+  return what.rfind("[json.exception.", 0) == 0 && bracket != std::string::npos ? what.substr(bracket + 2) : what;
+}
+
 }  // namespace relief

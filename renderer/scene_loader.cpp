@@ -580,10 +580,8 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
                       "malformed JSON (" + message.substr(colon == std::string::npos ? 0 : colon) + ")");
   } catch (const json::exception& e) {
     // A number past a double's range (1e400) is not a syntax error to nlohmann::json, which throws
-    // out_of_range without a position: drop its "[json.exception...] " prefix and still name the file.
-    std::string message = e.what();
-    auto bracket = message.find("] ");
-    throw scene_error(path, "", "malformed JSON (" + message.substr(bracket == std::string::npos ? 0 : bracket + 2) + ")");
+    // out_of_range without a position: the file is still named.
+    throw scene_error(path, "", "malformed JSON (" + json_message(e.what()) + ")");
   }
 
   json_reader r{path, fs::path(path).parent_path()};
