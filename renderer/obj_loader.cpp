@@ -105,6 +105,7 @@ static void check_number_lines(const std::string& text, const std::string& path)
           long long index = std::strtoll(part.c_str(), &end, 10);
           if (end != part.c_str() + part.size() || errno == ERANGE || index < INT_MIN + 1 || index > INT_MAX)
             fail("face index '" + token + "' is not an integer within 32 bits");
+          if (index == 0) fail("face index '" + token + "': OBJ indices start at 1 (or count back from -1)");
         }
       }
       if (size > 255) fail("a face of " + std::to_string(size) + " vertices: the OBJ reader (tinyobjloader) takes at most 255");
@@ -130,7 +131,7 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
   config.vertex_color = false;
   tinyobj::ObjReader reader;
   if (!reader.ParseFromString(text, "", config))
-    throw scene_error(path, "", "malformed OBJ: " + reader.Error());
+    throw scene_error(path, "", "malformed OBJ: " + reader.Error().substr(0, reader.Error().find_last_not_of("\n") + 1));
 
   const tinyobj::attrib_t& attrib = reader.GetAttrib();
   polygon_mesh mesh;

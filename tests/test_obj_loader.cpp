@@ -109,6 +109,7 @@ TEST(ObjLoader, Errors) {
   for (int i = 1; i <= 300; ++i) ngon += " " + std::to_string(i);
   EXPECT_NE(error_of(ngon + "\n").find("line 301: a face of 300 vertices: the OBJ reader (tinyobjloader) takes at most 255"),
             std::string::npos);
+  EXPECT_NE(error_of(tri + "vt 0 0\nf 1/0 2/1 3/1\n").find("line 5: face index '1/0': OBJ indices start at 1"), std::string::npos);
   for (const char* face : {"f 1.5 2 3\n", "f 1 2 3x\n", "f 99999999999 2 3\n", "f 1/1.0 2/1 3/1\n"})
     EXPECT_NE(error_of(tri + "vt 0 0\n" + face).find("line 5: face index"), std::string::npos) << face;
   // Tag counts past the line's values made tinyobjloader read on (1000000000 creases).
