@@ -13,7 +13,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 #include <vector>
 
@@ -70,13 +69,29 @@ static void read_tag(const tinyobj::tag_t& tag, const std::string& path, subdivi
   }
 }
 
-// tinyobjloader reads "nan" or "inf" as 0, and a number past a float's range as inf, without a word:
-// check the numbers of v, vt and vn lines, and the sharpness values of crease and corner tags, in
-// the text first.
+// tinyobjloader reads "nan" or "inf" as 0 and a number past a float's range as inf, wraps face
+// indices and sizes, and reads tags past their line, all without a word: the numbers of v, vt and
+// vn lines, faces' indices and sizes, and tags' counts and sharpness are checked in the text first.
 static void check_number_lines(const std::string& text, const std::string& path) {
-  std::istringstream lines(text);
-  std::string line;
-  for (int number = 1; std::getline(lines, line); ++number) {
+  // A scan of the text without streams: the check added 0.1-0.5 s to a 20 MB cage when it built one
+  // per line.
+  std::vector<std::string> tokens;
+  int number = 0;
+  for (size_t line_begin = 0; line_begin < text.size();) {
+    const size_t line_end = std::min(text.find('\n', line_begin), text.size());
+    ++number;
+    tokens.clear();
+    for (size_t i = line_begin; i < line_end;) {
+      while (i < line_end && (text[i] == ' ' || text[i] == '\t' || text[i] == '\r')) ++i;
+      size_t j = i;
+      while (j < line_end && text[j] != ' ' && text[j] != '\t' && text[j] != '\r') ++j;
+      if (j > i) tokens.emplace_back(text, i, j - i);
+      // Only v, vt, vn, f and t lines are checked: past the keyword of any other, stop.
+      if (tokens.size() == 1 && tokens[0] != "v" && tokens[0] != "vt" && tokens[0] != "vn" && tokens[0] != "f" && tokens[0] != "t") break;
+      i = j;
+    }
+    line_begin = line_end + 1;
+    if (tokens.empty()) continue;
     auto fail = [&](const std::string& problem) { throw scene_error(path, "line " + std::to_string(number), problem); };
     auto check = [&](const std::string& what, const std::string& token) {
       char* end = nullptr;
@@ -85,41 +100,41 @@ static void check_number_lines(const std::string& text, const std::string& path)
       if (!fits_float(value)) fail(what + " '" + token + "' does not fit a 32-bit float");
       return value;
     };
-    std::istringstream tokens(line);
-    std::string keyword, token;
-    tokens >> keyword;
+    const std::string& keyword = tokens[0];
     const char* what = keyword == "v" ? "vertex coordinate" : keyword == "vt" ? "texture coordinate" : keyword == "vn" ? "normal component" : nullptr;
     if (what) {
-      while (tokens >> token) check(what, token);
+      for (size_t k = 1; k < tokens.size(); ++k) check(what, tokens[k]);
     } else if (keyword == "f") {
       // tinyobjloader keeps a face's size in a byte (300 vertices read as 44) and its indices as
       // wrapping ints (99999999999, 1.5 and 3x all read as some vertex).
-      int size = 0;
-      for (; tokens >> token; ++size) {
-        std::istringstream parts(token);
-        std::string part;
-        while (std::getline(parts, part, '/')) {
-          if (part.empty()) continue;  // f v//vn
-          char* end = nullptr;
-          errno = 0;
-          long long index = std::strtoll(part.c_str(), &end, 10);
-          if (end != part.c_str() + part.size() || errno == ERANGE || index < INT_MIN + 1 || index > INT_MAX)
-            fail("face index '" + token + "' is not an integer within 32 bits");
-          if (index == 0) fail("face index '" + token + "': OBJ indices start at 1 (or count back from -1)");
+      for (size_t k = 1; k < tokens.size(); ++k) {
+        const std::string& token = tokens[k];
+        for (size_t begin = 0; begin < token.size();) {  // v, v/vt, v//vn, v/vt/vn
+          const size_t slash = std::min(token.find('/', begin), token.size());
+          if (slash > begin) {
+            char* end = nullptr;
+            errno = 0;
+            long long index = std::strtoll(token.c_str() + begin, &end, 10);
+            if (end != token.c_str() + slash || errno == ERANGE || index < INT_MIN + 1 || index > INT_MAX)
+              fail("face index '" + token + "' is not an integer within 32 bits");
+            if (index == 0) fail("face index '" + token + "': OBJ indices start at 1 (or count back from -1)");
+          }
+          begin = slash + 1;
         }
       }
-      if (size > 255) fail("a face of " + std::to_string(size) + " vertices: the OBJ reader (tinyobjloader) takes at most 255");
-    } else if (keyword == "t") {  // t NAME nint/nfloat/nstring ints... floats... strings...
-      std::string name, counts;
+      if (tokens.size() - 1 > 255)
+        fail("a face of " + std::to_string(tokens.size() - 1) + " vertices: the OBJ reader (tinyobjloader) takes at most 255");
+    } else if (keyword == "t" && tokens.size() >= 3) {  // t NAME nint/nfloat/nstring ints... floats... strings...
+      const std::string &name = tokens[1], &counts = tokens[2];
       int ints = 0, floats = 0, strings = 0;
-      if (!(tokens >> name >> counts) || std::sscanf(counts.c_str(), "%d/%d/%d", &ints, &floats, &strings) != 3) continue;  // read_tag decides
-      std::vector<std::string> values{std::istream_iterator<std::string>(tokens), std::istream_iterator<std::string>()};
+      if (std::sscanf(counts.c_str(), "%d/%d/%d", &ints, &floats, &strings) != 3) continue;  // read_tag decides
       // tinyobjloader reads as many values as the counts say, past the line's end.
-      if (ints < 0 || floats < 0 || strings < 0 || size_t(ints) + size_t(floats) + size_t(strings) != values.size())
-        fail("tag '" + name + "': its counts " + counts + " do not match the " + std::to_string(values.size()) + " values on the line");
-      for (int i = ints; i < ints + floats; ++i)
-        if (check("tag '" + name + "' value", values[size_t(i)]) < 0 && (name == "crease" || name == "corner"))
-          fail("tag '" + name + "': sharpness " + values[size_t(i)] + " is negative");
+      const size_t values = tokens.size() - 3;
+      if (ints < 0 || floats < 0 || strings < 0 || size_t(ints) + size_t(floats) + size_t(strings) != values)
+        fail("tag '" + name + "': its counts " + counts + " do not match the " + std::to_string(values) + " values on the line");
+      for (size_t i = 3 + size_t(ints); i < 3 + size_t(ints) + size_t(floats); ++i)
+        if (check("tag '" + name + "' value", tokens[i]) < 0 && (name == "crease" || name == "corner"))
+          fail("tag '" + name + "': sharpness " + tokens[i] + " is negative");
     }
   }
 }
