@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -191,20 +192,23 @@ tinygltf::Model load_model(const std::string& path) {
   }
 
   {
-    // The JSON: a .gltf file, or a .glb's first chunk (after the 12-byte header, its length and type).
-    std::vector<unsigned char> bytes;
-    std::string ignored;
-    if (read_regular_file(&bytes, &ignored, path, nullptr)) {
-      size_t begin = 0, size = bytes.size();
-      if (extension == ".glb") {
-        size = bytes.size() >= 20 ? size_t(bytes[12] | bytes[13] << 8 | bytes[14] << 16 | uintmax_t(bytes[15]) << 24) : 0;
-        begin = 20;
-        size = std::min(size, bytes.size() > begin ? bytes.size() - begin : 0);
-      }
-      constexpr size_t max_depth = 1000;
-      if (json_nesting_depth(reinterpret_cast<const char*>(bytes.data()) + begin, size) > max_depth)
-        throw scene_error(path, "", "cannot read glTF: its JSON nests deeper than " + std::to_string(max_depth) + " levels");
+    // The JSON: a .gltf file, or a .glb's first chunk (after the 12-byte header, its length and
+    // type), read alone: the binary chunk after it can be most of a large file.
+    std::ifstream in(path, std::ios::binary);
+    std::string json;
+    if (extension == ".glb") {
+      unsigned char chunk[20] = {};
+      in.read(reinterpret_cast<char*>(chunk), 20);
+      const uintmax_t length = in.gcount() == 20 ? chunk[12] | chunk[13] << 8 | chunk[14] << 16 | uintmax_t(chunk[15]) << 24 : 0;
+      json.resize(size_t(std::min<uintmax_t>(length, fs::file_size(path))));
+      in.read(json.data(), std::streamsize(json.size()));
+      json.resize(size_t(std::max<std::streamsize>(in.gcount(), 0)));
+    } else {
+      json.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     }
+    constexpr size_t max_depth = 1000;
+    if (json_nesting_depth(json.data(), json.size()) > max_depth)
+      throw scene_error(path, "", "cannot read glTF: its JSON nests deeper than " + std::to_string(max_depth) + " levels");
   }
   tinygltf::TinyGLTF loader;
   loader.SetFsCallbacks({regular_file_exists, unexpanded_path, read_regular_file, tinygltf::WriteWholeFile, nullptr});
