@@ -27,7 +27,6 @@ static bool within_embree_range(vec3 p) {
   return std::abs(p.x) <= limit && std::abs(p.y) <= limit && std::abs(p.z) <= limit;
 }
 
-
 // The tessellator's bookkeeping (patch derivatives and coordinates, shared-point ids) is for tests and
 // tools; shading interpolates the rest. 36 bytes a vertex back before rendering.
 static void release_tessellation_bookkeeping(triangle_mesh& mesh) {
