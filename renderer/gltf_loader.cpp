@@ -14,6 +14,7 @@
 #include <cctype>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -62,6 +63,9 @@ struct import_context {
   bool warned_points_lines = false;
   bool warned_texcoord = false;
   bool warned_skin_morph = false;
+  bool warned_quantization = false;
+  const bool declares_quantization =
+      std::count(model.extensionsUsed.begin(), model.extensionsUsed.end(), "KHR_mesh_quantization") > 0;
 };
 
 [[noreturn]] void fail(const import_context& ctx, const std::string& where,
@@ -240,6 +244,27 @@ void check_required_extensions(const import_context& ctx) {
     if (!supported.count(required[i]))
       fail(ctx, indexed("extensionsRequired", i),
            "the file requires the glTF extension " + required[i] + ", which Relief does not support");
+}
+
+// glTF 2.x only: a later major version may change what any member means (the spec's asset.version
+// rule), and asset.minVersion names the oldest reader that can load the file.
+void check_version(const import_context& ctx) {
+  auto parse = [&](const std::string& text, const std::string& where) {
+    int major = 0, minor = 0;
+    char end = 0;
+    if (std::sscanf(text.c_str(), "%d.%d%c", &major, &minor, &end) != 2 || major < 0 || minor < 0)
+      fail(ctx, where, "\"" + text + "\" is not a version of the form major.minor");
+    return std::pair<int, int>(major, minor);
+  };
+  const tinygltf::Asset& asset = ctx.model.asset;
+  if (asset.version.empty()) {
+    warn(ctx, "asset.version is missing; read as glTF 2.0");
+  } else if (parse(asset.version, "asset.version").first != 2) {
+    fail(ctx, "asset.version", "glTF " + asset.version + " is not supported: Relief reads glTF 2.x");
+  }
+  if (!asset.minVersion.empty() && parse(asset.minVersion, "asset.minVersion") > std::pair<int, int>(2, 0))
+    fail(ctx, "asset.minVersion",
+         "the file needs a reader of glTF " + asset.minVersion + " or later: Relief reads glTF 2.0");
 }
 
 // ---- accessors ----
@@ -459,8 +484,21 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index) {
   std::string attributes = where + ".attributes";
   if (attribute("POSITION") < 0) fail(ctx, attributes, "the primitive has no POSITION attribute");
 
-  std::vector<float> positions = read_floats(
-      view_accessor(ctx, attribute("POSITION"), TINYGLTF_TYPE_VEC3, attributes + ".POSITION"));
+  // Core glTF keeps geometry in floats; other component types need KHR_mesh_quantization. They are
+  // read the same either way, but a file that uses them without saying so was written wrongly.
+  auto check_component_type = [&](const accessor_view& view, const std::string& name) {
+    if (ctx.declares_quantization || view.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT) return;
+    bool core = (name.rfind("TEXCOORD_", 0) == 0 || name.rfind("COLOR_", 0) == 0) && view.normalized &&
+                (view.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                 view.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+    if (!core)
+      warn_once(ctx, ctx.warned_quantization,
+                "attributes stored as integers need KHR_mesh_quantization, which the file does not list in "
+                "extensionsUsed; read as that extension says (first: " + attributes + "." + name + ")");
+  };
+  accessor_view position_view = view_accessor(ctx, attribute("POSITION"), TINYGLTF_TYPE_VEC3, attributes + ".POSITION");
+  check_component_type(position_view, "POSITION");
+  std::vector<float> positions = read_floats(position_view);
   size_t vertex_count = positions.size() / 3;
   if (vertex_count == 0) fail(ctx, attributes + ".POSITION", "the primitive has no vertices");
   if (vertex_count > size_t(INT_MAX)) fail(ctx, attributes + ".POSITION", "too many vertices");
@@ -473,6 +511,7 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index) {
   auto read_attribute = [&](const char* name, int type) {
     std::string at = attributes + "." + name;
     accessor_view view = view_accessor(ctx, attribute(name), type, at);
+    check_component_type(view, name);
     if (view.count != vertex_count)
       fail(ctx, at,
            std::to_string(view.count) + " elements, but POSITION has " + std::to_string(vertex_count));
@@ -838,6 +877,9 @@ mat4 local_transform(const import_context& ctx, const tinygltf::Node& node, cons
     if (node.matrix.size() != 16) fail(ctx, where + ".matrix", "expected 16 numbers");
     for (int column = 0; column < 4; ++column)  // glTF and glm are both column-major
       for (int row = 0; row < 4; ++row) m[column][row] = float(node.matrix[size_t(column * 4 + row)]);
+    // The spec asks for a matrix that decomposes into translation, rotation and scale: no projection.
+    if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
+      fail(ctx, where + ".matrix", "the last row must be (0, 0, 0, 1): glTF node matrices are affine");
   } else {
     if (!node.translation.empty()) {
       if (node.translation.size() != 3) fail(ctx, where + ".translation", "expected 3 numbers");
@@ -869,6 +911,12 @@ void import_mesh_instance(import_context& ctx, int node_index, const mat4& world
     fail(ctx, where + ".mesh", "mesh " + std::to_string(node.mesh) + " does not exist");
   if (node.skin >= 0)
     warn_once(ctx, ctx.warned_skin_morph, "morph targets and skins are ignored (first: " + where + ")");
+  // A scale of zero (a common way to hide a node) flattens every triangle to nothing.
+  float determinant = glm::determinant(glm::mat3(world));
+  if (!(std::abs(determinant) > 0) || !std::isfinite(determinant)) {
+    warn(ctx, where + ": the transform collapses the mesh (a scale of zero); skipped");
+    return;
+  }
   const tinygltf::Mesh& mesh = ctx.model.meshes[size_t(node.mesh)];
   std::string base_name = !node.name.empty()   ? node.name
                           : !mesh.name.empty() ? mesh.name
@@ -937,8 +985,13 @@ void import_light(import_context& ctx, int node_index, const mat4& world) {
   vec3 color(1);
   if (!light.color.empty()) {
     if (light.color.size() != 3) fail(ctx, light_where + ".color", "expected 3 numbers");
-    for (int k = 0; k < 3; ++k) color[k] = to_float(ctx, light.color[size_t(k)], indexed(light_where + ".color", size_t(k)));
+    for (int k = 0; k < 3; ++k) {
+      std::string at = indexed(light_where + ".color", size_t(k));
+      color[k] = to_float(ctx, light.color[size_t(k)], at);
+      if (color[k] < 0) fail(ctx, at, "a light's colour cannot be negative");
+    }
   }
+  if (light.intensity < 0) fail(ctx, light_where + ".intensity", "a light's intensity cannot be negative");
   // glTF gives candela (point, spot) and lux (directional); 683 lm/W, the luminous efficacy that
   // defines the candela, turns them into W/sr and W/m^2 as Blender's importer does.
   vec3 radiometric = color * to_float(ctx, light.intensity / 683.0, light_where + ".intensity");
@@ -958,9 +1011,15 @@ void import_light(import_context& ctx, int node_index, const mat4& world) {
     data.position = vec3(world[3]);
     data.direction = -*z;  // down the local -Z, like every glTF light
     data.intensity = radiometric;
-    // glTF's defaults: inner 0, outer pi/4; half-angles from the axis, in radians.
-    data.outer_angle = float(glm::degrees(std::clamp(light.spot.outerConeAngle, 1e-4, 0.5 * M_PI)));
-    data.inner_angle = float(glm::degrees(std::clamp(light.spot.innerConeAngle, 0.0, double(glm::radians(data.outer_angle)))));
+    // glTF's defaults: inner 0, outer pi/4; half-angles from the axis, in radians, with
+    // 0 <= inner < outer <= pi/2. Exporters write pi/2 as a float, a hair above the double.
+    double outer = light.spot.outerConeAngle, inner = light.spot.innerConeAngle;
+    if (!(outer > 0 && outer <= 0.5 * M_PI + 1e-6))
+      fail(ctx, light_where + ".spot.outerConeAngle", "must be above 0 and at most pi/2");
+    if (!(inner >= 0 && inner <= outer))
+      fail(ctx, light_where + ".spot.innerConeAngle", "must be at least 0 and at most outerConeAngle");
+    data.outer_angle = float(glm::degrees(std::clamp(outer, 1e-4, 0.5 * M_PI)));
+    data.inner_angle = std::min(float(glm::degrees(inner)), data.outer_angle);
   } else if (light.type == "directional") {
     std::optional<vec3> z = world_axis(world, 2);
     if (!z) {
@@ -1025,6 +1084,7 @@ std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx) {
 void import_gltf(const std::string& path, scene_data& scene, const gltf_import_options& options) {
   tinygltf::Model model = load_model(path);
   import_context ctx(path, model, scene, options);
+  check_version(ctx);
   check_required_extensions(ctx);
 
   // Materials first, in the file's order, so that glTF material i is scene material first + i.

@@ -522,4 +522,92 @@ TEST_F(GltfLoaderTest, MissingImage) {
   EXPECT_NE(message.find("images[0].uri: image file not found"), std::string::npos) << message;
 }
 
+// `text` with its first `from` replaced by `to`; the test fails if `from` is not there.
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return at == std::string::npos ? text : text.replace(at, from.size(), to);
+}
+
+TEST_F(GltfLoaderTest, OnlyGltf2) {
+  quad_buffer buffer;
+  std::string file = quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])");
+  std::string message = import_error(write("v3.gltf", replaced(file, R"("version": "2.0")", R"("version": "3.0")")));
+  EXPECT_NE(message.find("asset.version: glTF 3.0 is not supported"), std::string::npos) << message;
+  message = import_error(write("v2x.gltf", replaced(file, R"("version": "2.0")", R"("version": "two")")));
+  EXPECT_NE(message.find("not a version"), std::string::npos) << message;
+  message = import_error(
+      write("min.gltf", replaced(file, R"("version": "2.0")", R"("version": "2.1", "minVersion": "2.1")")));
+  EXPECT_NE(message.find("asset.minVersion"), std::string::npos) << message;
+  scene_data scene;  // a later minor version is read
+  import_gltf(write("v21.gltf", replaced(file, R"("version": "2.0")", R"("version": "2.1")")), scene, {});
+  EXPECT_EQ(scene.objects.size(), 1u);
+}
+
+TEST_F(GltfLoaderTest, ProjectiveMatrixRefused) {
+  quad_buffer buffer;
+  std::string message = import_error(write(
+      "projective.gltf",
+      quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0, "matrix": [1,0,0,0, 0,1,0,0, 0,0,1,-1, 0,0,0,1]}])")));
+  EXPECT_NE(message.find("nodes[0].matrix: the last row must be (0, 0, 0, 1)"), std::string::npos) << message;
+}
+
+TEST_F(GltfLoaderTest, ZeroScaleNodeSkippedWithWarning) {
+  quad_buffer buffer;
+  scene_data scene;
+  import_gltf(write("hidden.gltf", quad_gltf(buffer, 4, strip_mesh,
+                                             R"("nodes": [{"mesh": 0, "scale": [1, 0, 1]}, {"name": "shown", "mesh": 0}])")),
+              scene, {});
+  ASSERT_EQ(scene.objects.size(), 1u);
+  EXPECT_EQ(scene.objects[0].name, "shown");
+  EXPECT_TRUE(any_warning_contains("nodes[0]: the transform collapses the mesh")) << recorded_warnings().size();
+}
+
+TEST_F(GltfLoaderTest, LightValuesOutsideTheSpecRefused) {
+  quad_buffer buffer;
+  auto light_file = [&](const std::string& light) {
+    return quad_gltf(buffer, 4, strip_mesh,
+                     R"("extensionsUsed": ["KHR_lights_punctual"],
+                        "extensions": {"KHR_lights_punctual": {"lights": [)" + light + R"(]}},
+                        "nodes": [{"extensions": {"KHR_lights_punctual": {"light": 0}}}])");
+  };
+  struct bad_light {
+    const char* light;
+    const char* message;
+  };
+  for (const bad_light& bad : {
+           bad_light{R"({"type": "spot", "spot": {}, "intensity": -5})", "lights[0].intensity: a light's intensity cannot be negative"},
+           bad_light{R"({"type": "point", "color": [1, -1, 1]})", "lights[0].color[1]: a light's colour cannot be negative"},
+           bad_light{R"({"type": "spot", "spot": {"innerConeAngle": 0.5, "outerConeAngle": 0.3}})",
+                     "lights[0].spot.innerConeAngle: must be at least 0 and at most outerConeAngle"},
+           bad_light{R"({"type": "spot", "spot": {"outerConeAngle": 2}})",
+                     "lights[0].spot.outerConeAngle: must be above 0 and at most pi/2"}}) {
+    std::string message = import_error(write("light.gltf", light_file(bad.light)));
+    EXPECT_NE(message.find(bad.message), std::string::npos) << message;
+  }
+  // pi/2 as exporters write it, a float a little above the double: a hemisphere spot.
+  scene_data scene;
+  import_gltf(write("wide.gltf", light_file(R"({"type": "spot", "spot": {"outerConeAngle": 1.5707963705062866}})")),
+              scene, {});
+  ASSERT_EQ(scene.lights.size(), 1u);
+  EXPECT_FLOAT_EQ(scene.lights[0].outer_angle, 90);
+}
+
+TEST_F(GltfLoaderTest, IntegerPositionsWithoutQuantizationWarn) {
+  quad_buffer buffer;
+  const std::string float_positions = R"({"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3"})";
+  const std::string short_positions = R"({"bufferView": 0, "componentType": 5123, "count": 4, "type": "VEC3"})";
+  std::string file = replaced(quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])"), float_positions, short_positions);
+  scene_data scene;
+  import_gltf(write("quantized.gltf", file), scene, {});
+  EXPECT_TRUE(any_warning_contains("KHR_mesh_quantization, which the file does not list"));
+  EXPECT_TRUE(any_warning_contains("attributes.POSITION"));
+  clear_recorded_warnings();
+  scene_data declared;
+  import_gltf(write("declared.gltf", replaced(file, R"("nodes")", R"("extensionsUsed": ["KHR_mesh_quantization"], "nodes")")),
+              declared, {});
+  EXPECT_TRUE(recorded_warnings().empty());
+  EXPECT_EQ(declared.meshes[0].positions, scene.meshes[0].positions);
+}
+
 }  // namespace
