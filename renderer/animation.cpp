@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -174,18 +175,20 @@ frame_range parse_frame_range(const std::string& text) {
 }
 
 std::string frame_output_path(const std::string& pattern, int frame) {
+  // Zero-padded as printf's %0*d pads: a negative frame's sign takes one place ("-005"), as in Blender.
+  auto padded = [frame](size_t width) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%0*d", int(std::min<size_t>(width, 16)), frame);
+    return std::string(text);
+  };
   size_t end = pattern.find_last_of('#');
-  std::string number = std::to_string(frame);
   if (end == std::string::npos) {
     std::filesystem::path p(pattern);
-    std::string padded = std::string(number.size() < 4 ? 4 - number.size() : 0, '0') + number;
-    return (p.parent_path() / (p.stem().string() + "_" + padded + p.extension().string())).string();
+    return (p.parent_path() / (p.stem().string() + "_" + padded(4) + p.extension().string())).string();
   }
   size_t begin = end;
   while (begin > 0 && pattern[begin - 1] == '#') --begin;
-  size_t width = end + 1 - begin;
-  if (number.size() < width) number = std::string(width - number.size(), '0') + number;
-  return pattern.substr(0, begin) + number + pattern.substr(end + 1);
+  return pattern.substr(0, begin) + padded(end + 1 - begin) + pattern.substr(end + 1);
 }
 
 }  // namespace relief

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace relief {
@@ -545,6 +546,50 @@ void read_shape(const json_reader& r, const json& o, const std::string& op, obje
   }
 }
 
+const std::initializer_list<const char*> object_keys = {"name", "mesh", "material", "transform", "subdivision", "sphere", "torus",
+                                                       "cylinder", "bezier_patches", "bspline_curves", "tessellation"};
+
+// Without --frames the animation is not applied, but its values are checked as --frames would meet
+// them: each key's camera, materials and objects, as they are at the key's frame, go through the
+// readers for those blocks (for objects: their keys, transform and material name). Between two keys a
+// number lies between two checked ones, and every range is an interval. Messages name the key.
+void check_animated_values(const json_reader& r, const json& root) {
+  std::map<std::string, int> texture_ids;
+  if (root.contains("textures") && root["textures"].is_object())
+    for (const auto& item : root["textures"].items()) texture_ids.emplace(item.key(), int(texture_ids.size()));
+  const json& keys = root["animation"]["keys"];
+  for (size_t i = 0; i < keys.size(); ++i) {
+    const json& key = keys[i];
+    if (!key.is_object() || !key.contains("frame") || !key["frame"].is_number_integer()) continue;  // reported below
+    const int frame = key["frame"].get<int>();
+    const json at = scene_json_at_frame(root, frame, r.file);  // also checks the keys' structure
+    try {
+      if (key.contains("camera")) read_camera(r, at["camera"]);
+      if (key.contains("materials")) {
+        material_context context{r, texture_ids};
+        for (const auto& item : key["materials"].items()) read_material(context, item.key(), at["materials"][item.key()]);
+      }
+      if (key.contains("objects"))
+        for (size_t k = 0; k < at["objects"].size(); ++k) {
+          const json& o = at["objects"][k];
+          if (!o.is_object() || !o.contains("name") || !o["name"].is_string() || !key["objects"].contains(o["name"].get<std::string>()))
+            continue;
+          std::string op = json_reader::index_path("objects", k);
+          r.check_keys(o, op, object_keys);
+          if (o.contains("transform")) read_transform(r, o["transform"], op + ".transform");
+          if (o.contains("material")) {
+            std::string name = r.string(o["material"], op + ".material");
+            if (!at.contains("materials") || !at["materials"].contains(name)) r.fail(op + ".material", "unknown material '" + name + "'");
+          }
+        }
+    } catch (const scene_error& e) {
+      throw scene_error(e.file, "animation.keys[" + std::to_string(i) + "] (frame " + std::to_string(frame) + ")" +
+                                    (e.where.empty() ? "" : ": " + e.where),
+                        e.problem);
+    }
+  }
+}
+
 }  // namespace
 
 // The mesh file's own tags are the starting point; the scene's keys override them (or add, for lists).
@@ -590,6 +635,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
   if (root.contains("animation")) {
     animation_frames(root, path);  // validates the block even when no frame is asked for
     if (frame) root = scene_json_at_frame(root, *frame, path);
+    else check_animated_values(r, root);
   } else if (frame) {
     throw scene_error(path, "", "--frames asks for frame " + std::to_string(*frame) + ", but the scene has no animation block");
   }
@@ -626,8 +672,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
     for (size_t i = 0; i < objects.size(); ++i) {
       std::string op = json_reader::index_path("objects", i);
       const json& o = objects[i];
-      r.check_keys(o, op, {"name", "mesh", "material", "transform", "subdivision", "sphere", "torus", "cylinder",
-                           "bezier_patches", "bspline_curves", "tessellation"});
+      r.check_keys(o, op, object_keys);
       object_data object;
       object.name = o.contains("name") ? r.string(o["name"], op + ".name") : "object" + std::to_string(i);
       if (o.contains("material")) {

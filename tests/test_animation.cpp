@@ -90,6 +90,39 @@ TEST(Animation, ErrorsNameTheFileAndTheKey) {
   EXPECT_FLOAT_EQ(s.materials[0].roughness.factor, 0.45f);
 }
 
+// Without --frames the scene renders as written, but a key value --frames would refuse is refused
+// now, naming the key: before, `roughness: 5` at frame 20 passed until that frame was rendered.
+TEST(Animation, KeyValuesCheckedWithoutFrames) {
+  auto error_without_frames = [](const std::string& key) -> std::string {
+    std::string animation = R"({ "keys": [ { "frame": 10, "camera": { "yfov": 30 } }, )" + key + " ] }";
+    try {
+      parse_scene_json(scene_with(animation).dump(), "s.json", std::nullopt);
+    } catch (const scene_error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error_without_frames(R"({ "frame": 20, "materials": { "clay": { "roughness": 5 } } })")
+                .find("s.json: animation.keys[1] (frame 20): materials.clay.roughness: value 5 is outside [0.0, 1.0]"),
+            std::string::npos)
+      << error_without_frames(R"({ "frame": 20, "materials": { "clay": { "roughness": 5 } } })");
+  EXPECT_NE(error_without_frames(R"({ "frame": 20, "camera": { "yfov": 500 } })").find("animation.keys[1] (frame 20): camera.yfov"),
+            std::string::npos);
+  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "transform": { "scale": [1, "a", 1] } } } })")
+                .find("animation.keys[1] (frame 20): objects[0].transform.scale"),
+            std::string::npos);
+  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "material": "glass" } } })")
+                .find("animation.keys[1] (frame 20): objects[0].material: unknown material 'glass'"),
+            std::string::npos);
+  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "trasnform": {} } } })")
+                .find("animation.keys[1] (frame 20): objects[0].trasnform"),
+            std::string::npos);
+  EXPECT_EQ(error_without_frames(R"({ "frame": 20, "materials": { "clay": { "roughness": 0.9 } } })"), "");
+  // The values in the file are what renders without --frames.
+  scene_data s = parse_scene_json(scene_with(two_keys).dump(), "s.json", std::nullopt);
+  EXPECT_FLOAT_EQ(s.materials[0].roughness.factor, 0.5f);
+}
+
 TEST(Animation, FrameRangesAndOutputNames) {
   EXPECT_EQ(parse_frame_range("3..7").first, 3);
   EXPECT_EQ(parse_frame_range("3..7").last, 7);
@@ -107,4 +140,8 @@ TEST(Animation, FrameRangesAndOutputNames) {
   EXPECT_EQ(frame_output_path("out/t_####.exr", 7), "out/t_0007.exr");
   EXPECT_EQ(frame_output_path("out/t_#.exr", 12), "out/t_12.exr");
   EXPECT_EQ(frame_output_path("out/t.exr", 7), "out/t_0007.exr");
+  // Negative frames as printf's %04d (and Blender) write them: the sign takes one place.
+  EXPECT_EQ(frame_output_path("out/t.exr", -5), "out/t_-005.exr");
+  EXPECT_EQ(frame_output_path("out/t_##.exr", -12), "out/t_-12.exr");
+  EXPECT_EQ(frame_output_path("out/t_###.exr", -1000000), "out/t_-1000000.exr");
 }
