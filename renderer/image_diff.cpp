@@ -27,6 +27,7 @@ namespace IBA = OIIO::ImageBufAlgo;
 constexpr double relmse_epsilon = 1e-2;
 
 ImageBuf read_image(const std::string& path) {
+  if (path.empty()) throw image_error("an image path is empty");  // OpenImageIO reads "" as an empty image
   ImageBuf buf(path);
   // force=true reads everything now as float, so later errors are ours, not lazy I/O.
   if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT) || buf.has_error()) {

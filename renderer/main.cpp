@@ -50,6 +50,11 @@ const CLI::Validator non_negative(
     [](std::string& text) { return std::strtod(text.c_str(), nullptr) >= 0 ? std::string() : std::string("must be 0 or more"); },
     "", "NON_NEGATIVE");
 
+// For options whose absence means something ("--region ''" would render the whole image): an empty
+// value is an error, not the option left out.
+const CLI::Validator not_empty(
+    [](std::string& text) { return text.empty() ? std::string("must not be empty") : std::string(); }, "", "NOT_EMPTY");
+
 // What render, info and tessellate share: the scene and the options that change its tessellation.
 struct scene_options {
   std::string scene;
@@ -517,15 +522,16 @@ int main(int argc, char** argv) {
   CLI::App* render_app = app.add_subcommand("render", "Render a scene (.json, .gltf, .glb, .obj) to an EXR");
   render.scene.add_to(render_app);
   render_app->add_option("-o,--output", render.output, "Output EXR (beauty R,G,B,A + albedo, N, Z)")->capture_default_str();
-  render_app->add_option("--png", render.png, "Also write an 8-bit sRGB PNG preview here");
+  render_app->add_option("--png", render.png, "Also write an 8-bit sRGB PNG preview here")->check(not_empty);
   render_app->add_option("--spp", render.spp, "Samples per pixel (overrides render.spp)")->check(CLI::Range(1, 1 << 24));
   render_app->add_option("--seed", render.seed, "Random seed (overrides render.seed)")->check(CLI::Range(0LL, 0x7fffffffLL));
   render_app->add_flag("--quiet", render.quiet, "No progress or summary on stderr (warnings still print)");
-  render_app->add_option("--region", render.region, "Render only the pixels x0,y0,x1,y1 (half-open); the EXR's data window says where");
-  render_app->add_option("--tile", render.tile, "Render only the K-th of N bands of rows (K/N, K from 0), for `relief merge`");
+  render_app->add_option("--region", render.region, "Render only the pixels x0,y0,x1,y1 (half-open); the EXR's data window says where")->check(not_empty);
+  render_app->add_option("--tile", render.tile, "Render only the K-th of N bands of rows (K/N, K from 0), for `relief merge`")->check(not_empty);
   render_app->add_option("--frames", render.frames,
                          "Render frames A..B (or one frame) of the scene's animation block; '#'s in -o/--png become "
-                         "the zero-padded frame number (out_####.exr)");
+                         "the zero-padded frame number (out_####.exr)")
+      ->check(not_empty);
   render_app->add_flag("--no-texture-filter", render.no_texture_filter,
                        "Bilinear texture lookups at full resolution, no MIP-mapping (for comparisons)");
   render_app->add_flag("--no-stochastic-textures", render.no_stochastic_textures,
@@ -553,7 +559,7 @@ int main(int argc, char** argv) {
       "bench", "Measure each stage, ray rates by kind, thread scaling, and the ratio to bare Embree on the same rays");
   CLI::Option* bench_scenes_option =
       bench_app->add_option("scenes", bench.scenes, "Scenes (default: the showcase scenes and a plain-triangle scene)");
-  CLI::Option* bench_json_option = bench_app->add_option("--json", bench.json, "Also write the figures as JSON here");
+  CLI::Option* bench_json_option = bench_app->add_option("--json", bench.json, "Also write the figures as JSON here")->check(not_empty);
   bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
   CLI::Option* bench_spp_option =
       bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
@@ -571,6 +577,7 @@ int main(int argc, char** argv) {
       ->add_option("--scaling", bench.scaling,
                    "Instead: measure how cost grows (pixels x spp, dicing rate, cage size) and write the tables here "
                    "(markdown); takes --threads and --repeat only")
+      ->check(not_empty)
       ->excludes(bench_scenes_option)
       ->excludes(bench_json_option)
       ->excludes(bench_spp_option)
@@ -581,7 +588,7 @@ int main(int argc, char** argv) {
       "compare", "Render the scene once per detail mode and compare them with the displacement render: "
                  "DIR/<mode>.exr, sheet.png, report.json, report.md");
   compare_app->add_option("scene", compare.scene, "Scene file")->required();
-  compare_app->add_option("-o,--output", compare.output, "Output folder")->capture_default_str();
+  compare_app->add_option("-o,--output", compare.output, "Output folder")->capture_default_str()->check(not_empty);
   compare_app->add_option("--modes", compare.modes, "Comma-separated detail modes")->capture_default_str();
   compare_app->add_option("--spp", compare.spp, "Samples per pixel (overrides render.spp)")->check(CLI::Range(1, 1 << 24));
   compare_app->add_option("--width", compare.width, "Image width")->check(CLI::Range(1, 1 << 15));
@@ -602,7 +609,7 @@ int main(int argc, char** argv) {
                      "in the frames `normal` mode decodes with");
   bake_app->add_option("scene", bake.scene, "Scene file")->required();
   bake_app->add_option("-o,--output", bake.output, "Output normal map: .exr (float) or .png (16-bit)")->required();
-  bake_app->add_option("--object", bake.object, "Object name (default: the first with a displacing material)");
+  bake_app->add_option("--object", bake.object, "Object name (default: the first with a displacing material)")->check(not_empty);
   bake_app->add_option("--resolution", bake.resolution, "Width and height in texels")->capture_default_str()->check(CLI::Range(16, 16384));
   bake_app->add_option("--convention", bake.convention, "Green channel: opengl (+Y) or directx (-Y)")
       ->capture_default_str()
@@ -620,10 +627,10 @@ int main(int argc, char** argv) {
                  "exit 1 on any failure");
   regress_app->add_option("suite", regress.suite, "Suite file (JSON list of cases)")->required();
   regress_app->add_flag("--update", regress.update, "Re-render the selected cases' references (and record how)");
-  regress_app->add_option("--filter", regress.filter, "Only cases whose name matches this regular expression");
+  regress_app->add_option("--filter", regress.filter, "Only cases whose name matches this regular expression")->check(not_empty);
   regress_app->add_option("--tier", regress.tier, "quick | full | peer")->capture_default_str()->check(CLI::IsMember({"quick", "full", "peer"}));
-  regress_app->add_option("--report", regress.report_dir, "Write an HTML report (images, FLIP maps, numbers) to this folder");
-  regress_app->add_option("--output", regress.output_dir, "Folder for the test renders (default: the report folder, else a temp folder)");
+  regress_app->add_option("--report", regress.report_dir, "Write an HTML report (images, FLIP maps, numbers) to this folder")->check(not_empty);
+  regress_app->add_option("--output", regress.output_dir, "Folder for the test renders (default: the report folder, else a temp folder)")->check(not_empty);
   regress_app->add_option("--threads", regress.threads, "Worker threads")->check(CLI::Range(1, 4096));
   regress_app->add_option("--measure", regress.measure, "Render each case with seeds 1..N and print its metric's spread (to set thresholds)")
       ->check(CLI::Range(2, 64));
@@ -648,7 +655,7 @@ int main(int argc, char** argv) {
   diff_app->add_option("--hardfail", diff.hardfail, "Fail when any single pixel's error exceeds this (idiff's -hardfail)")
       ->check(non_negative);
   diff_app->add_option("--channels", diff.channels, "Channels compared, by name")->capture_default_str();
-  diff_app->add_option("--out", diff.out, "Write |A-B| of the compared channels to this EXR");
+  diff_app->add_option("--out", diff.out, "Write |A-B| of the compared channels to this EXR")->check(not_empty);
   diff_app->add_option("--downsample", diff.downsample,
                        "Average NxN pixel blocks of both images first: noise drops N-fold, bias stays")
       ->check(CLI::Range(1, 1024));

@@ -105,6 +105,7 @@ foreach(i RANGE ${bad_last})
   relief_cli_test(bad.${bad_name} ${bad_exit} "${bad_message}"
                   render tests/bad_inputs/${bad_file} -o ${bad_output} --spp 1 --width 32 --height 32)
 endforeach()
+add_test(NAME cli.empty_options COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/empty_options_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.tiles_merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tiles_test.sh $<TARGET_FILE:relief> ${out})
 # The render's 16 channels need an EXR: a .png output is refused before rendering, not when writing.
 relief_cli_test(render_png_output 1 "render_png_output.png: the render's 16 channels \\(beauty and AOVs\\) need an .exr file"
