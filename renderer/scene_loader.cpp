@@ -199,6 +199,9 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   cached_texture cached = find_cached_mipmap(t.mipmap_key);
   if (!cached.file.empty()) t.mipmap_file = cached.file, t.width = cached.width, t.height = cached.height;
   else t.image = load_texture_image(t.file, t.colorspace, r.file, path + ".file");
+  if (uint64_t nonfinite = t.image ? t.image->nonfinite_texels : cached.nonfinite_texels)
+    log_warning(r.file + ": " + path + ".file: " + std::to_string(nonfinite) + " texel(s) of " + t.file +
+                " are NaN or infinite; they read as 0");
   return t;
 }
 

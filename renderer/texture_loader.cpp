@@ -20,6 +20,10 @@
 
 namespace relief {
 
+// The MIP-mapped copy's record of texture_image::nonfinite_texels, in the one free-text field that
+// its TIFF keeps ("relief:" attributes are dropped): "relief nonfinite_texels N".
+static const char* const nonfinite_prefix = "relief nonfinite_texels ";
+
 static void require_texture_file(const std::string& path, const std::string& referenced_from, const std::string& where) {
   if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
 }
@@ -40,8 +44,10 @@ static std::shared_ptr<texture_image> to_rgba(const float* pixels, int width, in
     else c = {p[0], p[1], p[2], p[3]};
     if (colorspace == texture_colorspace::srgb)
       for (int k = 0; k < 3; ++k) c[k] = srgb_to_linear(c[k]);
+    bool finite = true;
     for (int k = 0; k < 4; ++k)
-      if (!std::isfinite(c[k])) c[k] = 0;  // NaN/Inf texels would poison the film
+      if (!std::isfinite(c[k])) c[k] = 0, finite = false;  // NaN/Inf texels would poison the film
+    image->nonfinite_texels += !finite;
     image->texels[i] = c;
   }
   return image;
@@ -112,7 +118,7 @@ std::string file_texture_key(const std::string& path, texture_colorspace colorsp
     throw scene_error(referenced_from, where, "cannot read texture " + path);
   // The seed names what else the copy depends on: the colourspace it is decoded in, and this
   // scheme's version (raise it when decoding or MIP-map making changes what a file turns into).
-  const uint64_t version = 1;
+  const uint64_t version = 2;  // 2: copies record the source's NaN and infinite texels
   uint64_t seed = 0xcbf29ce484222325ULL ^ (version << 32) ^ (uint64_t(colorspace) + 1);
   return "file-" + stable_hash(bytes.data(), bytes.size(), seed);
 }
@@ -133,7 +139,10 @@ cached_texture find_cached_mipmap(const std::string& key) {
     return {};
   }
   const OIIO::ImageSpec& spec = input->spec();
-  return {target.string(), spec.width, spec.height};
+  const std::string description = spec.get_string_attribute("ImageDescription");
+  const bool counted = description.rfind(nonfinite_prefix, 0) == 0;
+  return {target.string(), spec.width, spec.height,
+          counted ? std::strtoull(description.c_str() + std::strlen(nonfinite_prefix), nullptr, 10) : 0};
 }
 
 std::string texture_cache_folder() {
@@ -176,6 +185,8 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
   if (channels == 3) spec.channelnames = {"R", "G", "B"};
   if (channels == 4) spec.channelnames = {"R", "G", "B", "A"};
   spec.alpha_channel = -1;  // alpha is data here (a cut-out mask), never premultiplied
+  // Kept so that a later run, which reads this copy and not the source, still warns about them.
+  if (image.nonfinite_texels > 0) spec.attribute("ImageDescription", nonfinite_prefix + std::to_string(image.nonfinite_texels));
   OIIO::ImageBuf buffer(spec, values.data());
   OIIO::ImageSpec config;
   config.tile_width = config.tile_height = 64;

@@ -42,6 +42,7 @@ std::string mipmap_cache_path(const std::string& key);
 struct cached_texture {
   std::string file;
   int width = 0, height = 0;
+  uint64_t nonfinite_texels = 0;  // the source image's (texture_image::nonfinite_texels), kept in the copy
 };
 cached_texture find_cached_mipmap(const std::string& key);
 

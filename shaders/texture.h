@@ -19,6 +19,7 @@ struct texture_image {
   int width = 0;
   int height = 0;
   std::vector<glm::vec4> texels;
+  uint64_t nonfinite_texels = 0;  // texels of the file with a NaN or infinite value, kept as 0 there
 };
 
 // Applied to UVs before the lookup, as KHR_texture_transform: scale, then rotate, then offset.

@@ -2,6 +2,7 @@
 // wrap modes, UV transforms, and MIP-mapped filtering by ray footprint that keeps a far checkerboard
 // from aliasing.
 #include "integrator.h"
+#include "log.h"
 #include "render_scene.h"
 #include "scene_loader.h"
 #include "texture_loader.h"
@@ -10,6 +11,8 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -146,6 +149,42 @@ TEST(Textures, CachedFilesAreNotDecodedAgain) {
   prepare_textures(edited);
   EXPECT_NEAR(lookup_texture(bind_texture_file(edited.textures[0].mipmap_file), {0.5f / 8, 1 - 0.5f / 4}).b,
               marker + 0.25f, 1e-6f);
+}
+
+// NaN and infinite texels read as 0, with a warning naming the file and the count, and the warning
+// comes again when a later run reads the cached copy instead of the file.
+TEST(Textures, NonFiniteTexelsWarnFromTheFileAndFromItsCopy) {
+  std::random_device entropy;
+  const float salt = float(entropy() % 1000000);  // bytes no earlier run wrote: the first load decodes
+  OIIO::ImageBuf image(OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::FLOAT));
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      float rgb[3] = {0.5f, salt, 0.25f};
+      if (x == 1 && y == 0) rgb[0] = std::nanf("");
+      if (x == 2 && y == 3) rgb[2] = INFINITY, rgb[1] = -INFINITY;  // one texel, two values
+      image.setpixel(x, y, rgb);
+    }
+  const std::string path = (temp_dir() / "nonfinite.exr").string();
+  ASSERT_TRUE(image.write(path, OIIO::TypeDesc::FLOAT)) << image.geterror();
+  const std::string scene = R"({ "relief": 1, "textures": { "t": { "file": ")" + path + R"(" } } })";
+  const std::string warning = "test.json: textures.t.file: 2 texel(s) of " + path + " are NaN or infinite; they read as 0";
+  auto warned = [&] {
+    auto warnings = recorded_warnings();
+    return std::count(warnings.begin(), warnings.end(), "relief: warning: " + warning) +
+           std::count(warnings.begin(), warnings.end(), warning);
+  };
+  clear_recorded_warnings();
+  scene_data first = parse_scene_json(scene, "test.json");
+  ASSERT_TRUE(first.textures[0].image);
+  EXPECT_EQ(first.textures[0].image->texels[1].r, 0);
+  EXPECT_EQ(warned(), 1) << (recorded_warnings().empty() ? "" : recorded_warnings()[0]);
+  prepare_textures(first);
+  clear_recorded_warnings();
+  scene_data again = parse_scene_json(scene, "test.json");
+  EXPECT_FALSE(again.textures[0].image);  // the cached copy, not the file
+  EXPECT_EQ(warned(), 1);
+  texture_binding b = bind_texture_file(again.textures[0].mipmap_file);
+  EXPECT_EQ(lookup_texture(b, {1.5f / 4, 1 - 0.5f / 4}).r, 0);  // texel (1, 0)
 }
 
 TEST(Textures, SrgbIsDecodedAndLinearIsNot) {
