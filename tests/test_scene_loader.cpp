@@ -181,6 +181,9 @@ TEST(SceneLoader, DanglingNamesAndIndices) {
                 .find("materials.m.base_color: unknown texture 'tex'"), std::string::npos);
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "creases": [[0, 9, 1]] } } ] })")
                 .find("objects[0].subdivision.creases[0][1]: value 9 is outside [0, 3]"), std::string::npos);
+  // A crease across the quad's diagonal lies on no edge: the scene is named, not the mesh's file.
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "creases": [[0, 1, 1], [0, 2, 1]] } } ] })")
+                .find("objects[0].subdivision.creases[1]: vertices 0 and 2 are not joined by an edge of the cage"), std::string::npos);
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "holes": [1] } } ] })")
                 .find("objects[0].subdivision.holes[0]"), std::string::npos);
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { "mesh": { "positions": [[0,0,0]], "faces": [[0, 1, 2]] } } ] })")
