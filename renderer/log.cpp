@@ -16,13 +16,34 @@ void log_warning(const std::string& message) {
   for (const std::string& w : warnings)
     if (w == message) return;
   warnings.push_back(message);
-  std::fprintf(stderr, "relief: warning: %s\n", message.c_str());
+  std::fprintf(stderr, "relief: warning: %s\n", printable_utf8(message).c_str());
 }
 
 void log_note(const std::string& message) {
   if (quiet) return;
   std::lock_guard<std::mutex> lock(log_mutex);
-  std::fprintf(stderr, "relief: %s\n", message.c_str());
+  std::fprintf(stderr, "relief: %s\n", printable_utf8(message).c_str());
+}
+
+std::string printable_utf8(const std::string& text) {
+  static const char* hex = "0123456789ABCDEF";
+  std::string out;
+  for (size_t i = 0; i < text.size();) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    size_t length = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+    bool valid = length > 0 && i + length <= text.size() && (length > 1 || (c >= 0x20 && c != 0x7F) || c == '\n');
+    for (size_t k = 1; valid && k < length; ++k) valid = (static_cast<unsigned char>(text[i + k]) >> 6) == 0x2;
+    if (valid) {
+      out.append(text, i, length);
+      i += length;
+    } else {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 15];
+      ++i;
+    }
+  }
+  return out;
 }
 
 void set_quiet(bool q) { quiet = q; }

@@ -55,6 +55,8 @@ const CLI::Validator non_negative(
 const CLI::Validator not_empty(
     [](std::string& text) { return text.empty() ? std::string("must not be empty") : std::string(); }, "", "NOT_EMPTY");
 
+void print_error(const std::string& message) { std::fprintf(stderr, "relief: error: %s\n", printable_utf8(message).c_str()); }
+
 // What render, info and tessellate share: the scene and the options that change its tessellation.
 struct scene_options {
   std::string scene;
@@ -684,21 +686,21 @@ int main(int argc, char** argv) {
     if (*regress_app) return run_regress(regress);
     if (*merge_app) return run_merge(merge);
   } catch (const scene_error& e) {
-    std::fprintf(stderr, "relief: error: %s\n", e.what());
+    print_error(e.what());
     return 1;
   } catch (const image_error& e) {
-    std::fprintf(stderr, "relief: error: %s\n", e.what());
+    print_error(e.what());
     return 2;
   } catch (const std::filesystem::filesystem_error& e) {
     // "filesystem error: status: File name too long [...]" -> the path and the reason.
-    std::fprintf(stderr, "relief: error: %s: %s\n", e.path1().c_str(), e.code().message().c_str());
+    print_error(e.path1().string() + ": " + e.code().message());
     return 1;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "relief: error: out of memory: the scene, its tessellation or the film needs more than this "
                          "machine can give (lower the resolution or max_level, or raise dicing_rate)\n");
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "relief: error: %s\n", e.what());
+    print_error(e.what());
     return 1;
   }
   return 0;

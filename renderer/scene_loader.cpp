@@ -635,10 +635,9 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       if (text[i] == '\n') ++line, column = 1;
       else ++column;
     }
-    std::string message = e.what();
-    auto colon = message.find("parse error");
+    std::string message = json_message(e.what());
     throw scene_error(path, "line " + std::to_string(line) + ", column " + std::to_string(column),
-                      "malformed JSON (" + message.substr(colon == std::string::npos ? 0 : colon) + ")");
+                      "malformed JSON (" + message + ")");
   } catch (const json::exception& e) {
     // A number past a double's range (1e400) is not a syntax error to nlohmann::json, which throws
     // out_of_range without a position: the file is still named.

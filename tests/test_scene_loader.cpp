@@ -207,6 +207,15 @@ TEST(SceneLoader, MalformedJsonGivesLineAndColumn) {
   EXPECT_NE(error_of("{ \"relief\": 1, ", "cut.json").find("cut.json: line 1"), std::string::npos);
 }
 
+// Messages quote files; what reaches the terminal keeps UTF-8 text and shows other bytes as \xNN.
+TEST(SceneLoader, MessagesPrintOnlyText) {
+  EXPECT_EQ(printable_utf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x90\x84 ok\n"), "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x90\x84 ok\n");
+  EXPECT_EQ(printable_utf8("\xff\xfe"), "\\xFF\\xFE");
+  EXPECT_EQ(printable_utf8("a\x1b[31mb\x7f"), "a\\x1B[31mb\\x7F");  // no terminal escapes
+  EXPECT_EQ(printable_utf8("\xc3"), "\\xC3");                          // a sequence cut short
+  EXPECT_EQ(printable_utf8("\xc3("), "\\xC3(");                        // a lead byte without its continuation
+}
+
 TEST(SceneLoader, NumbersPastTheirRangeNameTheFileAndThePlace) {
   // Past a double's range nlohmann::json throws out_of_range, not parse_error: still the file's message.
   std::string e = error_of(R"({ "relief": 1, "camera": { "yfov": 1e400 } })", "big.json");
