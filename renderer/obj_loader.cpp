@@ -205,24 +205,36 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
   if (!any_uv) mesh.uvs.clear();
   if (mesh.face_sizes.empty()) throw scene_error(path, "", "the OBJ has no faces");
 
-  int face_count = int(mesh.face_sizes.size());
+  const int face_count = int(mesh.face_sizes.size() + mesh.removed_faces.size());  // as the file numbers them
   auto check_vertex = [&](int v, const std::string& what) {
     if (v < 0 || size_t(v) >= vertex_count)
       throw scene_error(path, "tag '" + what + "'", "vertex index " + std::to_string(v) + " out of range");
   };
   for (const auto& c : mesh.tags.creases) check_vertex(c.v0, "crease"), check_vertex(c.v1, "crease");
   for (const auto& c : mesh.tags.corners) check_vertex(c.vertex, "corner");
-  for (int h : mesh.tags.holes)
+  std::vector<int> holes;  // a hole on a removed face has nothing left to cut
+  for (int h : mesh.tags.holes) {
     if (h < 0 || h >= face_count)
       throw scene_error(path, "tag 'hole'", "face index " + std::to_string(h) + " out of range");
+    if (int repaired = repaired_face_index(mesh, h); repaired >= 0) holes.push_back(repaired);
+  }
+  mesh.tags.holes = std::move(holes);
   return mesh;
+}
+
+int repaired_face_index(const polygon_mesh& mesh, int file_face) {
+  auto removed = std::lower_bound(mesh.removed_faces.begin(), mesh.removed_faces.end(), file_face);
+  if (removed != mesh.removed_faces.end() && *removed == file_face) return -1;
+  return file_face - int(removed - mesh.removed_faces.begin());
 }
 
 void repair_polygon_faces(polygon_mesh& mesh, const std::string& where) {
   size_t repaired = 0, dropped = 0, zero_area = 0, corner = 0;
   std::vector<int> sizes, vertices, uvs, normals;
   const bool has_uvs = !mesh.face_uvs.empty(), has_normals = !mesh.face_normals.empty();
-  for (int size : mesh.face_sizes) {
+  mesh.removed_faces.clear();
+  for (size_t face = 0; face < mesh.face_sizes.size(); ++face) {
+    const int size = mesh.face_sizes[face];
     const size_t first = vertices.size();
     for (int k = 0; k < size; ++k, ++corner) {
       if (std::find(vertices.begin() + long(first), vertices.end(), mesh.face_vertices[corner]) != vertices.end()) continue;
@@ -234,6 +246,7 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where) {
     repaired += kept != size;
     if (kept < 3) {
       ++dropped;
+      mesh.removed_faces.push_back(int(face));
       vertices.resize(first);
       if (has_uvs) uvs.resize(first);
       if (has_normals) normals.resize(first);

@@ -21,4 +21,8 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path);
 // them. One warning for each, naming mesh.source and `where`.
 void repair_polygon_faces(polygon_mesh& mesh, const std::string& where = "");
 
+// Face `file_face` of the file as an index into the repaired mesh, or -1 when the repair removed it:
+// holes name faces as the file numbers them.
+int repaired_face_index(const polygon_mesh& mesh, int file_face);
+
 }  // namespace relief

@@ -204,6 +204,7 @@ struct polygon_mesh {
   std::vector<vec4> tangents;      // glTF TANGENT (xyz, w = handedness), indexed by face_normals
   std::vector<vec4> colors;        // glTF COLOR_0 (linear RGBA), indexed like positions; may be empty
   subdivision_tags tags;
+  std::vector<int> removed_faces;  // the file's faces that repair_polygon_faces removed, ascending
 };
 
 struct subdivision_settings {

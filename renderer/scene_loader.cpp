@@ -411,11 +411,13 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
       s.corners.push_back({r.integer_in(c[0], cp + "[0]", 0, last_vertex), r.number_in(c[1], cp + "[1]", 0, 1e6)});
     }
   }
-  if (j.contains("holes")) {
+  if (j.contains("holes")) {  // face indices as the mesh file numbers them, before its repair
     const json& holes = r.array(j["holes"], path + ".holes");
-    for (size_t i = 0; i < holes.size(); ++i)
-      s.holes.push_back(r.integer_in(holes[i], json_reader::index_path(path + ".holes", i), 0,
-                                     (long long)mesh.face_sizes.size() - 1));
+    const long long file_faces = (long long)(mesh.face_sizes.size() + mesh.removed_faces.size());
+    for (size_t i = 0; i < holes.size(); ++i) {
+      int hole = r.integer_in(holes[i], json_reader::index_path(path + ".holes", i), 0, file_faces - 1);
+      if (int repaired = repaired_face_index(mesh, hole); repaired >= 0) s.holes.push_back(repaired);
+    }
   }
 }
 

@@ -83,6 +83,17 @@ TEST(ObjLoader, ReadsTheOpenSubdivRegressionShapes) {
   EXPECT_EQ(holes.tags.holes, (std::vector<int>{5, 6, 9, 10}));
 }
 
+// Hole tags count faces as the file does, also when the repair removes a face before them.
+TEST(ObjLoader, HolesNameTheFilesFacesAfterARepair) {
+  polygon_mesh m = parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 2 2 2\nf 1 3 4\nt hole 2/0/0 2 1\n", "cage.obj");
+  EXPECT_EQ(m.face_sizes.size(), 2u);
+  EXPECT_EQ(m.removed_faces, std::vector<int>{1});
+  EXPECT_EQ(m.tags.holes, std::vector<int>{1}) << "face 2 of the file is face 1 now; the removed face 1 needs no hole";
+  EXPECT_EQ(repaired_face_index(m, 0), 0);
+  EXPECT_EQ(repaired_face_index(m, 1), -1);
+  EXPECT_EQ(repaired_face_index(m, 2), 1);
+}
+
 TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n").find("cage.obj: face 0"), std::string::npos);
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\n").find("no faces"), std::string::npos);

@@ -172,6 +172,15 @@ TEST(SceneLoader, InlineFacesAreRepairedAsOBJFacesAre) {
                              "left with fewer than 3 vertices are removed"), std::string::npos) << warnings[0];
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { "mesh": { "positions": [[0, 0, 0], [1, 0, 0]], "faces": [[0, 0, 1]] } } ] })")
                 .find("objects[0].mesh.faces: no face is left with 3 different vertices"), std::string::npos);
+  // Holes count faces as the file does: face 2 is the repaired mesh's face 1; a hole on the removed
+  // face 1 has nothing to cut; face 3 does not exist.
+  const std::string repaired_mesh = R"("mesh": { "positions": [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+                                                 "faces": [[0, 1, 2], [1, 1, 1], [0, 2, 3]] })";
+  scene_data holed = parse_scene_json(R"({ "relief": 1, "objects": [ { )" + repaired_mesh +
+                                          R"(, "subdivision": { "holes": [2, 1] } } ] })", "r.json");
+  EXPECT_EQ(holed.objects[0].subdivision.holes, std::vector<int>{1});
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + repaired_mesh + R"(, "subdivision": { "holes": [3] } } ] })")
+                .find("objects[0].subdivision.holes[0]: value 3 is outside [0, 2]"), std::string::npos);
 }
 
 TEST(SceneLoader, DanglingNamesAndIndices) {
