@@ -12,10 +12,10 @@ void log_note(const std::string& message);  // progress-like information; silenc
 void set_quiet(bool quiet);
 bool is_quiet();
 std::vector<std::string> recorded_warnings();
+void clear_recorded_warnings();
 // Text for the terminal: bytes that are not UTF-8, and control characters, become \xNN (messages quote
 // files, and a parse error's "last read" quotes a garbage file's raw bytes). Warnings, notes and
 // main's errors all pass through it.
 std::string printable_utf8(const std::string& text);
-void clear_recorded_warnings();
 
 }  // namespace relief
