@@ -20,7 +20,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <regex>
+#include <regex.h>
 #include <sstream>
 #include <stdexcept>
 
@@ -122,8 +122,15 @@ std::vector<regress_case> read_suite(const std::string& suite) {
         if (m.contains("channels")) c.compare.channels = m["channels"].get<std::vector<std::string>>();
       }
     } catch (const json::exception& e) {
-      suite_error(path, where, e.what());
+      suite_error(path, where, json_message(e.what()));
     }
+    // Names are file names in the output and report folders: one path component, each its own.
+    if (c.name.empty() || c.name.find_first_of("/\\") != std::string::npos || c.name == "." || c.name == "..")
+      suite_error(path, where + ".name", "a case name must be a non-empty file name, without '/' (it names the case's files)");
+    if (std::any_of(cases.begin(), cases.end(), [&](const regress_case& other) { return other.name == c.name; }))
+      suite_error(path, where + ".name", "another case already has this name");
+    for (const std::string& tier : c.tiers)
+      if (tier != "quick" && tier != "full" && tier != "peer") suite_error(path, where + ".tiers", "unknown tier '" + tier + "' (quick|full|peer)");
     // The same ranges as the scene file and the command line: unchecked, a width of -4 failed deep in
     // the renderer and an spp of 99999999999 wrapped to a render of hours.
     auto integer_in = [&](const json& block, const char* key, const std::string& at, long long lo, long long hi) {
@@ -158,6 +165,9 @@ std::vector<regress_case> read_suite(const std::string& suite) {
     if (metric != "rmse" && metric != "relmse" && metric != "flip" && metric != "idiff" && metric != "ztest")
       suite_error(path, where + ".compare.metric", "unknown metric '" + metric + "' (rmse|relmse|flip|idiff|ztest)");
     if (metric != "ztest" && c.compare.fail < 0) suite_error(path, where + ".compare", "needs a 'fail' threshold");
+    // A z-test's false-alarm rate: at alpha 0 (or 1e-300) the critical |z| is so large nothing fails.
+    if (j.contains("compare") && j["compare"].contains("alpha") && !(c.compare.alpha >= 1e-12 && c.compare.alpha <= 0.5))
+      suite_error(path, where + ".compare.alpha", "expected a false-alarm rate in [1e-12, 0.5], not " + j["compare"]["alpha"].dump());
     if (metric == "idiff" && c.compare.failpercent < 0) suite_error(path, where + ".compare", "idiff needs 'failpercent'");
     if (c.spp < 1 || c.compare.downsample < 1) suite_error(path, where, "spp and downsample must be at least 1");
     cases.push_back(c);
@@ -453,9 +463,33 @@ double bonferroni_critical_z(double alpha, double tests) {
   return 0.5 * (lo + hi);
 }
 
+// --filter, a POSIX extended regular expression matched by glibc: std::regex backtracks, so
+// '(.*)*@' ran for minutes on the project's suite and 'a*c' on a 40000-letter name overflowed the stack.
+class name_filter {
+ public:
+  explicit name_filter(const std::string& pattern) : any_(pattern.empty()) {
+    if (any_) return;
+    if (int error = regcomp(&regex_, pattern.c_str(), REG_EXTENDED | REG_NOSUB)) {
+      char why[256];
+      regerror(error, &regex_, why, sizeof why);
+      throw std::runtime_error("--filter " + pattern + ": " + why);
+    }
+  }
+  ~name_filter() {
+    if (!any_) regfree(&regex_);
+  }
+  name_filter(const name_filter&) = delete;
+  name_filter& operator=(const name_filter&) = delete;
+  bool matches(const std::string& name) const { return any_ || regexec(&regex_, name.c_str(), 0, nullptr, 0) == 0; }
+
+ private:
+  bool any_;
+  regex_t regex_{};
+};
+
 int run_regress(const regress_options& options) {
   std::vector<regress_case> cases = read_suite(options.suite);
-  std::regex filter(options.filter.empty() ? std::string(".*") : options.filter);
+  const name_filter filter(options.filter);
   const bool temporary_output = options.output_dir.empty() && options.report_dir.empty();
   std::string out_dir = !options.output_dir.empty() ? options.output_dir
                         : !options.report_dir.empty() ? options.report_dir
@@ -473,7 +507,7 @@ int run_regress(const regress_options& options) {
   std::vector<case_result> results;
   size_t selected = 0;
   for (const regress_case& c : cases) {
-    if (!std::regex_search(c.name, filter)) continue;
+    if (!filter.matches(c.name)) continue;
     if (std::find(c.tiers.begin(), c.tiers.end(), options.tier) == c.tiers.end()) continue;
     ++selected;
     auto start = std::chrono::steady_clock::now();

@@ -78,6 +78,15 @@ relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metri
                 regress tests/bad_inputs/bad_suite.json)
 relief_cli_test(regress_bad_override 1 "bad_suite_override.json: case 'negative_width'.render.width: expected an integer in \\[1, 32768\\], not -4"
                 regress tests/bad_inputs/bad_suite_override.json)
+relief_cli_test(regress_bad_name 1 "bad_suite_name.json: case '../../escaped'.name: a case name must be a non-empty file name, without '/'"
+                regress tests/bad_inputs/bad_suite_name.json)
+relief_cli_test(regress_bad_alpha 1 "bad_suite_alpha.json: case 'never_fails'.compare.alpha: expected a false-alarm rate in \\[1e-12, 0.5\\], not 0"
+                regress tests/bad_inputs/bad_suite_alpha.json)
+relief_cli_test(regress_bad_filter 1 "--filter \\(: Unmatched \\( or" regress reference_images/suite.json --filter "(")
+# std::regex backtracked through this for minutes; glibc's POSIX matcher answers at once.
+relief_cli_test(regress_filter_no_backtracking 1 "no case matches '\\(\\.\\*\\)\\*@' in tier quick"
+                regress reference_images/suite.json --filter "(.*)*@")
+set_tests_properties(cli.regress_filter_no_backtracking PROPERTIES TIMEOUT 30)
 relief_cli_test(regress_bad_version 1 "bad_suite_version.json: relief_suite: expected the suite format version 1"
                 regress tests/bad_inputs/bad_suite_version.json)
 
