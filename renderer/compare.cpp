@@ -184,9 +184,7 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
 
   OIIO::ImageBuf out(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::UINT8));
   OIIO::ImageBufAlgo::copy(out, sheet, OIIO::TypeDesc::UINT8);
-  write_atomically(path, [&](const std::string& temporary) {
-    if (!out.write(temporary)) throw std::runtime_error(path + ": " + out.geterror());
-  });
+  write_image_file(path, out.spec(), out.localpixels(), OIIO::TypeDesc::UINT8);
 }
 
 std::string report_json(const compare_report& report) {

@@ -36,12 +36,29 @@ void check_exr_output_path(const std::string& path) {
   check_output_path(path, {".exr"}, "the render's 16 channels (beauty and AOVs) need an .exr file; --png writes a preview");
 }
 
-static void write_image(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type) {
-  auto out = OIIO::ImageOutput::create(path);
-  if (!out) throw std::runtime_error(path + ": cannot create an image writer: " + OIIO::geterror());
-  if (!out->open(path, spec)) throw std::runtime_error(path + ": cannot open for writing: " + out->geterror());
-  if (!out->write_image(type, pixels)) throw std::runtime_error(path + ": write failed: " + out->geterror());
-  if (!out->close()) throw std::runtime_error(path + ": close failed: " + out->geterror());
+void check_not_the_same_file(const std::string& output, const std::string& input, const std::string& what) {
+  if (!output.empty() && !input.empty() && fs::weakly_canonical(fs::absolute(output)) == fs::weakly_canonical(fs::absolute(input)))
+    throw std::runtime_error(output + ": " + what);
+}
+
+void write_image_file(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type) {
+  auto reason = [](const std::string& why) { return why.empty() ? std::string("no reason given (is the disk full?)") : why; };
+  write_atomically(path, [&](const std::string& temporary) {
+    auto out = OIIO::ImageOutput::create(temporary);
+    if (!out) throw std::runtime_error(path + ": cannot create an image writer: " + reason(OIIO::geterror()));
+    if (!out->open(temporary, spec)) throw std::runtime_error(path + ": cannot open for writing: " + reason(out->geterror()));
+    if (!out->write_image(type, pixels)) throw std::runtime_error(path + ": write failed: " + reason(out->geterror()));
+    if (!out->close()) throw std::runtime_error(path + ": close failed: " + reason(out->geterror()));
+    // OpenImageIO's PNG writer reports no failed write (a full disk left a cut-off file and exit 0), so a
+    // PNG, small, is read back whole before it replaces anything.
+    std::string extension = fs::path(path).extension().string();
+    if (extension == ".png" || extension == ".PNG") {
+      auto in = OIIO::ImageInput::open(temporary);
+      std::vector<unsigned char> check(in ? in->spec().image_bytes() : 0);
+      if (!in || !in->read_image(0, 0, 0, in->spec().nchannels, in->spec().format, check.data()))
+        throw std::runtime_error(path + ": write failed: the PNG does not read back whole (is the disk full?)");
+    }
+  });
 }
 
 void write_exr(const film& f, const std::string& path, const film_metadata& metadata, pixel_region region) {
@@ -68,9 +85,7 @@ void write_exr(const film& f, const std::string& path, const film_metadata& meta
     p[12] = f.geometric_normal[i].x, p[13] = f.geometric_normal[i].y, p[14] = f.geometric_normal[i].z;
     p[15] = f.displacement[i];
   }
-  write_atomically(path, [&](const std::string& temporary) {
-    write_image(temporary, spec, pixels.data(), OIIO::TypeDesc::FLOAT);
-  });
+  write_image_file(path, spec, pixels.data(), OIIO::TypeDesc::FLOAT);
 }
 
 float linear_to_srgb(float c) {
@@ -83,9 +98,7 @@ void write_png_preview(const film& f, const std::string& path) {
   std::vector<unsigned char> pixels(size_t(f.width) * f.height * 3);
   for (size_t i = 0; i < f.color.size(); ++i)
     for (int k = 0; k < 3; ++k) pixels[3 * i + k] = (unsigned char)std::lround(255 * linear_to_srgb(f.color[i][k]));
-  write_atomically(path, [&](const std::string& temporary) {
-    write_image(temporary, spec, pixels.data(), OIIO::TypeDesc::UINT8);
-  });
+  write_image_file(path, spec, pixels.data(), OIIO::TypeDesc::UINT8);
 }
 
 }  // namespace relief

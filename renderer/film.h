@@ -5,6 +5,7 @@
 // are written to a temporary name and renamed, so a failed write never leaves a half-written image.
 #pragma once
 
+#include <OpenImageIO/imageio.h>
 #include <glm/glm.hpp>
 
 #include <map>
@@ -56,5 +57,11 @@ void check_output_path(const std::string& path);
 void check_output_path(const std::string& path, const std::vector<std::string>& extensions, const std::string& what);
 // For the 16-channel render (beauty and AOVs): an .exr.
 void check_exr_output_path(const std::string& path);
+// Writes an image whole or not at all (write_atomically), in the format its extension names; messages
+// name `path`. Every image Relief writes goes through here.
+void write_image_file(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type);
+// A command's output must not be one of its inputs (or its other output): written last, it would
+// replace what was read. Throws "OUTPUT: `what`" when both name the same file.
+void check_not_the_same_file(const std::string& output, const std::string& input, const std::string& what);
 
 }  // namespace relief

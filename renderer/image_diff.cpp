@@ -2,7 +2,7 @@
 
 #include "flip.h"
 
-#include "atomic_write.h"
+#include "film.h"
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -101,15 +101,14 @@ ImageBuf box_downsample(const ImageBuf& image, int n) {
   return out;
 }
 
-// Never leaves a truncated file under the final name (atomic_write.h).
+// Never leaves a truncated file under the final name (write_image_file).
 void write_diff_image(const ImageBuf& diff, const std::string& path) {
   try {
-    write_atomically(path, [&](const std::string& temporary) {
-      if (!diff.write(temporary, OIIO::TypeDesc::FLOAT, "openexr"))
-        throw image_error("cannot write diff image '" + path + "': " + diff.geterror());
-    });
+    write_image_file(path, diff.spec(), diff.localpixels(), OIIO::TypeDesc::FLOAT);
   } catch (const fs::filesystem_error& e) {
     throw image_error("cannot write diff image '" + path + "': " + e.code().message());
+  } catch (const std::runtime_error& e) {
+    throw image_error(std::string("cannot write diff image: ") + e.what());  // diff's errors exit 2
   }
 }
 

@@ -240,27 +240,26 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
   return 0;
 }
 
-// The render and its preview in one file: the preview, written second, replaced the render.
-static void check_distinct_outputs(const std::string& output, const std::string& png) {
-  namespace fs = std::filesystem;
-  if (!png.empty() && fs::weakly_canonical(fs::absolute(output)) == fs::weakly_canonical(fs::absolute(png)))
-    throw std::runtime_error(png + ": --png names the render's own output (-o); give the preview a .png file of its own");
+// Both outputs are checked before the render: a preview that cannot be written failed after it.
+static void check_render_outputs(const std::string& output, const std::string& png) {
+  check_exr_output_path(output);
+  if (png.empty()) return;
+  // The render and its preview in one file: the preview, written second, replaced the render.
+  check_not_the_same_file(png, output, "--png names the render's own output (-o); give the preview a .png file of its own");
+  check_output_path(png, {".png"}, "--png writes an 8-bit sRGB PNG preview: give it a .png file");
 }
 
 int run_render(const render_command& cmd) {
   set_quiet(cmd.quiet);
-  check_distinct_outputs(cmd.output, cmd.png);
   if (cmd.frames.empty()) {
-    check_exr_output_path(cmd.output);
-    if (!cmd.png.empty()) check_output_path(cmd.png);
+    check_render_outputs(cmd.output, cmd.png);
     return render_one(cmd, std::nullopt, cmd.output, cmd.png);
   }
   frame_range range = parse_frame_range(cmd.frames);
   for (int frame = range.first; frame <= range.last; ++frame) {
     std::string output = frame_output_path(cmd.output, frame);
     std::string png = cmd.png.empty() ? "" : frame_output_path(cmd.png, frame);
-    check_exr_output_path(output);
-    if (!png.empty()) check_output_path(png);
+    check_render_outputs(output, png);
     if (!cmd.quiet && range.last > range.first)
       std::fprintf(stderr, "relief: frame %d (%d of %d)\n", frame, frame - range.first + 1, range.last - range.first + 1);
     int status = render_one(cmd, frame, output, png);
@@ -397,6 +396,8 @@ struct merge_command {
 // it goes; every pixel must be covered exactly once, and all tiles must come from the same render.
 int run_merge(const merge_command& cmd) {
   check_exr_output_path(cmd.output);
+  for (const std::string& tile : cmd.tiles)
+    check_not_the_same_file(cmd.output, tile, "-o names one of the tiles; merge into a file of its own");
   int full_w = 0, full_h = 0, channels = 0;
   std::string hash;
   std::vector<std::string> names;
@@ -437,11 +438,7 @@ int run_merge(const merge_command& cmd) {
   spec.extra_attribs = first.extra_attribs;
   spec.erase_attribute("relief:region");
   spec.attribute("relief:merged_from", std::to_string(cmd.tiles.size()) + " tiles");
-  write_atomically(cmd.output, [&](const std::string& temporary) {
-    auto out = OIIO::ImageOutput::create(temporary);
-    if (!out || !out->open(temporary, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !out->close())
-      throw image_error(cmd.output + ": cannot write: " + OIIO::geterror());
-  });
+  write_image_file(cmd.output, spec, pixels.data(), OIIO::TypeDesc::FLOAT);
   std::fprintf(stderr, "relief: merged %zu tiles into %s (%dx%d)\n", cmd.tiles.size(), cmd.output.c_str(), full_w, full_h);
   return 0;
 }
@@ -507,6 +504,15 @@ int run_diff(const diff_command& cmd) {
     if (comma == std::string::npos) comma = cmd.channels.size();
     if (comma > start) options.channels.push_back(cmd.channels.substr(start, comma - start));
     start = comma + 1;
+  }
+  if (!cmd.out.empty()) {
+    try {  // before reading: --out on A or B replaced an input with the difference, and a .png got EXR bytes
+      check_output_path(cmd.out, {".exr"}, "--out writes the float image |A-B|: give it an .exr file");
+      check_not_the_same_file(cmd.out, cmd.a, "--out names image A; write the difference to a file of its own");
+      check_not_the_same_file(cmd.out, cmd.b, "--out names image B; write the difference to a file of its own");
+    } catch (const std::runtime_error& e) {
+      throw image_error(e.what());  // diff's errors exit 2
+    }
   }
   diff_result result = diff_images(cmd.a, cmd.b, options);
   std::printf("%s", format_diff_report(result, options).c_str());

@@ -1,6 +1,6 @@
 #include "normal_bake.h"
 
-#include "atomic_write.h"
+#include "film.h"
 #include "displacement.h"
 #include "scene_error.h"
 #include "tangents.h"
@@ -178,13 +178,8 @@ void write_normal_map(const texture_image& image, const std::string& path) {
   for (size_t i = 0; i < image.texels.size(); ++i)
     for (int k = 0; k < 3; ++k) rgb[3 * i + k] = image.texels[i][k];
   if (!png) spec.attribute("compression", "zip");
-  write_atomically(path, [&](const std::string& temporary) {
-    auto out = OIIO::ImageOutput::create(temporary);
-    if (!out || !out->open(temporary, spec)) throw std::runtime_error(path + ": cannot write: " + OIIO::geterror());
-    // PNG stores 16-bit codes of the [0, 1] values as they are: a normal map is data, not colour.
-    if (!out->write_image(OIIO::TypeDesc::FLOAT, rgb.data())) throw std::runtime_error(path + ": write failed: " + out->geterror());
-    if (!out->close()) throw std::runtime_error(path + ": close failed: " + out->geterror());
-  });
+  // PNG stores 16-bit codes of the [0, 1] values as they are: a normal map is data, not colour.
+  write_image_file(path, spec, rgb.data(), OIIO::TypeDesc::FLOAT);
 }
 
 }  // namespace relief

@@ -298,11 +298,7 @@ void write_ztest_reference(const regress_case& c, int threads) {
     glm::dvec3 mean = sum[p] / double(k), var = glm::max((squares[p] - double(k) * mean * mean) / double(k - 1), glm::dvec3(0));
     for (int ch = 0; ch < 3; ++ch) pixels[6 * p + ch] = float(mean[ch]), pixels[6 * p + 3 + ch] = float(var[ch]);
   }
-  write_atomically(c.reference, [&](const std::string& temporary) {
-    auto out = OIIO::ImageOutput::create(temporary);
-    if (!out || !out->open(temporary, spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !out->close())
-      throw std::runtime_error(c.reference + ": cannot write: " + OIIO::geterror());
-  });
+  write_image_file(c.reference, spec, pixels.data(), OIIO::TypeDesc::FLOAT);
 }
 
 struct ztest_result {

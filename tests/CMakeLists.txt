@@ -122,6 +122,15 @@ relief_cli_test(render_png_output 1 "render_png_output.png: the render's 16 chan
 # The preview must not be the render's own file: written second, it replaced the 16-channel EXR.
 relief_cli_test(png_is_output 1 "--png names the render's own output \\(-o\\)"
                 render scenes/tests/materials.json -o ${out}/png_is_output.exr --png ${out}/png_is_output.exr --spp 1)
+# Output kinds and outputs that are inputs, refused before any work (the -o file must not appear).
+relief_cli_test(png_not_png 1 "png_not_png.txt: --png writes an 8-bit sRGB PNG preview: give it a .png file"
+                render scenes/tests/materials.json -o ${out}/png_not_png.exr --png ${out}/png_not_png.txt --spp 1)
+relief_cli_test(diff_out_not_exr 2 "diff_out_not_exr.png: --out writes the float image \\|A-B\\|: give it an .exr file"
+                diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --out ${out}/diff_out_not_exr.png)
+relief_cli_test(diff_out_is_input 2 "boundary_uv.exr: --out names image B"
+                diff reference_images/materials.exr reference_images/boundary_uv.exr --out reference_images/boundary_uv.exr)
+relief_cli_test(merge_onto_a_tile 1 "materials.exr: -o names one of the tiles"
+                merge reference_images/materials.exr -o reference_images/materials.exr)
 # CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
 relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)
