@@ -97,6 +97,7 @@ static void check_number_lines(const std::string& text, const std::string& path)
       char* end = nullptr;
       double value = std::strtod(token.c_str(), &end);
       if (end == token.c_str() || *end != '\0' || !std::isfinite(value)) fail(what + " '" + token + "' is not a finite number");
+      if (token.find_first_of("xX") != std::string::npos) fail(what + " '" + token + "' is not a decimal number");  // tinyobjloader reads 0x10 as 0
       if (!fits_float(value)) fail(what + " '" + token + "' does not fit a 32-bit float");
       return value;
     };
@@ -104,6 +105,8 @@ static void check_number_lines(const std::string& text, const std::string& path)
     const char* what = keyword == "v" ? "vertex coordinate" : keyword == "vt" ? "texture coordinate" : keyword == "vn" ? "normal component" : nullptr;
     if (what) {
       for (size_t k = 1; k < tokens.size(); ++k) check(what, tokens[k]);
+      // tinyobjloader fills a missing coordinate with 0: "v 1 2" would become (1, 2, 0).
+      if (keyword != "vt" && tokens.size() < 4) fail(std::string(keyword == "v" ? "a vertex" : "a normal") + " needs 3 numbers, x y z");
     } else if (keyword == "f") {
       // tinyobjloader keeps a face's size in a byte (300 vertices read as 44) and its indices as
       // wrapping ints (99999999999, 1.5 and 3x all read as some vertex).
@@ -140,6 +143,8 @@ static void check_number_lines(const std::string& text, const std::string& path)
 }
 
 polygon_mesh parse_obj(const std::string& text, const std::string& path) {
+  // A UTF-8 byte-order mark (some Windows tools write one) made tinyobjloader skip the first line.
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) return parse_obj(text.substr(3), path);
   check_number_lines(text, path);
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;  // faces keep their arity: they are a subdivision cage

@@ -94,6 +94,27 @@ TEST(ObjLoader, HolesNameTheFilesFacesAfterARepair) {
   EXPECT_EQ(repaired_face_index(m, 2), 1);
 }
 
+// A byte-order mark is not part of the first line (tinyobjloader skipped that line: every index
+// shifted by one); hexadecimal numbers and vertices short of z are errors (tinyobjloader read 0).
+TEST(ObjLoader, ByteOrderMarkHexAndShortVertices) {
+  polygon_mesh m = parse_obj("\xEF\xBB\xBFv 9 9 9\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n", "bom.obj");
+  ASSERT_EQ(m.positions.size(), 4u);
+  EXPECT_EQ(m.positions[0], vec3(9, 9, 9));
+  auto error = [](const std::string& text) {
+    try {
+      parse_obj(text, "cage.obj");
+    } catch (const scene_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string rest = "v 1 0 0\nv 1 1 0\nf 1 2 3\n";
+  EXPECT_NE(error("v 0x10 0 0\n" + rest).find("cage.obj: line 1: vertex coordinate '0x10' is not a decimal number"), std::string::npos);
+  EXPECT_NE(error("v 0 0\n" + rest).find("cage.obj: line 1: a vertex needs 3 numbers, x y z"), std::string::npos);
+  EXPECT_NE(error("v 0 0 0\n" + rest + "vn 0 1\n").find("line 5: a normal needs 3 numbers"), std::string::npos);
+  EXPECT_EQ(error("v 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 1 1 0\nvt 0.5\nf 1 2 3\n"), "") << "w, vertex colours and 1D UVs still load";
+}
+
 TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n").find("cage.obj: face 0"), std::string::npos);
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\n").find("no faces"), std::string::npos);
