@@ -290,6 +290,13 @@ material_data read_material(const material_context& m, const std::string& name, 
   return mat;
 }
 
+// A scale of zero flattens the object: every triangle has no area, and nothing can hit it.
+void warn_if_collapsed(const json_reader& r, const mat4& m, const std::string& path) {
+  float determinant = glm::determinant(glm::mat3(m));
+  if (!(std::abs(determinant) > 0))
+    log_warning(r.file + ": " + path + ": the transform collapses the object (a scale of zero): nothing of it can be seen");
+}
+
 mat4 read_transform(const json_reader& r, const json& j, const std::string& path) {
   r.check_keys(j, path, {"translate", "rotate", "scale", "matrix"});
   if (j.contains("matrix")) {
@@ -299,6 +306,10 @@ mat4 read_transform(const json_reader& r, const json& j, const std::string& path
     if (!m.is_array() || m.size() != 16) r.fail(path + ".matrix", "expected an array of 16 numbers");
     mat4 out;
     for (int i = 0; i < 16; ++i) out[i / 4][i % 4] = float(r.number(m[i], json_reader::index_path(path + ".matrix", i)));
+    // Points are moved as (x, y, z, 1) and never divided by w: a projective row was dropped unseen.
+    if (out[0][3] != 0 || out[1][3] != 0 || out[2][3] != 0 || out[3][3] != 1)
+      r.fail(path + ".matrix", "the last row (elements 3, 7, 11, 15) must be 0, 0, 0, 1: transforms are affine");
+    warn_if_collapsed(r, out, path);
     return out;
   }
   vec3 t(0), rot(0), s(1);
@@ -310,7 +321,9 @@ mat4 read_transform(const json_reader& r, const json& j, const std::string& path
   m = glm::rotate(m, glm::radians(rot.z), vec3(0, 0, 1));
   m = glm::rotate(m, glm::radians(rot.y), vec3(0, 1, 0));
   m = glm::rotate(m, glm::radians(rot.x), vec3(1, 0, 0));
-  return glm::scale(m, s);
+  m = glm::scale(m, s);
+  warn_if_collapsed(r, m, path);
+  return m;
 }
 
 polygon_mesh read_inline_mesh(const json_reader& r, const json& j, const std::string& path) {

@@ -216,6 +216,27 @@ TEST(SceneLoader, MalformedJsonGivesLineAndColumn) {
   EXPECT_NE(error_of("{ \"relief\": 1, ", "cut.json").find("cut.json: line 1"), std::string::npos);
 }
 
+// Transforms are affine: a projective last row is refused (points are never divided by w), and a
+// scale of zero warns.
+TEST(SceneLoader, ProjectiveAndCollapsingTransforms) {
+  auto with_transform = [](const std::string& transform) {
+    return R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "transform": )" + transform + " } ] }";
+  };
+  EXPECT_NE(error_of(with_transform(R"({ "matrix": [1,0,0,1, 0,1,0,0, 0,0,1,0, 0,0,0,1] })"))
+                .find("objects[0].transform.matrix: the last row (elements 3, 7, 11, 15) must be 0, 0, 0, 1"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_transform(R"({ "matrix": [1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,0] })")).find("must be 0, 0, 0, 1"),
+            std::string::npos);
+  clear_recorded_warnings();
+  parse_scene_json(with_transform(R"({ "scale": [1, 0, 1] })"), "flat.json");
+  auto warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "flat.json: objects[0].transform: the transform collapses the object (a scale of zero): nothing of it can be seen");
+  clear_recorded_warnings();
+  parse_scene_json(with_transform(R"({ "matrix": [2,0,0,0, 0,2,0,0, 0,0,2,0, 1,2,3,1] })"), "fine.json");
+  EXPECT_TRUE(recorded_warnings().empty());
+}
+
 // Messages quote files; what reaches the terminal keeps UTF-8 text and shows other bytes as \xNN.
 TEST(SceneLoader, MessagesPrintOnlyText) {
   EXPECT_EQ(printable_utf8("caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x90\x84 ok\n"), "caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x90\x84 ok\n");
