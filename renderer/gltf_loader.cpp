@@ -762,10 +762,21 @@ std::string unique_material_name(const import_context& ctx, const std::string& n
   return candidate;
 }
 
+// A factor the spec bounds (colours, metallic and roughness to [0, 1]), as a float; exporters' float
+// rounding (1.0000000298) is let through, clamped.
+float factor_in(const import_context& ctx, double value, const std::string& where, double lo, double hi) {
+  if (!(value >= lo - 1e-6 && value <= hi + 1e-6)) {
+    std::ostringstream text;
+    text << "value " << value << " is outside [" << lo << ", " << hi << "]";
+    fail(ctx, where, text.str());
+  }
+  return float(std::clamp(value, lo, hi));
+}
+
 vec3 color_from(const import_context& ctx, const std::vector<double>& values, const std::string& where) {
   if (values.size() < 3) fail(ctx, where, "expected 3 or 4 numbers");
   vec3 color;
-  for (int k = 0; k < 3; ++k) color[k] = to_float(ctx, values[size_t(k)], indexed(where, size_t(k)));
+  for (int k = 0; k < 3; ++k) color[k] = factor_in(ctx, values[size_t(k)], indexed(where, size_t(k)), 0, 1);
   return color;
 }
 
@@ -791,8 +802,8 @@ material_data import_material(import_context& ctx, int index) {
                                    pbr.metallicRoughnessTexture.texCoord,
                                    pbr.metallicRoughnessTexture.extensions, texture_colorspace::linear,
                                    pbr_where + ".metallicRoughnessTexture");
-  material.metallic = {to_float(ctx, pbr.metallicFactor, pbr_where + ".metallicFactor"), metal_rough, 2};
-  material.roughness = {to_float(ctx, pbr.roughnessFactor, pbr_where + ".roughnessFactor"), metal_rough, 1};
+  material.metallic = {factor_in(ctx, pbr.metallicFactor, pbr_where + ".metallicFactor", 0, 1), metal_rough, 2};
+  material.roughness = {factor_in(ctx, pbr.roughnessFactor, pbr_where + ".roughnessFactor", 0, 1), metal_rough, 1};
 
   material.emission.factor = color_from(ctx, gltf.emissiveFactor, where + ".emissiveFactor");
   auto strength = gltf.extensions.find("KHR_materials_emissive_strength");
@@ -810,10 +821,12 @@ material_data import_material(import_context& ctx, int index) {
                      gltf.emissiveTexture.extensions, texture_colorspace::srgb, where + ".emissiveTexture");
 
   // Cut-outs: base colour alpha (factor times the base colour texture's alpha).
+  if (gltf.alphaMode != "OPAQUE" && gltf.alphaMode != "MASK" && gltf.alphaMode != "BLEND")
+    fail(ctx, where + ".alphaMode", "\"" + gltf.alphaMode + "\" is not OPAQUE, MASK or BLEND");
   if (gltf.alphaMode == "MASK" || gltf.alphaMode == "BLEND") {
     material.alpha = gltf.alphaMode == "MASK" ? alpha_mode::mask : alpha_mode::blend;
-    material.alpha_cutoff = to_float(ctx, gltf.alphaCutoff, where + ".alphaCutoff");
-    material.opacity = {pbr.baseColorFactor.size() > 3 ? to_float(ctx, pbr.baseColorFactor[3], pbr_where + ".baseColorFactor[3]") : 1.0f,
+    material.alpha_cutoff = factor_in(ctx, gltf.alphaCutoff, where + ".alphaCutoff", 0, 1e30);
+    material.opacity = {pbr.baseColorFactor.size() > 3 ? factor_in(ctx, pbr.baseColorFactor[3], pbr_where + ".baseColorFactor[3]", 0, 1) : 1.0f,
                         material.base_color.texture, 3};
   }
   material.double_sided = gltf.doubleSided;

@@ -464,12 +464,21 @@ TEST_F(GltfLoaderTest, FactorsPastAFloatsRange) {
     return import_error(write(name, quad_gltf(buffer, 4, mesh, R"("nodes": [{"mesh": 0}], "materials": [)" + material + "]")));
   };
   std::string message = with_material("emissive.gltf", R"({"emissiveFactor": [1e39, 0, 0]})");
-  EXPECT_NE(message.find("materials[0].emissiveFactor[0]: value 1e+39 does not fit a 32-bit float"), std::string::npos) << message;
+  EXPECT_NE(message.find("materials[0].emissiveFactor[0]: value 1e+39 is outside [0, 1]"), std::string::npos) << message;
   message = with_material("strength.gltf", R"({"emissiveFactor": [1, 1, 1],
       "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1e39}}})");
   EXPECT_NE(message.find("KHR_materials_emissive_strength (times emissiveFactor): value 1e+39"), std::string::npos) << message;
   message = with_material("rough.gltf", R"({"pbrMetallicRoughness": {"roughnessFactor": -1e39}})");
   EXPECT_NE(message.find("pbrMetallicRoughness.roughnessFactor: value -1e+39"), std::string::npos) << message;
+  // The spec's ranges: these rendered negative light or a roughness of -3 without a word.
+  message = with_material("negative.gltf", R"({"pbrMetallicRoughness": {"baseColorFactor": [-1, 2, 0, 1]}})");
+  EXPECT_NE(message.find("pbrMetallicRoughness.baseColorFactor[0]: value -1 is outside [0, 1]"), std::string::npos) << message;
+  message = with_material("rough3.gltf", R"({"pbrMetallicRoughness": {"roughnessFactor": -3}})");
+  EXPECT_NE(message.find("roughnessFactor: value -3 is outside [0, 1]"), std::string::npos) << message;
+  message = with_material("glow.gltf", R"({"emissiveFactor": [0, -0.5, 0]})");
+  EXPECT_NE(message.find("emissiveFactor[1]: value -0.5 is outside [0, 1]"), std::string::npos) << message;
+  message = with_material("foo.gltf", R"({"alphaMode": "FOO"})");
+  EXPECT_NE(message.find("materials[0].alphaMode: \"FOO\" is not OPAQUE, MASK or BLEND"), std::string::npos) << message;
 }
 
 TEST_F(GltfLoaderTest, DeeplyNestedJson) {
