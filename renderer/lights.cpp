@@ -72,6 +72,13 @@ light_table build_light_table(const render_scene& rs, const light_options& optio
   e.rotation = glm::radians(env.rotation);
   if (env.texture >= 0 && rs.scene->textures[env.texture].image) {
     e.image = rs.scene->textures[env.texture].image.get();
+    if (e.image->negative_texels > 0) {  // light is never negative (the scene loader warns)
+      auto copy = std::make_shared<texture_image>(*e.image);
+      for (glm::vec4& t : copy->texels) t = glm::vec4(glm::max(glm::vec3(t), glm::vec3(0)), t.a);
+      copy->negative_texels = 0;
+      e.clamped = copy;
+      e.image = copy.get();
+    }
     e.importance_sampled = options.environment_importance;
     if (e.importance_sampled) e.distribution = build_environment_distribution(*e.image, e.rotation);
   } else {

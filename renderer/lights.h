@@ -11,6 +11,7 @@
 #include "material.h"
 #include "scene.h"
 
+#include <memory>
 #include <vector>
 
 namespace relief {
@@ -26,6 +27,7 @@ struct emissive_triangle {
 struct environment_light {
   vec3 color = {0, 0, 0};                // constant sky (times intensity), when there is no map
   const texture_image* image = nullptr;  // equirectangular map
+  std::shared_ptr<const texture_image> clamped;  // the map with negative texels set to 0, when it has any
   float intensity = 1;
   float rotation = 0;  // radians about +Y
   environment_distribution distribution;  // for the map

@@ -788,6 +788,9 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       scene.environment.color = vec3(1);
       texture_data& sky = scene.textures[size_t(it->second)];  // importance sampling reads its texels
       if (!sky.image) sky.image = load_texture_image(sky.file, sky.colorspace, r.file, "textures." + name + ".file");
+      if (sky.image->negative_texels > 0)
+        log_warning(r.file + ": environment.texture: " + std::to_string(sky.image->negative_texels) + " texel(s) of " + sky.file +
+                    " are negative: the sky emits no negative light, so they read as 0");
     }
     if (e.contains("intensity")) scene.environment.intensity = r.number_in(e["intensity"], "environment.intensity", 0, 1e9);
     if (e.contains("rotation")) scene.environment.rotation = float(r.number(e["rotation"], "environment.rotation"));

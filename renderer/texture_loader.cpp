@@ -48,6 +48,7 @@ static std::shared_ptr<texture_image> to_rgba(const float* pixels, int width, in
     for (int k = 0; k < 4; ++k)
       if (!std::isfinite(c[k])) c[k] = 0, finite = false;  // NaN/Inf texels would poison the film
     image->nonfinite_texels += !finite;
+    image->negative_texels += c.r < 0 || c.g < 0 || c.b < 0;
     image->texels[i] = c;
   }
   return image;

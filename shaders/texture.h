@@ -20,6 +20,7 @@ struct texture_image {
   int height = 0;
   std::vector<glm::vec4> texels;
   uint64_t nonfinite_texels = 0;  // texels of the file with a NaN or infinite value, kept as 0 there
+  uint64_t negative_texels = 0;   // texels with a negative colour channel (data maps may have them; skies must not)
 };
 
 // Applied to UVs before the lookup, as KHR_texture_transform: scale, then rotate, then offset.

@@ -223,6 +223,33 @@ TEST(Render, AnalyticIrradianceFromRectSphereAndSpotLights) {
   EXPECT_NEAR(plane_radiance_under(spot, rho), point_expected * t * t, 0.01 * point_expected * t * t);
 }
 
+// A sky map's negative texels emit nothing: they rendered negative pixels (-100 where the map said so).
+TEST(Render, NegativeSkyTexelsEmitNothing) {
+  scene_data s = lit_scene();
+  s.lights.clear();
+  auto image = std::make_shared<texture_image>();
+  image->width = 16;
+  image->height = 8;
+  for (int i = 0; i < 16 * 8; ++i) image->texels.push_back(i % 16 < 8 ? glm::vec4(-100, -100, -100, 1) : glm::vec4(1, 1, 1, 1));
+  image->negative_texels = 64;  // as the loader counts them
+  texture_data sky;
+  sky.name = "sky";
+  sky.image = image;
+  s.textures.push_back(sky);
+  s.environment.texture = 0;
+  auto rs = prepare_render_scene(s, 32, 24);
+  render_options options;
+  options.quiet = true;
+  options.spp = 8;
+  render_stats stats;
+  film f = render_image(*rs, options, stats);
+  float lowest = 0, highest = 0;
+  for (const vec3& c : f.color) lowest = std::min({lowest, c.x, c.y, c.z}), highest = std::max({highest, c.x, c.y, c.z});
+  EXPECT_GE(lowest, 0);
+  EXPECT_GT(highest, 0);
+  EXPECT_EQ(image->texels[0].r, -100) << "the scene's own image is left as it is";
+}
+
 TEST(Render, EnvironmentImportanceSamplingConvergesFasterToTheSameImage) {
   scene_data s = lit_scene();
   s.lights.clear();

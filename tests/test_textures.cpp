@@ -187,6 +187,26 @@ TEST(Textures, NonFiniteTexelsWarnFromTheFileAndFromItsCopy) {
   EXPECT_EQ(lookup_texture(b, {1.5f / 4, 1 - 0.5f / 4}).r, 0);  // texel (1, 0)
 }
 
+// Negative texels are counted on load, and a sky with some says so (data maps may have them).
+TEST(Textures, NegativeSkyTexelsWarn) {
+  OIIO::ImageBuf image(OIIO::ImageSpec(4, 2, 3, OIIO::TypeDesc::FLOAT));
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x) {
+      float rgb[3] = {x == 0 ? -1.0f : 1.0f, 1, y == 1 && x == 3 ? -0.5f : 1.0f};
+      image.setpixel(x, y, rgb);
+    }
+  const std::string path = (temp_dir() / "negative_sky.exr").string();
+  ASSERT_TRUE(image.write(path, OIIO::TypeDesc::FLOAT)) << image.geterror();
+  clear_recorded_warnings();
+  scene_data s = parse_scene_json(R"({ "relief": 1, "textures": { "sky": { "file": ")" + path +
+                                      R"(" } }, "environment": { "texture": "sky" } })", "sky.json");
+  EXPECT_EQ(s.textures[0].image->negative_texels, 3u);
+  auto warnings = recorded_warnings();
+  EXPECT_NE(std::find(warnings.begin(), warnings.end(),
+                      "sky.json: environment.texture: 3 texel(s) of " + path + " are negative: the sky emits no negative light, so they read as 0"),
+            warnings.end());
+}
+
 TEST(Textures, SrgbIsDecodedAndLinearIsNot) {
   OIIO::ImageBuf grey(OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::UINT8));
   float half[3] = {128 / 255.0f, 128 / 255.0f, 128 / 255.0f};
