@@ -104,12 +104,19 @@ std::string lowercase(std::string s) {
 
 // ---- loading the file ----
 
+// tinygltf's messages quote what they could not read, a whole data URI too (1.3 MB for a 1 MB buffer).
+std::string shortened(const std::string& message) {
+  constexpr size_t limit = 300;
+  if (message.size() <= limit) return message;
+  return message.substr(0, limit) + "... (" + std::to_string(message.size()) + " characters in all)";
+}
+
 // tinygltf reports several problems in one string, one per line.
 void log_tinygltf_messages(const std::string& path, const std::string& text) {
   std::istringstream lines(text);
   std::string line;
   while (std::getline(lines, line))
-    if (!line.empty()) log_warning(path + ": " + line);
+    if (!line.empty()) log_warning(path + ": " + shortened(line));
 }
 
 std::string first_line_trimmed(const std::string& text) {
@@ -117,7 +124,7 @@ std::string first_line_trimmed(const std::string& text) {
   out = json_message(out);  // tinygltf passes nlohmann::json's messages on
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r' || out.back() == ' '))
     out.pop_back();
-  return out;
+  return shortened(out);
 }
 
 // tinygltf's own file reading opens a folder as a file and takes its size for the length: a buffer

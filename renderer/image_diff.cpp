@@ -134,8 +134,14 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
                       std::to_string(sa.height) + ", '" + path_b + "' is " +
                       std::to_string(sb.width) + "x" + std::to_string(sb.height));
   }
-  // Compare pixel (i,j) of A with pixel (i,j) of B even if data windows are offset.
-  b.set_origin(sa.x, sa.y, sa.z);
+  // Pixels are compared where they lie in the image: two tiles of one render at other places are
+  // other pixels (compared pixel for pixel, a tile and its copy moved elsewhere read as equal).
+  if (sa.x != sb.x || sa.y != sb.y || sa.z != sb.z) {
+    auto window = [](const OIIO::ImageSpec& s) {
+      return std::to_string(s.x) + "," + std::to_string(s.y) + " to " + std::to_string(s.x + s.width) + "," + std::to_string(s.y + s.height);
+    };
+    throw image_error("data window mismatch: '" + path_a + "' holds pixels " + window(sa) + ", '" + path_b + "' holds " + window(sb));
+  }
   if (options.downsample > 1) {
     a = box_downsample(a, options.downsample);
     b = box_downsample(b, options.downsample);

@@ -58,7 +58,7 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
     uv_area += std::abs(double(d1.x) * d2.y - double(d1.y) * d2.x) / 2;
   }
   if (uv_area > max_uv_area)
-    throw scene_error(cage.source, where, "its UVs cover " + std::to_string(int(std::lround(uv_area))) +
+    throw scene_error(cage.source, where, "its UVs cover " + std::to_string(std::llround(std::min(uv_area, 1e18))) +
                                               " unit squares; a bake repeats the map over at most 64");
 
   const int n = settings.resolution;

@@ -26,6 +26,8 @@ static const char* const nonfinite_prefix = "relief nonfinite_texels ";
 
 static void require_texture_file(const std::string& path, const std::string& referenced_from, const std::string& where) {
   if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
+  // A folder (or an empty name, which resolves to the scene's folder) read as "cannot read texture".
+  if (std::filesystem::is_directory(path)) throw scene_error(referenced_from, where, "the texture is a folder, not an image file: " + path);
 }
 
 // Expand 1-4 channel float pixels to RGBA (grey to RGB, missing alpha to 1), decoding sRGB colour.

@@ -64,6 +64,9 @@ relief_cli_test(bake_normal 0 "baked object 'wall' to .*bake_normal_map.png: 64x
 # UVs over 100 x 100 unit squares: refused at once (every repeat was evaluated: minutes at any resolution).
 relief_cli_test(bake_normal_wide_uvs 1 "object 'wide': its UVs cover 10000 unit squares; a bake repeats the map over at most 64"
                 bake-normal scenes/tests/bake_wide_uvs.json -o ${out}/bake_wide_uvs.png --resolution 16)
+# The count past 2^31 (it printed -2147478710 unit squares).
+relief_cli_test(bake_normal_huge_uvs 1 "object 'wide': its UVs cover 2500000000 unit squares"
+                bake-normal scenes/tests/bake_huge_uvs.json -o ${out}/bake_huge_uvs.png --resolution 16)
 # Each command's output kind is checked before the work: a .jpg normal map, OBJ text in a .exr.
 relief_cli_test(bake_normal_jpg 1 "bake_normal.jpg: a normal map is written as a float .exr or a 16-bit .png"
                 bake-normal scenes/showcase/wall.json -o ${out}/bake_normal.jpg --resolution 16)

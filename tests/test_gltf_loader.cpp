@@ -538,6 +538,16 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   return at == std::string::npos ? text : text.replace(at, from.size(), to);
 }
 
+// tinygltf quotes a buffer it cannot decode whole: a 40 kB data URI made a 40 kB message.
+TEST_F(GltfLoaderTest, MessagesQuotingDataUrisAreShortened) {
+  quad_buffer buffer;
+  buffer.positions.resize(30000, 0.0f);  // 120000 bytes in the URI, 80 + 8 said in byteLength
+  std::string message = import_error(write("long_uri.gltf", quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])")));
+  EXPECT_NE(message.find("cannot read glTF: Failed to decode 'uri'"), std::string::npos) << message.substr(0, 400);
+  EXPECT_LT(message.size(), 500u);
+  EXPECT_NE(message.find("characters in all)"), std::string::npos);
+}
+
 TEST_F(GltfLoaderTest, OnlyGltf2) {
   quad_buffer buffer;
   std::string file = quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])");

@@ -183,6 +183,13 @@ TEST(SceneLoader, InlineFacesAreRepairedAsOBJFacesAre) {
                 .find("objects[0].subdivision.holes[0]: value 3 is outside [0, 2]"), std::string::npos);
 }
 
+TEST(SceneLoader, TextureThatIsAFolder) {
+  EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json")
+                .find("/tmp/t.json: textures.t.file: the texture is a folder, not an image file: /tmp/"),
+            std::string::npos)
+      << error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json");
+}
+
 TEST(SceneLoader, DanglingNamesAndIndices) {
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "material": "nope" } ] })")
                 .find("objects[0].material: unknown material 'nope'"), std::string::npos);

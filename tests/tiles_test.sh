@@ -21,4 +21,10 @@ expect_refusal "$out"/tile{0,1,2}.exr                    # a gap
 expect_refusal "$out"/tile{0,0,1,2,3}.exr                # an overlap
 "$relief" render $scene -o "$out/other3.exr" --spp 8 --tile 3/4 --quiet
 expect_refusal "$out"/tile{0,1,2}.exr "$out/other3.exr"  # another render (other spp)
-echo "4 tiles merged bit-identical to the whole render; gap, overlap and foreign tile refused"
+# Two tiles of the same size at other places hold other pixels: diff refuses to compare them.
+"$relief" render $scene -o "$out/left.exr" --spp 1 --region 0,0,16,16 --quiet
+"$relief" render $scene -o "$out/right.exr" --spp 1 --region 16,0,32,16 --quiet
+if "$relief" diff "$out/left.exr" "$out/right.exr" --fail 1e9 >"$out/diff.log" 2>&1; then echo "diff compared two different tiles"; exit 1; fi
+grep -q "data window mismatch: .*left.exr' holds pixels 0,0 to 16,16, .*right.exr' holds 16,0 to 32,16" "$out/diff.log" \
+  || { cat "$out/diff.log"; exit 1; }
+echo "4 tiles merged bit-identical to the whole render; gap, overlap and foreign tile refused; tiles at other places not compared"
