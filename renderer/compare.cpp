@@ -157,7 +157,7 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
     std::snprintf(line, sizeof line, "%s triangles, %.0f MiB peak", format_count(m.triangles).c_str(), m.peak_memory_mib);
     draw_text(sheet, x0, pad + 56, line, 13, font);
     if (m.reference) {
-      draw_text(sheet, x0 + 8, y_error + ch / 2, "the reference (true geometry)", 13, font);
+      draw_text(sheet, x0 + 8, y_error + ch / 2, m.mode == "displacement" ? "the reference (true geometry)" : "the reference", 13, font);
       if (report.has_noise_floor) {
         std::snprintf(line, sizeof line, "noise (seed + 1): FLIP %.4f, RMSE %.4f", report.noise_flip, report.noise_rmse);
         draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
@@ -221,7 +221,7 @@ std::string report_markdown(const compare_report& report) {
   std::ostringstream md;
   md << "# Detail modes compared: " << fs::path(report.scene).filename().string() << "\n\n"
      << report.width << "x" << report.height << ", every mode with the same seed and settings; errors against `"
-     << report.reference << "` (the true geometry).\n\n"
+     << report.reference << "`" << (report.reference == "displacement" ? " (the true geometry)" : "") << ".\n\n"
      << "| mode | tessellation (s) | render (s) | triangles | peak memory (MiB) | mean FLIP | RMSE | RMSE of 8x8 blocks | mean relative error | coverage changed |\n"
      << "|---|---|---|---|---|---|---|---|---|---|\n";
   char line[640];
@@ -288,9 +288,23 @@ image_errors errors_against(const rendered& img, const rendered& ref) {
 
 compare_report run_compare(const compare_options& options) {
   if (options.modes.empty()) throw std::runtime_error("compare: no modes given");
+  for (size_t i = 0; i < options.modes.size(); ++i)  // each mode's files are named after it
+    if (std::count(options.modes.begin(), options.modes.begin() + long(i), options.modes[i]))
+      throw std::runtime_error(std::string("compare: the mode ") + enum_to_name(options.modes[i]) + " is given twice");
   std::error_code ec;
   fs::create_directories(options.output_dir, ec);
   if (!fs::is_directory(options.output_dir)) throw std::runtime_error(options.output_dir + ": cannot create the output folder");
+  // Everything is made in a private folder first and moved into place at the end: a failed mode
+  // left the modes before it beside an older run's report.
+  const fs::path staging = fs::path(options.output_dir) / (".compare.tmp" + std::to_string(getpid()));
+  struct remove_on_exit {
+    fs::path path;
+    ~remove_on_exit() {
+      std::error_code ignored;
+      fs::remove_all(path, ignored);
+    }
+  } cleanup{staging};
+  fs::create_directories(staging);
   compare_report report;
   report.scene = options.scene;
   size_t reference = options.modes.size() - 1;
@@ -301,7 +315,7 @@ compare_report run_compare(const compare_options& options) {
   std::vector<rendered> images;
   for (size_t i = 0; i < options.modes.size(); ++i) {
     std::string mode = enum_to_name(options.modes[i]);
-    std::string exr = (fs::path(options.output_dir) / (mode + ".exr")).string();
+    std::string exr = (staging / (mode + ".exr")).string();
     auto start = std::chrono::steady_clock::now();
     render_mode(options, mode, exr);
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -309,7 +323,7 @@ compare_report run_compare(const compare_options& options) {
     const OIIO::ImageSpec& spec = images.back().spec;
     compare_mode_result m;
     m.mode = mode;
-    m.exr = exr;
+    m.exr = (fs::path(options.output_dir) / (mode + ".exr")).string();
     m.reference = i == reference;
     m.render_seconds = metadata_number(spec, "render_time_seconds");
     m.prepare_seconds = metadata_number(spec, "prepare_seconds");
@@ -338,7 +352,7 @@ compare_report run_compare(const compare_options& options) {
     report.modes[i].block_rmse = e.block_rmse;
   }
   if (options.noise_seed >= 0) {
-    std::string exr = (fs::path(options.output_dir) / (report.reference + "_other_seed.exr")).string();
+    std::string exr = (staging / (report.reference + "_other_seed.exr")).string();
     render_mode(options, report.reference, exr, options.noise_seed);
     rendered again = read_render(exr);
     image_errors e = errors_against(again, ref);
@@ -354,9 +368,10 @@ compare_report run_compare(const compare_options& options) {
       std::fprintf(stderr, "compare: noise floor (%s, seed %lld): mean FLIP %.4f, RMSE %.4f\n",
                    report.reference.c_str(), options.noise_seed, report.noise_flip, e.rmse);
   }
-  write_sheet((fs::path(options.output_dir) / "sheet.png").string(), images, flip_maps, report, reference);
-  write_text_file((fs::path(options.output_dir) / "report.json").string(), report_json(report));
-  write_text_file((fs::path(options.output_dir) / "report.md").string(), report_markdown(report));
+  write_sheet((staging / "sheet.png").string(), images, flip_maps, report, reference);
+  write_text_file((staging / "report.json").string(), report_json(report));
+  write_text_file((staging / "report.md").string(), report_markdown(report));
+  for (const fs::directory_entry& file : fs::directory_iterator(staging)) fs::rename(file.path(), fs::path(options.output_dir) / file.path().filename());
   return report;
 }
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -60,4 +61,41 @@ TEST(Compare, WritesTheSheetAndReportsWithinTheStoredExpectation) {
   // The point of the scene: shading the stones gets closer to the true surface than ignoring them.
   EXPECT_LT(block_rmse["bump"], 0.8 * block_rmse["none"]);
   EXPECT_LT(block_rmse["normal"], 0.8 * block_rmse["none"]);
+}
+
+// A failed mode leaves the output folder as it was (the modes before it were left beside an older
+// run's report), and a mode given twice is refused (both wrote one file).
+TEST(Compare, AFailedRunLeavesTheFolderAsItWas) {
+  const fs::path dir = fs::temp_directory_path() / "relief_test_compare_failed";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path scene = dir / "bad_displacement.json";
+  // Displacing a vertex past a float's range fails in the displacement render only.
+  std::ofstream(scene) << R"({ "relief": 1, "film": { "width": 16, "height": 16 },
+    "materials": { "m": { "height": { "texture": "t", "scale": 1e30 }, "detail": "displacement" } },
+    "textures": { "t": { "file": ")" << RELIEF_SOURCE_DIR << R"(/scenes/assets/textures/relief_cobblestone/cobblestone_height.png" } },
+    "objects": [ { "material": "m", "mesh": { "positions": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]], "faces": [[0,1,2,3]],
+                   "uvs": [[0,0],[1,0],[1,1],[0,1]] }, "subdivision": { "scheme": "catmull-clark" } } ] })";
+  std::ofstream(dir / "report.json") << "an older run's";
+  compare_options options;
+  options.scene = scene.string();
+  options.output_dir = dir.string();
+  options.render_args = {"--spp", "1"};
+  options.relief_binary = RELIEF_BINARY;
+  options.noise_seed = -1;
+  options.quiet = true;
+  EXPECT_THROW(run_compare(options), std::runtime_error);
+  std::vector<std::string> left;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"bad_displacement.json", "report.json"}));
+
+  options.modes = {detail_mode::none, detail_mode::none, detail_mode::bump};
+  try {
+    run_compare(options);
+    ADD_FAILURE() << "a mode given twice was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the mode none is given twice"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }
