@@ -12,6 +12,7 @@
 
 #include <OpenImageIO/imageio.h>
 #include <nlohmann/json.hpp>
+#include <regex.h>
 
 #include <algorithm>
 #include <chrono>
@@ -20,7 +21,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <regex.h>
+#include <new>
 #include <sstream>
 #include <stdexcept>
 
@@ -502,13 +503,10 @@ int run_regress(const regress_options& options) {
   if (!options.report_dir.empty()) fs::create_directories(options.report_dir);
   std::vector<case_result> results;
   size_t selected = 0;
-  for (const regress_case& c : cases) {
-    if (!filter.matches(c.name)) continue;
-    if (std::find(c.tiers.begin(), c.tiers.end(), options.tier) == c.tiers.end()) continue;
-    ++selected;
+  auto run_case = [&](const regress_case& c) {
     auto start = std::chrono::steady_clock::now();
     if (options.update) {
-      if (c.expect_fail) continue;  // a mutation compares against another case's reference
+      if (c.expect_fail) return;  // a mutation compares against another case's reference
       if (c.compare.metric == "ztest") {
         write_ztest_reference(c, options.threads);
       } else {
@@ -518,7 +516,7 @@ int run_regress(const regress_options& options) {
       if (!options.quiet)
         std::printf("updated %-36s %s (%.1f s)\n", c.name.c_str(), c.reference.c_str(),
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-      continue;
+      return;
     }
     // z-test references are made at the case's spp (see write_ztest_reference): every tier uses it.
     int spp = options.tier == "full" && c.compare.metric != "ztest" ? (c.full_spp > 0 ? c.full_spp : 4 * c.spp) : c.spp;
@@ -535,7 +533,7 @@ int run_regress(const regress_options& options) {
       std::printf("%-40s %-6s seeds 1..%d at %d spp: %.5g .. %.5g -> 1.5 x largest = %.5g\n", c.name.c_str(), c.compare.metric.c_str(),
                   options.measure, spp, *lo, *hi, 1.5 * *hi);
       std::fflush(stdout);
-      continue;
+      return;
     }
     film f = render_case(c, spp, c.seed, options.threads);
     case_result r = compare_case(c, f, spp, out_dir);
@@ -559,6 +557,32 @@ int run_regress(const regress_options& options) {
                   r.passed ? "PASS" : "FAIL", c.expect_fail ? " (mutation, must fail)" : "", r.flip, r.seconds);
     std::fflush(stdout);
     results.push_back(r);
+  };
+  auto chosen = [&](const regress_case& c) {
+    return filter.matches(c.name) && std::find(c.tiers.begin(), c.tiers.end(), options.tier) != c.tiers.end();
+  };
+  // --update writes references: their folders are checked before any case renders.
+  if (options.update)
+    for (const regress_case& c : cases)
+      if (chosen(c) && !c.expect_fail) check_output_path(c.reference);
+  for (const regress_case& c : cases) {
+    if (!chosen(c)) continue;
+    ++selected;
+    // A case that cannot run (its scene or reference is missing or broken) fails alone, named; the
+    // suite goes on. With --update or --measure there is no verdict to give: the error stops the run.
+    try {
+      run_case(c);
+    } catch (const std::bad_alloc&) {
+      throw;  // main's message says what to lower
+    } catch (const std::exception& e) {
+      if (options.update || options.measure > 0) throw std::runtime_error("case '" + c.name + "': " + e.what());
+      case_result r;
+      r.name = c.name, r.metric = c.compare.metric, r.expect_fail = c.expect_fail;
+      r.details = std::string("the case could not run: ") + e.what();
+      if (!options.quiet) std::printf("%-40s %-6s ERROR  %s\n", c.name.c_str(), r.metric.c_str(), e.what());
+      std::fflush(stdout);
+      results.push_back(r);
+    }
   }
   if (selected == 0) throw std::runtime_error(options.suite + ": no case matches '" + options.filter + "' in tier " + options.tier);
   if (options.update || options.measure > 0) return 0;

@@ -90,6 +90,11 @@ relief_cli_test(regress_bad_filter 1 "--filter \\(: Unmatched \\( or" regress re
 relief_cli_test(regress_filter_no_backtracking 1 "no case matches '\\(\\.\\*\\)\\*@' in tier quick"
                 regress reference_images/suite.json --filter "(.*)*@")
 set_tests_properties(cli.regress_filter_no_backtracking PROPERTIES TIMEOUT 30)
+# A case that cannot run fails alone and names itself; the suite goes on (it stopped at the first).
+relief_cli_test(regress_case_error 1 "no_reference +rmse +ERROR +cannot read image .*nothing.exr.*\n.*materials .*PASS.*\n2 cases: 1 passed, 1 failed"
+                regress tests/bad_inputs/suite_one_broken.json)
+relief_cli_test(regress_update_missing_folder 1 "nowhere/materials.exr: output folder does not exist"
+                regress tests/bad_inputs/suite_update_nowhere.json --update)
 relief_cli_test(regress_bad_version 1 "bad_suite_version.json: relief_suite: expected the suite format version 1"
                 regress tests/bad_inputs/bad_suite_version.json)
 
