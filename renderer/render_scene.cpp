@@ -219,6 +219,11 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     ro.material = object.material >= 0 ? object.material : default_id;
     const material_data& material = rs->materials[ro.material];
     ro.detail = resolve_detail(material, options.detail);
+    // A vector displacement map can only move the surface (bump and normal modes read the height map).
+    if (material.vector_displacement.texture >= 0 && ro.detail != detail_mode::displacement)
+      log_warning(scene.path + ": object '" + object.name + "': its material '" + material.name +
+                  "' has a vector_displacement map, which only the displacement detail uses; the detail here is " +
+                  enum_to_name(ro.detail) + " (set the material's \"detail\": \"displacement\", or --detail displacement)");
     ro.shape = object.shape;
     if (object.shape == shape_type::bspline_curves) {
       for (const bspline_curve& curve : object.curves) {
