@@ -73,7 +73,9 @@ std::vector<regress_case> read_suite(const std::string& suite) {
   if (!file) throw std::runtime_error(path + ": cannot read the suite");
   json root;
   try {
-    root = json::parse(file, nullptr, true, /*ignore_comments=*/true);
+    std::stringstream text;
+    text << file.rdbuf();
+    root = parse_relief_json(text.str(), path);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for a number past a double's range
     throw std::runtime_error(path + ": malformed JSON: " + json_message(e.what()));
   }
@@ -183,7 +185,9 @@ scene_data load_case_scene(const regress_case& c) {
   } else {
     std::ifstream file(c.scene);
     if (!file) throw std::runtime_error(c.scene + ": file not found");
-    json j = json::parse(file, nullptr, true, true);
+    std::stringstream text;
+    text << file.rdbuf();
+    json j = parse_relief_json(text.str(), c.scene);
     j.merge_patch(c.patch);
     s = parse_scene_json(j.dump(), c.scene);
     prepare_textures(s);

@@ -638,10 +638,53 @@ subdivision_settings settings_from_tags(const subdivision_tags& tags) {
 
 // ---- the scene file ----
 
+// The parse follows the JSON path so that a second equal key can be named.
+json parse_relief_json(const std::string& text, const std::string& path) {
+  struct level {
+    bool array = false;
+    size_t index = 0;
+    std::string key;
+    std::set<std::string> keys;
+  };
+  std::vector<level> levels;
+  auto json_path = [&](const std::string& last) {
+    std::string out;
+    for (const level& l : levels) {
+      if (&l == &levels.back()) break;
+      out += l.array ? "[" + std::to_string(l.index) + "]" : (out.empty() ? "" : ".") + l.key;
+    }
+    return out + (out.empty() ? "" : ".") + last;
+  };
+  auto element_done = [&] {
+    if (!levels.empty() && levels.back().array) ++levels.back().index;
+  };
+  json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start: levels.push_back({false}); break;
+      case json::parse_event_t::array_start: levels.push_back({true}); break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        levels.pop_back();
+        element_done();
+        break;
+      case json::parse_event_t::key: {
+        std::string key = parsed.get<std::string>();
+        if (!levels.back().keys.insert(key).second)
+          throw scene_error(path, json_path(key), "this key appears twice in one object (JSON would keep only the last)");
+        levels.back().key = key;
+        break;
+      }
+      case json::parse_event_t::value: element_done(); break;
+    }
+    return true;
+  };
+  return json::parse(text, callback, true, /*ignore_comments=*/true);
+}
+
 scene_data parse_scene_json(const std::string& text, const std::string& path, std::optional<int> frame) {
   json root;
   try {
-    root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
+    root = parse_relief_json(text, path);
   } catch (const json::parse_error& e) {
     // Turn the byte offset into a line and column a person can find.
     size_t byte = std::min<size_t>(e.byte, text.size());

@@ -6,6 +6,8 @@
 
 #include "scene.h"
 
+#include <nlohmann/json.hpp>
+
 #include <optional>
 #include <string>
 
@@ -22,6 +24,11 @@ void prepare_textures(scene_data& scene);
 // The JSON format from text; `path` names the file in messages and anchors relative paths.
 scene_data parse_scene_json(const std::string& text, const std::string& path,
                             std::optional<int> frame = std::nullopt);
+
+// JSON with comments, as Relief's files are read: a key given twice in one object is a scene_error
+// naming `path` and the key's JSON path (nlohmann::json would keep the last without a word). Syntax
+// errors are nlohmann::json's exceptions.
+nlohmann::json parse_relief_json(const std::string& text, const std::string& path);
 
 // Subdivision settings from a mesh file's OpenSubdiv tags (creases, corners, holes, boundary, UV and
 // crease rules); the scene's keys are applied on top of these.

@@ -183,6 +183,18 @@ TEST(SceneLoader, InlineFacesAreRepairedAsOBJFacesAre) {
                 .find("objects[0].subdivision.holes[0]: value 3 is outside [0, 2]"), std::string::npos);
 }
 
+// JSON would keep the last of two equal keys without a word: the second is refused, with its path.
+TEST(SceneLoader, DuplicateKeysAreErrors) {
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "spp": 4, "spp": 64 } })").find("test.json: render.spp: this key appears twice"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"( }, { "name": "b", )" + cube_inline + R"(, "name": "c" } ] })")
+                .find("objects[1].name: this key appears twice"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "relief": 1 })").find("test.json: relief: this key appears twice"), std::string::npos);
+  // Equal keys in different objects are fine.
+  EXPECT_EQ(error_of(R"({ "relief": 1, "camera": { "yfov": 30 }, "film": { "width": 8, "height": 8 }, "render": { "spp": 1 } })"), "<no error>");
+}
+
 TEST(SceneLoader, TextureThatIsAFolder) {
   EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json")
                 .find("/tmp/t.json: textures.t.file: the texture is a folder, not an image file: /tmp/"),
