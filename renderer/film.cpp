@@ -20,6 +20,8 @@ void check_output_path(const std::string& path) {
   if (path.empty()) throw std::runtime_error("the output path is empty");
   fs::path folder = fs::path(path).parent_path();
   if (folder.empty()) folder = ".";
+  if (fs::exists(folder) && !fs::is_directory(folder))
+    throw std::runtime_error(path + ": " + folder.string() + " is a file, not a folder");
   if (!fs::is_directory(folder)) throw std::runtime_error(path + ": output folder does not exist: " + folder.string());
   if (access(folder.c_str(), W_OK) != 0) throw std::runtime_error(path + ": output folder is not writable: " + folder.string());
   if (fs::is_directory(path)) throw std::runtime_error(path + ": is a directory");

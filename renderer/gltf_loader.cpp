@@ -938,6 +938,8 @@ void import_mesh_instance(import_context& ctx, int node_index, const mat4& world
     return;
   }
   const tinygltf::Mesh& mesh = ctx.model.meshes[size_t(node.mesh)];
+  if (mesh.primitives.empty())  // the spec asks for at least one
+    warn(ctx, indexed("meshes", size_t(node.mesh)) + " has no primitives: " + where + " shows nothing");
   std::string base_name = !node.name.empty()   ? node.name
                           : !mesh.name.empty() ? mesh.name
                                                : ctx.file_name + "#node" + std::to_string(node_index);

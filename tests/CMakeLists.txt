@@ -142,6 +142,8 @@ relief_cli_test(merge_onto_a_tile 1 "materials.exr: -o names one of the tiles"
 # A vector displacement map that the detail mode in force does not use says so (it was dropped unseen).
 relief_cli_test(vector_displacement_unused 0 "material 'stone' has a vector_displacement map, which only the displacement detail uses; the detail here is none"
                 info scenes/tests/vector_displacement.json --detail bump)
+relief_cli_test(output_under_a_file 1 "materials.exr/out.exr: reference_images/materials.exr is a file, not a folder"
+                render scenes/tests/materials.json -o reference_images/materials.exr/out.exr --spp 1)
 # CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
 relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)

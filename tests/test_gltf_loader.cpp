@@ -571,6 +571,14 @@ TEST_F(GltfLoaderTest, ProjectiveMatrixRefused) {
   EXPECT_NE(message.find("nodes[0].matrix: the last row must be (0, 0, 0, 1)"), std::string::npos) << message;
 }
 
+TEST_F(GltfLoaderTest, MeshWithoutPrimitivesWarns) {
+  quad_buffer buffer;
+  scene_data scene;
+  import_gltf(write("empty_mesh.gltf", quad_gltf(buffer, 4, R"({"primitives": []})", R"("nodes": [{"mesh": 0}])")), scene, {});
+  EXPECT_TRUE(scene.objects.empty());
+  EXPECT_TRUE(any_warning_contains("meshes[0] has no primitives: nodes[0] shows nothing"));
+}
+
 TEST_F(GltfLoaderTest, ZeroScaleNodeSkippedWithWarning) {
   quad_buffer buffer;
   scene_data scene;
