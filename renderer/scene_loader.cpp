@@ -373,6 +373,9 @@ void read_refinement(const json_reader& r, const json& j, const std::string& pat
   if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
   if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
   if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
+  if (!s.adaptive && j.contains("level") && s.level > s.max_level)
+    log_warning(r.file + ": " + path + ".level: " + std::to_string(s.level) + " is above max_level " + std::to_string(s.max_level) +
+                ", which caps it: the surface is refined " + std::to_string(s.max_level) + " levels (raise max_level too)");
 }
 
 void read_subdivision(const json_reader& r, const json& j, const std::string& path, const polygon_mesh& mesh,
@@ -431,6 +434,8 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
       int hole = r.integer_in(holes[i], json_reader::index_path(path + ".holes", i), 0, file_faces - 1);
       if (int repaired = repaired_face_index(mesh, hole); repaired >= 0) s.holes.push_back(repaired);
     }
+    if (std::set<int>(s.holes.begin(), s.holes.end()).size() == mesh.face_sizes.size())
+      log_warning(r.file + ": " + path + ".holes: every face of the cage is a hole: nothing of the object is left to see");
   }
 }
 

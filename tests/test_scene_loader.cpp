@@ -195,6 +195,20 @@ TEST(SceneLoader, DuplicateKeysAreErrors) {
   EXPECT_EQ(error_of(R"({ "relief": 1, "camera": { "yfov": 30 }, "film": { "width": 8, "height": 8 }, "render": { "spp": 1 } })"), "<no error>");
 }
 
+// Settings that leave the user something else than asked say so.
+TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
+  clear_recorded_warnings();
+  parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 10 } } ] })", "l.json");
+  parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "holes": [0] } } ] })", "h.json");
+  auto warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 2u);
+  EXPECT_EQ(warnings[0], "l.json: objects[0].subdivision.level: 10 is above max_level 8, which caps it: the surface is refined 8 levels (raise max_level too)");
+  EXPECT_EQ(warnings[1], "h.json: objects[0].subdivision.holes: every face of the cage is a hole: nothing of the object is left to see");
+  clear_recorded_warnings();
+  parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 10, "max_level": 10 } } ] })", "ok.json");
+  EXPECT_TRUE(recorded_warnings().empty());
+}
+
 TEST(SceneLoader, TextureThatIsAFolder) {
   EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json")
                 .find("/tmp/t.json: textures.t.file: the texture is a folder, not an image file: /tmp/"),
