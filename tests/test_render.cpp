@@ -224,19 +224,25 @@ TEST(Render, AnalyticIrradianceFromRectSphereAndSpotLights) {
 }
 
 // A sky map's negative texels emit nothing: they rendered negative pixels (-100 where the map said so).
-TEST(Render, NegativeSkyTexelsEmitNothing) {
+// lit_scene lit by `image` alone, as its environment map.
+scene_data sky_lit_scene(const std::shared_ptr<texture_image>& image) {
   scene_data s = lit_scene();
   s.lights.clear();
-  auto image = std::make_shared<texture_image>();
-  image->width = 16;
-  image->height = 8;
-  for (int i = 0; i < 16 * 8; ++i) image->texels.push_back(i % 16 < 8 ? glm::vec4(-100, -100, -100, 1) : glm::vec4(1, 1, 1, 1));
-  image->negative_texels = 64;  // as the loader counts them
   texture_data sky;
   sky.name = "sky";
   sky.image = image;
   s.textures.push_back(sky);
   s.environment.texture = 0;
+  return s;
+}
+
+TEST(Render, NegativeSkyTexelsEmitNothing) {
+  auto image = std::make_shared<texture_image>();
+  image->width = 16;
+  image->height = 8;
+  for (int i = 0; i < 16 * 8; ++i) image->texels.push_back(i % 16 < 8 ? glm::vec4(-100, -100, -100, 1) : glm::vec4(1, 1, 1, 1));
+  image->negative_texels = 64;  // as the loader counts them
+  scene_data s = sky_lit_scene(image);
   auto rs = prepare_render_scene(s, 32, 24);
   render_options options;
   options.quiet = true;
@@ -251,8 +257,6 @@ TEST(Render, NegativeSkyTexelsEmitNothing) {
 }
 
 TEST(Render, EnvironmentImportanceSamplingConvergesFasterToTheSameImage) {
-  scene_data s = lit_scene();
-  s.lights.clear();
   // A dim sky with a small, bright sun 50 degrees up: where importance sampling matters.
   auto image = std::make_shared<texture_image>();
   image->width = 256;
@@ -263,11 +267,7 @@ TEST(Render, EnvironmentImportanceSamplingConvergesFasterToTheSameImage) {
       float dx = x + 0.5f - 96, dy = y + 0.5f - (0.5f - 50.0f / 180) * 128;
       if (dx * dx + dy * dy < 4) image->texels[size_t(y) * 256 + x] = glm::vec4(3000, 2800, 2500, 1);
     }
-  texture_data sky;
-  sky.name = "sky";
-  sky.image = image;
-  s.textures.push_back(sky);
-  s.environment.texture = 0;
+  scene_data s = sky_lit_scene(image);
   s.environment.color = vec3(1);
   auto rs = prepare_render_scene(s, 48, 36);
   render_options options;
