@@ -665,8 +665,11 @@ json parse_relief_json(const std::string& text, const std::string& path) {
   };
   json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
     switch (event) {
-      case json::parse_event_t::object_start: levels.push_back({false}); break;
-      case json::parse_event_t::array_start: levels.push_back({true}); break;
+      case json::parse_event_t::object_start: levels.emplace_back(); break;
+      case json::parse_event_t::array_start:
+        levels.emplace_back();
+        levels.back().array = true;
+        break;
       case json::parse_event_t::object_end:
       case json::parse_event_t::array_end:
         levels.pop_back();
