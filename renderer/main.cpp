@@ -45,6 +45,14 @@ using namespace relief;
 const CLI::Validator not_nan(
     [](std::string& text) { return std::isnan(std::strtod(text.c_str(), nullptr)) ? std::string("NaN is not a number here") : std::string(); },
     "", "NOT_NAN");
+// Integer options: CLI::Range turned "1.5" and "1e3" into "not in range 1 to ...".
+const CLI::Validator integer(
+    [](std::string& text) {
+      char* end = nullptr;
+      std::strtoll(text.c_str(), &end, 10);  // past the type's range is CLI::Range's to say
+      return !text.empty() && *end == '\0' ? std::string() : std::string("'" + text + "' is not an integer");
+    },
+    "", "INTEGER");
 // A threshold: 0 or more (NaN too fails the comparison).
 const CLI::Validator non_negative(
     [](std::string& text) { return std::strtod(text.c_str(), nullptr) >= 0 ? std::string() : std::string("must be 0 or more"); },
@@ -69,15 +77,15 @@ struct scene_options {
 
   void add_to(CLI::App* app) {
     app->add_option("scene", scene, "Scene file (.json, .gltf, .glb, .obj)")->required();
-    app->add_option("--width", width, "Image width (overrides film.width)")->check(CLI::Range(1, 1 << 15));
-    app->add_option("--height", height, "Image height (overrides film.height)")->check(CLI::Range(1, 1 << 15));
+    app->add_option("--width", width, "Image width (overrides film.width)")->check(integer)->check(CLI::Range(1, 1 << 15));
+    app->add_option("--height", height, "Image height (overrides film.height)")->check(integer)->check(CLI::Range(1, 1 << 15));
     app->add_option("--dicing-rate", dicing_rate, "Target tessellated edge length in pixels (overrides render.dicing_rate)")
         ->check(CLI::Range(1e-3, 1e4))
         ->check(not_nan);
     app->add_option("--max-level", max_level, "Cap on every object's refinement level (overrides max_level)")
-        ->check(CLI::Range(0, 12));
+        ->check(integer)->check(CLI::Range(0, 12));
     app->add_option("--threads", threads, "Worker threads for tessellation and rendering (default: all cores)")
-        ->check(CLI::Range(1, 4096));
+        ->check(integer)->check(CLI::Range(1, 4096));
     app->add_option("--detail", detail, "Realise every material's detail as " + enum_choices<detail_mode>() +
                                             " (overrides render.detail)")
         ->check(CLI::IsMember({"scene", "none", "bump", "normal", "displacement"}));
@@ -531,8 +539,8 @@ int main(int argc, char** argv) {
   render.scene.add_to(render_app);
   render_app->add_option("-o,--output", render.output, "Output EXR (beauty R,G,B,A + albedo, N, Z)")->capture_default_str();
   render_app->add_option("--png", render.png, "Also write an 8-bit sRGB PNG preview here")->check(not_empty);
-  render_app->add_option("--spp", render.spp, "Samples per pixel (overrides render.spp)")->check(CLI::Range(1, 1 << 24));
-  render_app->add_option("--seed", render.seed, "Random seed (overrides render.seed)")->check(CLI::Range(0LL, 0x7fffffffLL));
+  render_app->add_option("--spp", render.spp, "Samples per pixel (overrides render.spp)")->check(integer)->check(CLI::Range(1, 1 << 24));
+  render_app->add_option("--seed", render.seed, "Random seed (overrides render.seed)")->check(integer)->check(CLI::Range(0LL, 0x7fffffffLL));
   render_app->add_flag("--quiet", render.quiet, "No progress or summary on stderr (warnings still print)");
   render_app->add_option("--region", render.region, "Render only the pixels x0,y0,x1,y1 (half-open); the EXR's data window says where")->check(not_empty);
   render_app->add_option("--tile", render.tile, "Render only the K-th of N bands of rows (K/N, K from 0), for `relief merge`")->check(not_empty);
@@ -568,12 +576,12 @@ int main(int argc, char** argv) {
   CLI::Option* bench_scenes_option =
       bench_app->add_option("scenes", bench.scenes, "Scenes (default: the showcase scenes and a plain-triangle scene)");
   CLI::Option* bench_json_option = bench_app->add_option("--json", bench.json, "Also write the figures as JSON here")->check(not_empty);
-  bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(CLI::Range(1, 4096));
+  bench_app->add_option("--threads", bench.threads, "Threads (default: all cores)")->check(integer)->check(CLI::Range(1, 4096));
   CLI::Option* bench_spp_option =
-      bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(CLI::Range(1, 1 << 20));
+      bench_app->add_option("--spp", bench.spp, "Samples per pixel (default: each scene's)")->check(integer)->check(CLI::Range(1, 1 << 20));
   bench_app->add_option("--repeat", bench.repeat, "Run each timed stage at least this many times and keep the fastest")
       ->capture_default_str()
-      ->check(CLI::Range(1, 100));
+      ->check(integer)->check(CLI::Range(1, 100));
   CLI::Option* bench_min_seconds_option =
       bench_app->add_option("--min-seconds", bench.min_seconds,
                             "A stage shorter than this in all runs on, up to 10x --repeat runs (0: exactly --repeat)")
@@ -598,15 +606,15 @@ int main(int argc, char** argv) {
   compare_app->add_option("scene", compare.scene, "Scene file")->required();
   compare_app->add_option("-o,--output", compare.output, "Output folder")->capture_default_str()->check(not_empty);
   compare_app->add_option("--modes", compare.modes, "Comma-separated detail modes")->capture_default_str();
-  compare_app->add_option("--spp", compare.spp, "Samples per pixel (overrides render.spp)")->check(CLI::Range(1, 1 << 24));
-  compare_app->add_option("--width", compare.width, "Image width")->check(CLI::Range(1, 1 << 15));
-  compare_app->add_option("--height", compare.height, "Image height")->check(CLI::Range(1, 1 << 15));
-  compare_app->add_option("--threads", compare.threads, "Worker threads per render")->check(CLI::Range(1, 4096));
-  compare_app->add_option("--seed", compare.seed, "Random seed")->check(CLI::Range(0LL, 0x7fffffffLL));
+  compare_app->add_option("--spp", compare.spp, "Samples per pixel (overrides render.spp)")->check(integer)->check(CLI::Range(1, 1 << 24));
+  compare_app->add_option("--width", compare.width, "Image width")->check(integer)->check(CLI::Range(1, 1 << 15));
+  compare_app->add_option("--height", compare.height, "Image height")->check(integer)->check(CLI::Range(1, 1 << 15));
+  compare_app->add_option("--threads", compare.threads, "Worker threads per render")->check(integer)->check(CLI::Range(1, 4096));
+  compare_app->add_option("--seed", compare.seed, "Random seed")->check(integer)->check(CLI::Range(0LL, 0x7fffffffLL));
   compare_app->add_option("--dicing-rate", compare.dicing_rate, "Target tessellated edge length in pixels")
       ->check(CLI::Range(1e-3, 1e4))
       ->check(not_nan);
-  compare_app->add_option("--max-level", compare.max_level, "Cap on every object's refinement level")->check(CLI::Range(0, 12));
+  compare_app->add_option("--max-level", compare.max_level, "Cap on every object's refinement level")->check(integer)->check(CLI::Range(0, 12));
   compare_app->add_option("--subdivision", compare.subdivision, "Subdivision back end, osd|embree")
       ->check(CLI::IsMember({"osd", "embree"}));
   compare_app->add_flag("--quiet", compare.quiet, "No progress lines");
@@ -618,7 +626,7 @@ int main(int argc, char** argv) {
   bake_app->add_option("scene", bake.scene, "Scene file")->required();
   bake_app->add_option("-o,--output", bake.output, "Output normal map: .exr (float) or .png (16-bit)")->required();
   bake_app->add_option("--object", bake.object, "Object name (default: the first with a displacing material)")->check(not_empty);
-  bake_app->add_option("--resolution", bake.resolution, "Width and height in texels")->capture_default_str()->check(CLI::Range(16, 16384));
+  bake_app->add_option("--resolution", bake.resolution, "Width and height in texels")->capture_default_str()->check(integer)->check(CLI::Range(16, 16384));
   bake_app->add_option("--convention", bake.convention, "Green channel: opengl (+Y) or directx (-Y)")
       ->capture_default_str()
       ->check(CLI::IsMember({"opengl", "directx"}));
@@ -639,9 +647,9 @@ int main(int argc, char** argv) {
   regress_app->add_option("--tier", regress.tier, "quick | full | peer")->capture_default_str()->check(CLI::IsMember({"quick", "full", "peer"}));
   regress_app->add_option("--report", regress.report_dir, "Write an HTML report (images, FLIP maps, numbers) to this folder")->check(not_empty);
   regress_app->add_option("--output", regress.output_dir, "Folder for the test renders (default: the report folder, else a temp folder)")->check(not_empty);
-  regress_app->add_option("--threads", regress.threads, "Worker threads")->check(CLI::Range(1, 4096));
+  regress_app->add_option("--threads", regress.threads, "Worker threads")->check(integer)->check(CLI::Range(1, 4096));
   regress_app->add_option("--measure", regress.measure, "Render each case with seeds 1..N and print its metric's spread (to set thresholds)")
-      ->check(CLI::Range(2, 64));
+      ->check(integer)->check(CLI::Range(2, 64));
   regress_app->add_flag("--quiet", regress.quiet, "No output but errors");
 
   diff_command diff;
@@ -666,7 +674,7 @@ int main(int argc, char** argv) {
   diff_app->add_option("--out", diff.out, "Write |A-B| of the compared channels to this EXR")->check(not_empty);
   diff_app->add_option("--downsample", diff.downsample,
                        "Average NxN pixel blocks of both images first: noise drops N-fold, bias stays")
-      ->check(CLI::Range(1, 1024));
+      ->check(integer)->check(CLI::Range(1, 1024));
 
   try {
     app.parse(argc, argv);

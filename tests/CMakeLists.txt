@@ -144,6 +144,9 @@ relief_cli_test(vector_displacement_unused 0 "material 'stone' has a vector_disp
                 info scenes/tests/vector_displacement.json --detail bump)
 relief_cli_test(output_under_a_file 1 "materials.exr/out.exr: reference_images/materials.exr is a file, not a folder"
                 render scenes/tests/materials.json -o reference_images/materials.exr/out.exr --spp 1)
+# Integer options say so (CLI::Range said "1e3 not in range 1 to 16777216").
+relief_cli_test(spp_not_an_integer 2 "--spp: '1e3' is not an integer" render scenes/tests/materials.json --spp 1e3 -o ${out}/spp_not_an_integer.exr)
+relief_cli_test(width_not_an_integer 2 "--width: '1.5' is not an integer" info scenes/tests/materials.json --width 1.5)
 # CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
 relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)
