@@ -4,6 +4,7 @@
 #include "scene_error.h"
 #include "texture_loader.h"
 
+#include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
 #include <glm/gtc/constants.hpp>
@@ -178,6 +179,89 @@ size_t json_nesting_depth(const char* text, size_t size) {
   return deepest;
 }
 
+// The extensions Relief reads; a file that requires another is refused.
+const std::set<std::string> supported_extensions = {
+    "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual",
+    "KHR_materials_transmission", "KHR_materials_ior",
+    "KHR_mesh_quantization"};  // quantized attributes: read_floats takes every component type
+
+// tinygltf reads an optional id, offset or stride that is negative or not written as an integer as
+// if it were absent: `"byteOffset": -4` read from byte 0, and a node's `"mesh": -2` or `"mesh": 0.5`
+// dropped the mesh without a word. glTF's schema makes every one of them a non-negative integer.
+const std::set<std::string> unsigned_members = {
+    "buffer", "bufferView", "byteOffset", "byteLength", "byteStride", "count", "componentType", "target",
+    "indices", "material", "mode", "index", "texCoord", "mesh", "camera", "skin", "skeleton", "node",
+    "inverseBindMatrices", "sampler", "source", "input", "output", "magFilter", "minFilter", "wrapS",
+    "wrapT", "scene", "light"};
+const std::set<std::string> unsigned_lists = {"children", "joints", "nodes"};  // arrays of ids
+
+void check_unsigned(const std::string& path, const nlohmann::json& value, const std::string& where) {
+  if (!value.is_number_unsigned())
+    throw scene_error(path, where,
+                      "value " + shortened(value.dump()) +
+                          " is not a non-negative integer, as glTF requires here");
+}
+
+void check_unsigned_members(const std::string& path, const nlohmann::json& value, const std::string& where) {
+  if (value.is_array()) {
+    for (size_t i = 0; i < value.size(); ++i) check_unsigned_members(path, value[i], indexed(where, i));
+    return;
+  }
+  if (!value.is_object()) return;
+  for (const auto& [key, member] : value.items()) {
+    const std::string at = where.empty() ? key : where + "." + key;
+    if (key == "extras") continue;  // the application's own data
+    if (key == "extensions" && member.is_object()) {
+      for (const auto& [name, extension] : member.items())  // others are ignored, so not checked
+        if (supported_extensions.count(name)) check_unsigned_members(path, extension, at + "." + name);
+    } else if (unsigned_members.count(key) && member.is_number()) {
+      check_unsigned(path, member, at);
+    } else if (unsigned_lists.count(key) && member.is_array()) {
+      for (size_t i = 0; i < member.size(); ++i)
+        if (member[i].is_number()) check_unsigned(path, member[i], indexed(at, i));
+        else check_unsigned_members(path, member[i], indexed(at, i));
+    } else if (key == "attributes" && member.is_object()) {
+      for (const auto& [semantic, accessor] : member.items()) check_unsigned(path, accessor, at + "." + semantic);
+    } else if (key == "targets" && member.is_array()) {  // morph targets: attribute name -> accessor
+      for (size_t i = 0; i < member.size(); ++i)
+        if (member[i].is_object())
+          for (const auto& [semantic, accessor] : member[i].items())
+            check_unsigned(path, accessor, indexed(at, i) + "." + semantic);
+    } else {
+      check_unsigned_members(path, member, at);
+    }
+  }
+}
+
+// A base64 data URI must hold exactly the buffer's byteLength: tinygltf's own message for a
+// mismatch ("Failed to decode 'uri'") names neither.
+void check_data_uri_lengths(const std::string& path, const nlohmann::json& gltf) {
+  auto buffers = gltf.find("buffers");
+  if (buffers == gltf.end() || !buffers->is_array()) return;
+  for (size_t i = 0; i < buffers->size(); ++i) {
+    const nlohmann::json& buffer = (*buffers)[i];
+    if (!buffer.is_object() || !buffer.contains("uri") || !buffer["uri"].is_string() ||
+        !buffer.contains("byteLength") || !buffer["byteLength"].is_number_unsigned())
+      continue;
+    const std::string& uri = buffer["uri"].get_ref<const std::string&>();
+    const std::string marker = ";base64,";
+    size_t start = uri.find(marker);
+    if (uri.compare(0, 5, "data:") != 0 || start == std::string::npos) continue;
+    start += marker.size();
+    size_t end = uri.size();
+    size_t padding = 0;
+    while (end > start && uri[end - 1] == '=' && padding < 2) --end, ++padding;
+    const size_t characters = end - start;
+    if ((characters + padding) % 4 != 0) continue;  // not valid base64: tinygltf says so
+    const uint64_t holds = characters * 3 / 4;
+    const uint64_t declared = buffer["byteLength"].get<uint64_t>();
+    if (holds != declared)
+      throw scene_error(path, indexed("buffers", i),
+                        "its data URI holds " + std::to_string(holds) + " bytes, but its byteLength says " +
+                            std::to_string(declared));
+  }
+}
+
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   std::string extension = lowercase(fs::path(path).extension().string());
@@ -220,6 +304,12 @@ tinygltf::Model load_model(const std::string& path) {
     constexpr size_t max_depth = 1000;
     if (json_nesting_depth(json.data(), json.size()) > max_depth)
       throw scene_error(path, "", "cannot read glTF: its JSON nests deeper than " + std::to_string(max_depth) + " levels");
+    // Checks of what tinygltf would misread; a file that is not JSON is left to its message.
+    const nlohmann::json gltf = nlohmann::json::parse(json, nullptr, false);
+    if (!gltf.is_discarded()) {
+      check_unsigned_members(path, gltf, "");
+      check_data_uri_lengths(path, gltf);
+    }
   }
   tinygltf::TinyGLTF loader;
   loader.SetFsCallbacks({regular_file_exists, unexpanded_path, read_regular_file, tinygltf::WriteWholeFile, nullptr});
@@ -242,13 +332,9 @@ tinygltf::Model load_model(const std::string& path) {
 }
 
 void check_required_extensions(const import_context& ctx) {
-  static const std::set<std::string> supported = {
-      "KHR_texture_transform", "KHR_materials_emissive_strength", "KHR_lights_punctual",
-      "KHR_materials_transmission", "KHR_materials_ior",
-      "KHR_mesh_quantization"};  // quantized attributes: read_floats takes every component type
   const auto& required = ctx.model.extensionsRequired;
   for (size_t i = 0; i < required.size(); ++i)
-    if (!supported.count(required[i]))
+    if (!supported_extensions.count(required[i]))
       fail(ctx, indexed("extensionsRequired", i),
            "the file requires the glTF extension " + required[i] + ", which Relief does not support");
 }

@@ -541,11 +541,45 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 // tinygltf quotes a buffer it cannot decode whole: a 40 kB data URI made a 40 kB message.
 TEST_F(GltfLoaderTest, MessagesQuotingDataUrisAreShortened) {
   quad_buffer buffer;
-  buffer.positions.resize(30000, 0.0f);  // 120000 bytes in the URI, 80 + 8 said in byteLength
-  std::string message = import_error(write("long_uri.gltf", quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])")));
+  buffer.positions.resize(30000, 0.0f);  // 120000 bytes of positions in the URI
+  std::string file = quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])");
+  file = replaced(file, R"("byteLength": 88)", R"("byteLength": 120040)");  // as long as the URI holds
+  file = replaced(file, "base64,AAAA", "base64,AA*A");  // but not base64: tinygltf cannot decode it
+  std::string message = import_error(write("long_uri.gltf", file));
   EXPECT_NE(message.find("cannot read glTF: Failed to decode 'uri'"), std::string::npos) << message.substr(0, 400);
   EXPECT_LT(message.size(), 500u);
   EXPECT_NE(message.find("characters in all)"), std::string::npos);
+}
+
+// tinygltf reads an optional id or offset that is negative or not an integer as absent: a byteOffset
+// of -4 read from byte 0, and a node's mesh 0.5 was dropped. glTF's schema allows neither.
+TEST_F(GltfLoaderTest, IdsAndOffsetsMustBeNonNegativeIntegers) {
+  quad_buffer buffer;
+  std::string file = quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}])");
+  std::string message = import_error(write("offset.gltf", replaced(file, R"("byteOffset": 48)", R"("byteOffset": -4)")));
+  EXPECT_NE(message.find("bufferViews[1].byteOffset: value -4 is not a non-negative integer"), std::string::npos) << message;
+  message = import_error(write("mesh.gltf", replaced(file, R"("mesh": 0)", R"("mesh": 0.5)")));
+  EXPECT_NE(message.find("nodes[0].mesh: value 0.5 is not a non-negative integer"), std::string::npos) << message;
+  message = import_error(write("root.gltf", replaced(file, R"("nodes": [0])", R"("nodes": [-1])")));
+  EXPECT_NE(message.find("scenes[0].nodes[0]: value -1"), std::string::npos) << message;
+  message = import_error(write("attribute.gltf", replaced(file, R"("TEXCOORD_0": 1)", R"("TEXCOORD_0": 1.5)")));
+  EXPECT_NE(message.find("meshes[0].primitives[0].attributes.TEXCOORD_0: value 1.5"), std::string::npos) << message;
+  // The application's extras and extensions Relief does not read are not checked.
+  scene_data scene;
+  import_gltf(write("extras.gltf", replaced(file, R"("mesh": 0)",
+                                            R"("mesh": 0, "extras": {"mesh": -1}, "extensions": {"EXT_other": {"index": -2}})")),
+              scene, {});
+  EXPECT_EQ(scene.objects.size(), 1u);
+}
+
+// A data URI that holds fewer or more bytes than byteLength: tinygltf's message named neither.
+TEST_F(GltfLoaderTest, DataUriLengthMustMatchByteLength) {
+  quad_buffer buffer;
+  std::string file = quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])");
+  std::string message = import_error(write("long.gltf", replaced(file, R"("byteLength": 88)", R"("byteLength": 100)")));
+  EXPECT_NE(message.find("buffers[0]: its data URI holds 88 bytes, but its byteLength says 100"), std::string::npos) << message;
+  message = import_error(write("short.gltf", replaced(file, R"("byteLength": 88)", R"("byteLength": 80)")));
+  EXPECT_NE(message.find("holds 88 bytes, but its byteLength says 80"), std::string::npos) << message;
 }
 
 TEST_F(GltfLoaderTest, OnlyGltf2) {
