@@ -44,8 +44,14 @@ void check_not_the_same_file(const std::string& output, const std::string& input
 }
 
 void write_image_file(const std::string& path, const OIIO::ImageSpec& spec, const void* pixels, OIIO::TypeDesc type) {
-  auto reason = [](const std::string& why) { return why.empty() ? std::string("no reason given (is the disk full?)") : why; };
   write_atomically(path, [&](const std::string& temporary) {
+    // OpenImageIO's messages name the file it was given: the temporary, which the user never sees.
+    auto reason = [&](std::string why) {
+      if (why.empty()) return std::string("no reason given (is the disk full?)");
+      for (size_t at = why.find(temporary); at != std::string::npos; at = why.find(temporary, at + path.size()))
+        why.replace(at, temporary.size(), path);
+      return why;
+    };
     auto out = OIIO::ImageOutput::create(temporary);
     if (!out) throw std::runtime_error(path + ": cannot create an image writer: " + reason(OIIO::geterror()));
     if (!out->open(temporary, spec)) throw std::runtime_error(path + ": cannot open for writing: " + reason(out->geterror()));

@@ -221,7 +221,13 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
     metadata["region"] = std::to_string(options.region.x0) + "," + std::to_string(options.region.y0) + "," +
                          std::to_string(options.region.x1) + "," + std::to_string(options.region.y1);
   write_exr(image, output, metadata, options.region);
-  if (!png.empty()) write_png_preview(image, png);
+  if (!png.empty()) {
+    try {
+      write_png_preview(image, png);
+    } catch (const std::exception& e) {  // the render itself is whole and kept: say so, as well as what failed
+      throw std::runtime_error(std::string(e.what()) + " (the render itself is written to " + output + ")");
+    }
+  }
   if (!complete) {
     std::fprintf(stderr, "relief: interrupted: wrote the partial image %s (%d of %d tiles, %llu samples; relief:complete = false)\n",
                  output.c_str(), stats.tiles_rendered, stats.tiles,

@@ -103,6 +103,8 @@ if(early_paths)
   add_test(NAME build.early_loaded_libraries
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/startup_order_test.sh $<TARGET_FILE:relief> ${early_paths})
 endif()
+add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_disk_test.sh $<TARGET_FILE:relief> ${out})
+set_tests_properties(cli.full_disk PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.out_of_memory COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_memory_test.sh $<TARGET_FILE:relief> ${out})
 # The bad-input corpus (tests/bad_inputs/expected.json): one test per file.

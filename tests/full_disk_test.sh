@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Writing to a full disk (a 64 KiB tmpfs, filled): every output fails with a message naming the file
+# the user gave, a non-zero exit, and nothing left behind, neither a cut-off file nor a temporary.
+# When only the --png preview fails, the render's EXR is kept and the message says where it is.
+# Needs root to mount the tmpfs; skipped (exit 77) where that is not allowed.
+# Usage: full_disk_test.sh RELIEF OUT_DIR
+set -u
+relief=$1 out=$2
+cd "$(dirname "$0")/.."
+disk=$(mktemp -d)
+mount -t tmpfs -o size=64k tmpfs "$disk" 2>/dev/null || { rmdir "$disk"; echo "cannot mount a tmpfs here: skipped"; exit 77; }
+trap 'umount "$disk"; rmdir "$disk"' EXIT
+dd if=/dev/zero of="$disk/fill" bs=4k 2>/dev/null  # fills it: dd stops when the disk is full
+fail() { echo "FAIL: $*"; exit 1; }
+left_behind() { ls -A "$disk" | grep -v '^fill$'; }
+small=(--spp 1 --width 32 --height 32 --quiet)
+
+# The render itself on the full disk.
+message=$("$relief" render scenes/tests/materials.json -o "$disk/render.exr" "${small[@]}" 2>&1) && fail "render exited 0"
+echo "$message"
+echo "$message" | grep -q "$disk/render.exr: write failed" || fail "message does not name render.exr"
+echo "$message" | grep -q '\.tmp' && fail "message names the temporary file"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+
+# Only the preview on the full disk: the EXR is kept, and the message says so.
+rm -f "$out/full_disk.exr"
+message=$("$relief" render scenes/tests/materials.json -o "$out/full_disk.exr" --png "$disk/preview.png" "${small[@]}" 2>&1) &&
+  fail "render --png exited 0"
+echo "$message"
+echo "$message" | grep -q "$disk/preview.png: write failed: the PNG does not read back whole" || fail "message does not name preview.png"
+echo "$message" | grep -q "the render itself is written to $out/full_disk.exr" || fail "message does not say where the render is"
+[ -f "$out/full_disk.exr" ] || fail "the render's EXR is gone"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+
+# A baked normal map (PNG: OpenImageIO's PNG writer does not report the failed write itself).
+message=$("$relief" bake-normal scenes/showcase/wall.json -o "$disk/normal.png" --resolution 64 --quiet 2>&1) && fail "bake-normal exited 0"
+echo "$message"
+echo "$message" | grep -q "$disk/normal.png: write failed" || fail "bake-normal's message does not name normal.png"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+echo "every write to the full disk failed cleanly"
