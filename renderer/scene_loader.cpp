@@ -42,9 +42,16 @@ std::string lowercase_extension(const std::string& path) {
 struct json_reader {
   std::string file;
   fs::path directory;
+  std::string context = {};  // where the values come from, when not the scene as written: an animation key
 
+  std::string where(const std::string& path) const {
+    return context.empty() ? path : context + (path.empty() ? "" : ": " + path);
+  }
   [[noreturn]] void fail(const std::string& path, const std::string& problem) const {
-    throw scene_error(file, path, problem);
+    throw scene_error(file, where(path), problem);
+  }
+  void warn(const std::string& path, const std::string& problem) const {
+    log_warning(file + ": " + where(path) + ": " + problem);
   }
 
   static std::string key_path(const std::string& parent, const std::string& key) {
@@ -200,7 +207,7 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   if (!cached.file.empty()) t.mipmap_file = cached.file, t.width = cached.width, t.height = cached.height;
   else t.image = load_texture_image(t.file, t.colorspace, r.file, path + ".file");
   if (uint64_t nonfinite = t.image ? t.image->nonfinite_texels : cached.nonfinite_texels)
-    log_warning(r.file + ": " + path + ".file: " + std::to_string(nonfinite) + " texel(s) of " + t.file +
+    r.warn(path + ".file", std::to_string(nonfinite) + " texel(s) of " + t.file +
                 " are NaN or infinite; they read as 0");
   return t;
 }
@@ -294,7 +301,7 @@ material_data read_material(const material_context& m, const std::string& name, 
 void warn_if_collapsed(const json_reader& r, const mat4& m, const std::string& path) {
   float determinant = glm::determinant(glm::mat3(m));
   if (!(std::abs(determinant) > 0))
-    log_warning(r.file + ": " + path + ": the transform collapses the object (a scale of zero): nothing of it can be seen");
+    r.warn(path, "the transform collapses the object (a scale of zero): nothing of it can be seen");
 }
 
 mat4 read_transform(const json_reader& r, const json& j, const std::string& path) {
@@ -374,7 +381,7 @@ void read_refinement(const json_reader& r, const json& j, const std::string& pat
   if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
   if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
   if (!s.adaptive && j.contains("level") && s.level > s.max_level)
-    log_warning(r.file + ": " + path + ".level: " + std::to_string(s.level) + " is above max_level " + std::to_string(s.max_level) +
+    r.warn(path + ".level", std::to_string(s.level) + " is above max_level " + std::to_string(s.max_level) +
                 ", which caps it: the surface is refined " + std::to_string(s.max_level) + " levels (raise max_level too)");
 }
 
@@ -435,7 +442,7 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
       if (int repaired = repaired_face_index(mesh, hole); repaired >= 0) s.holes.push_back(repaired);
     }
     if (std::set<int>(s.holes.begin(), s.holes.end()).size() == mesh.face_sizes.size())
-      log_warning(r.file + ": " + path + ".holes: every face of the cage is a hole: nothing of the object is left to see");
+      r.warn(path + ".holes", "every face of the cage is a hole: nothing of the object is left to see");
   }
 }
 
@@ -599,30 +606,26 @@ void check_animated_values(const json_reader& r, const json& root) {
     if (!key.is_object() || !key.contains("frame") || !key["frame"].is_number_integer()) continue;  // reported below
     const int frame = key["frame"].get<int>();
     const json at = scene_json_at_frame(root, frame, r.file);  // also checks the keys' structure
-    try {
-      if (key.contains("camera")) read_camera(r, at["camera"]);
-      if (key.contains("materials")) {
-        material_context context{r, texture_ids};
-        for (const auto& item : key["materials"].items()) read_material(context, item.key(), at["materials"][item.key()]);
-      }
-      if (key.contains("objects"))
-        for (size_t k = 0; k < at["objects"].size(); ++k) {
-          const json& o = at["objects"][k];
-          if (!o.is_object() || !o.contains("name") || !o["name"].is_string() || !key["objects"].contains(o["name"].get<std::string>()))
-            continue;
-          std::string op = json_reader::index_path("objects", k);
-          r.check_keys(o, op, object_keys);
-          if (o.contains("transform")) read_transform(r, o["transform"], op + ".transform");
-          if (o.contains("material")) {
-            std::string name = r.string(o["material"], op + ".material");
-            if (!at.contains("materials") || !at["materials"].contains(name)) r.fail(op + ".material", "unknown material '" + name + "'");
-          }
-        }
-    } catch (const scene_error& e) {
-      throw scene_error(e.file, "animation.keys[" + std::to_string(i) + "] (frame " + std::to_string(frame) + ")" +
-                                    (e.where.empty() ? "" : ": " + e.where),
-                        e.problem);
+    // Errors and warnings name the key: its values, not the scene as written, are wrong.
+    const json_reader keyed{r.file, r.directory, "animation.keys[" + std::to_string(i) + "] (frame " + std::to_string(frame) + ")"};
+    if (key.contains("camera")) read_camera(keyed, at["camera"]);
+    if (key.contains("materials")) {
+      material_context context{keyed, texture_ids};
+      for (const auto& item : key["materials"].items()) read_material(context, item.key(), at["materials"][item.key()]);
     }
+    if (key.contains("objects"))
+      for (size_t k = 0; k < at["objects"].size(); ++k) {
+        const json& o = at["objects"][k];
+        if (!o.is_object() || !o.contains("name") || !o["name"].is_string() || !key["objects"].contains(o["name"].get<std::string>()))
+          continue;
+        std::string op = json_reader::index_path("objects", k);
+        keyed.check_keys(o, op, object_keys);
+        if (o.contains("transform")) read_transform(keyed, o["transform"], op + ".transform");
+        if (o.contains("material")) {
+          std::string name = keyed.string(o["material"], op + ".material");
+          if (!at.contains("materials") || !at["materials"].contains(name)) keyed.fail(op + ".material", "unknown material '" + name + "'");
+        }
+      }
   }
 }
 
@@ -840,7 +843,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       texture_data& sky = scene.textures[size_t(it->second)];  // importance sampling reads its texels
       if (!sky.image) sky.image = load_texture_image(sky.file, sky.colorspace, r.file, "textures." + name + ".file");
       if (sky.image->negative_texels > 0)
-        log_warning(r.file + ": environment.texture: " + std::to_string(sky.image->negative_texels) + " texel(s) of " + sky.file +
+        r.warn("environment.texture", std::to_string(sky.image->negative_texels) + " texel(s) of " + sky.file +
                     " are negative: the sky emits no negative light, so they read as 0");
     }
     if (e.contains("intensity")) scene.environment.intensity = r.number_in(e["intensity"], "environment.intensity", 0, 1e9);

@@ -1,6 +1,7 @@
 // The animation block: per-value keyframe curves, linear between keys, held outside them and for
 // non-numbers; object and material overrides by name; output names per frame.
 #include "animation.h"
+#include "log.h"
 #include "scene_error.h"
 #include "scene_loader.h"
 
@@ -118,6 +119,14 @@ TEST(Animation, KeyValuesCheckedWithoutFrames) {
                 .find("animation.keys[1] (frame 20): objects[0].trasnform"),
             std::string::npos);
   EXPECT_EQ(error_without_frames(R"({ "frame": 20, "materials": { "clay": { "roughness": 0.9 } } })"), "");
+  // Warnings name the key too: a key that scales the object to zero warned as if the scene did.
+  clear_recorded_warnings();
+  EXPECT_EQ(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "transform": { "scale": [1, 0, 1] } } } })"), "");
+  const std::vector<std::string> warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("s.json: animation.keys[1] (frame 20): objects[0].transform: the transform collapses the object"),
+            std::string::npos)
+      << warnings[0];
   // The values in the file are what renders without --frames.
   scene_data s = parse_scene_json(scene_with(two_keys).dump(), "s.json", std::nullopt);
   EXPECT_FLOAT_EQ(s.materials[0].roughness.factor, 0.5f);
