@@ -12,6 +12,7 @@
 #include "log.h"
 #include "normal_bake.h"
 #include "obj_writer.h"
+#include "read_file.h"
 #include "regress.h"
 #include "scene_info.h"
 #include "render_scene.h"
@@ -160,8 +161,7 @@ pixel_region parse_region(const render_command& cmd, int width, int height) {
 // pixels. Tiles carry it, and `relief merge` refuses tiles whose hashes differ.
 std::string render_hash(const std::string& path, const scene_data& scene, const render_options& o,
                         std::optional<int> frame) {
-  std::ifstream file(path, std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  std::string text = read_file(path);
   std::ostringstream settings;
   settings << RELIEF_VERSION << ' ' << scene.film.width << 'x' << scene.film.height << ' ' << o.spp << ' ' << o.seed << ' '
            << o.max_bounces << ' ' << int(scene.render.detail) << ' ' << int(scene.render.subdivision) << ' '

@@ -1,6 +1,7 @@
 #include "obj_loader.h"
 
 #include "log.h"
+#include "read_file.h"
 
 #include "scene_error.h"
 
@@ -278,11 +279,7 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where) {
 }
 
 polygon_mesh load_obj(const std::string& path) {
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw scene_error(path, "", "cannot open OBJ file");
-  std::stringstream text;
-  text << file.rdbuf();
-  return parse_obj(text.str(), path);
+  return parse_obj(read_file(path), path);
 }
 
 }  // namespace relief

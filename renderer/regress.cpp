@@ -5,6 +5,7 @@
 #include "flip.h"
 #include "image_diff.h"
 #include "integrator.h"
+#include "read_file.h"
 #include "render_scene.h"
 #include "scene_error.h"
 #include "scene_loader.h"
@@ -69,13 +70,10 @@ void check_keys(const std::string& suite, const std::string& where, const json& 
 std::vector<regress_case> read_suite(const std::string& suite) {
   // A folder holds its cases in suite.json.
   const std::string path = fs::is_directory(suite) ? (fs::path(suite) / "suite.json").string() : suite;
-  std::ifstream file(path);
-  if (!file) throw std::runtime_error(path + ": cannot read the suite");
+  const std::string text = read_file(path);
   json root;
   try {
-    std::stringstream text;
-    text << file.rdbuf();
-    root = parse_relief_json(text.str(), path);
+    root = parse_relief_json(text, path);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for a number past a double's range
     throw std::runtime_error(path + ": malformed JSON: " + json_message(e.what()));
   }
@@ -183,11 +181,7 @@ scene_data load_case_scene(const regress_case& c) {
   if (c.patch.is_null()) {
     s = load_scene(c.scene);
   } else {
-    std::ifstream file(c.scene);
-    if (!file) throw std::runtime_error(c.scene + ": file not found");
-    std::stringstream text;
-    text << file.rdbuf();
-    json j = parse_relief_json(text.str(), c.scene);
+    json j = parse_relief_json(read_file(c.scene), c.scene);
     j.merge_patch(c.patch);
     s = parse_scene_json(j.dump(), c.scene);
     prepare_textures(s);

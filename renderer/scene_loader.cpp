@@ -6,6 +6,7 @@
 #include "log.h"
 #include "obj_loader.h"
 #include "parametric.h"
+#include "read_file.h"
 #include "scene_error.h"
 #include "texture_loader.h"
 
@@ -925,11 +926,7 @@ scene_data load_scene(const std::string& path, std::optional<int> frame) {
     prepare_textures(scene);
     return scene;
   }
-  std::ifstream file(path, std::ios::binary);
-  if (!file) throw scene_error(path, "", "cannot open scene file");
-  std::stringstream text;
-  text << file.rdbuf();
-  scene = parse_scene_json(text.str(), path, frame);
+  scene = parse_scene_json(read_file(path), path, frame);
   if (!scene.camera) scene.camera = default_camera_for(scene);
   prepare_textures(scene);
   return scene;

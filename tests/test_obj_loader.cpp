@@ -3,6 +3,7 @@
 #include "scene_error.h"
 
 #include <cmath>
+#include <filesystem>
 #include <gtest/gtest.h>
 
 using namespace relief;
@@ -155,8 +156,18 @@ TEST(ObjLoader, Errors) {
     load_obj("/nonexistent/cage.obj");
     FAIL();
   } catch (const scene_error& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/cage.obj"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/cage.obj: file not found"), std::string::npos) << e.what();
   }
+  // A folder opens as a stream and reads as nothing: it was "the OBJ has no faces".
+  const std::string folder = (std::filesystem::temp_directory_path() / "relief_obj_folder.obj").string();
+  std::filesystem::create_directories(folder);
+  try {
+    load_obj(folder);
+    FAIL();
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("relief_obj_folder.obj: is a folder, not a file"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(folder);
 }
 
 }  // namespace

@@ -1,0 +1,31 @@
+// Reading a whole input file (scene, suite, OBJ, glTF JSON) as bytes for a parser. One reader, so
+// that every input says the same thing when it is a folder or cannot be read: a folder opens as a
+// stream on Linux and reads as nothing, which the OBJ loader reported as "the OBJ has no faces".
+#pragma once
+
+#include "scene_error.h"
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace relief {
+
+inline std::string read_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw scene_error(path, "", "file not found");
+  if (fs::is_directory(status)) throw scene_error(path, "", "is a folder, not a file");
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw scene_error(path, "", std::string("cannot open: ") + std::strerror(errno));
+  std::string text;
+  char buffer[1 << 16];
+  while (file.read(buffer, sizeof buffer) || file.gcount() > 0) text.append(buffer, size_t(file.gcount()));
+  if (file.bad()) throw scene_error(path, "", "cannot read the whole file (a read error)");
+  return text;
+}
+
+}  // namespace relief
