@@ -1,6 +1,7 @@
 #include "gltf_loader.h"
 
 #include "log.h"
+#include "read_file.h"
 #include "scene_error.h"
 #include "texture_loader.h"
 
@@ -264,6 +265,7 @@ void check_data_uri_lengths(const std::string& path, const nlohmann::json& gltf)
 
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
+  if (fs::is_directory(path)) throw scene_error(path, "", "is a folder, not a file");
   std::string extension = lowercase(fs::path(path).extension().string());
   if (extension != ".gltf" && extension != ".glb")
     throw scene_error(path, "", "not a glTF file: expected the extension .gltf or .glb");
@@ -299,7 +301,7 @@ tinygltf::Model load_model(const std::string& path) {
       in.read(json.data(), std::streamsize(json.size()));
       json.resize(size_t(std::max<std::streamsize>(in.gcount(), 0)));
     } else {
-      json.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+      json = read_file(path);
     }
     constexpr size_t max_depth = 1000;
     if (json_nesting_depth(json.data(), json.size()) > max_depth)

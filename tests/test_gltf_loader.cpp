@@ -402,6 +402,15 @@ TEST_F(GltfLoaderTest, MissingFile) {
   EXPECT_NE(message.find("not found"), std::string::npos) << message;
 }
 
+// A folder read as a stream threw "basic_filebuf::underflow error reading the file", naming no file.
+TEST_F(GltfLoaderTest, FolderIsNotAFile) {
+  for (const char* name : {"model.gltf", "model.glb"}) {
+    fs::create_directories(dir_ / name);
+    std::string message = import_error((dir_ / name).string());
+    EXPECT_NE(message.find(std::string(name) + ": is a folder, not a file"), std::string::npos) << message;
+  }
+}
+
 TEST_F(GltfLoaderTest, TruncatedGlb) {
   std::ifstream in(mirror_path, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
