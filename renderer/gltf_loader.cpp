@@ -266,6 +266,7 @@ void check_data_uri_lengths(const std::string& path, const nlohmann::json& gltf)
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   if (fs::is_directory(path)) throw scene_error(path, "", "is a folder, not a file");
+  if (!fs::is_regular_file(path)) throw scene_error(path, "", "is not a regular file (a FIFO, device or socket)");  // read more than once
   std::string extension = lowercase(fs::path(path).extension().string());
   if (extension != ".gltf" && extension != ".glb")
     throw scene_error(path, "", "not a glTF file: expected the extension .gltf or .glb");

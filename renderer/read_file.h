@@ -1,6 +1,7 @@
 // Reading a whole input file (scene, suite, OBJ, glTF JSON) as bytes for a parser. One reader, so
 // that every input says the same thing when it is a folder or cannot be read: a folder opens as a
-// stream on Linux and reads as nothing, which the OBJ loader reported as "the OBJ has no faces".
+// stream on Linux and reads as nothing, which the OBJ loader reported as "the OBJ has no faces";
+// a FIFO hung.
 #pragma once
 
 #include "scene_error.h"
@@ -19,6 +20,9 @@ inline std::string read_file(const std::string& path) {
   const fs::file_status status = fs::status(path, ec);
   if (!fs::exists(status)) throw scene_error(path, "", "file not found");
   if (fs::is_directory(status)) throw scene_error(path, "", "is a folder, not a file");
+  // A FIFO can be read once, and some inputs are read twice (a scene again for its render hash):
+  // the second read waited forever for a writer.
+  if (!fs::is_regular_file(status)) throw scene_error(path, "", "is not a regular file (a FIFO, device or socket)");
   std::ifstream file(path, std::ios::binary);
   if (!file) throw scene_error(path, "", std::string("cannot open: ") + std::strerror(errno));
   std::string text;

@@ -178,8 +178,8 @@ static normal_map_data baked_normal_map(render_scene& rs, const render_object& r
   settings.resolution = 256;
   while (settings.resolution < std::min(detail_texels, 2048)) settings.resolution *= 2;
   std::string key = normal_bake_key(*ro.cage, ro.subdivision, material, identities, settings);
-  std::string file = mipmap_cache_path(key);
-  if (!std::filesystem::exists(file)) {
+  std::string file = find_cached_mipmap(key).file;
+  if (file.empty()) {
     log_note("object '" + ro.name + "': baking a " + std::to_string(settings.resolution) + "^2 normal map from its displacement");
     auto image = bake_normal_map(*ro.cage, ro.subdivision, material, rs.textures, settings, ro.name);
     file = make_mipmap(*image, key, ro.cage->source);

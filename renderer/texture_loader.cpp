@@ -1,6 +1,7 @@
 #include "texture_loader.h"
 
 #include "atomic_write.h"
+#include "log.h"
 #include "scene_error.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -28,6 +29,9 @@ static void require_texture_file(const std::string& path, const std::string& ref
   if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
   // A folder (or an empty name, which resolves to the scene's folder) read as "cannot read texture".
   if (std::filesystem::is_directory(path)) throw scene_error(referenced_from, where, "the texture is a folder, not an image file: " + path);
+  // A texture file is read twice (hashed, then decoded): a FIFO's second read waited forever.
+  if (!std::filesystem::is_regular_file(path))
+    throw scene_error(referenced_from, where, "the texture is not a regular file (a FIFO, device or socket): " + path);
 }
 
 // Expand 1-4 channel float pixels to RGBA (grey to RGB, missing alpha to 1), decoding sRGB colour.
@@ -61,13 +65,37 @@ std::shared_ptr<const texture_image> load_texture_image(const std::string& path,
                                                         const std::string& referenced_from,
                                                         const std::string& where) {
   require_texture_file(path, referenced_from, where);
-  OIIO::ImageBuf buffer(path);
+  // Colour as stored: OpenImageIO multiplies a PNG's colour by its alpha unless asked not to, and a
+  // base colour with alpha 0.2 rendered 5x too dark (glTF and PNG keep alpha unassociated).
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  OIIO::ImageBuf buffer(path, 0, 0, nullptr, &config);
   if (!buffer.read(0, 0, true, OIIO::TypeDesc::FLOAT))
     throw scene_error(referenced_from, where,
                       "cannot read texture " + path + ": " + buffer.geterror());
+  if (buffer.roi() != buffer.roi_full()) {
+    // An EXR whose pixels cover part of its image (a --region render): the rest is black, not
+    // the data stretched over it.
+    buffer = OIIO::ImageBufAlgo::crop(buffer, buffer.roi_full());
+    if (buffer.has_error())
+      throw scene_error(referenced_from, where, "cannot read texture " + path + ": " + buffer.geterror());
+  }
   const OIIO::ImageSpec& spec = buffer.spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
     throw scene_error(referenced_from, where, "texture " + path + " is empty");
+  auto channel_list = [&] {
+    std::string names;
+    for (int c = 0; c < spec.nchannels; ++c) names += std::string(c ? ", " : "") + std::string(spec.channel_name(c));
+    return names;
+  };
+  // Two channels are grey and alpha (as PNG stores them); R and G alone would have read as grey.
+  if (spec.nchannels == 2 && spec.alpha_channel != 1)
+    throw scene_error(referenced_from, where,
+                      "texture " + path + " has two channels (" + channel_list() +
+                          ") and the second is not alpha: Relief reads grey, grey and alpha, RGB or RGBA");
+  if (buffer.nsubimages() > 1)
+    log_warning(referenced_from + ": " + where + ": texture " + path + " has " + std::to_string(buffer.nsubimages()) +
+                " parts (subimages); Relief reads the first, with channels " + channel_list());
   int channels = std::min(spec.nchannels, 4);
   std::vector<float> pixels(size_t(spec.width) * spec.height * channels);
   OIIO::ROI roi = buffer.roi();
@@ -121,7 +149,9 @@ std::string file_texture_key(const std::string& path, texture_colorspace colorsp
     throw scene_error(referenced_from, where, "cannot read texture " + path);
   // The seed names what else the copy depends on: the colourspace it is decoded in, and this
   // scheme's version (raise it when decoding or MIP-map making changes what a file turns into).
-  const uint64_t version = 2;  // 2: copies record the source's NaN and infinite texels
+  // 2: copies record the source's NaN and infinite texels; 3: colour is read unassociated from alpha,
+  // and a partial data window is placed in its display window
+  const uint64_t version = 3;
   uint64_t seed = 0xcbf29ce484222325ULL ^ (version << 32) ^ (uint64_t(colorspace) + 1);
   return "file-" + stable_hash(bytes.data(), bytes.size(), seed);
 }
@@ -132,13 +162,45 @@ std::string mipmap_cache_path(const std::string& key) {
   return (std::filesystem::path(texture_cache_folder()) / (key + ".raw.tx")).string();
 }
 
+// Why the cached copy at `path` cannot be used, or "" when it can. Relief's own writes never leave a
+// partial copy (they are renamed into place whole), but a copy damaged since (cut short, emptied, a
+// folder in its place) had rendered as OpenImageIO's error colour, magenta, in every later run.
+static std::string damage_to_cached_copy(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return "it is not a file";
+  auto input = OIIO::ImageInput::open(path);
+  if (!input) return "it does not open as an image: " + OIIO::geterror();
+  // Every level's tiles are stored whole, uncompressed: the file is at least that long.
+  uintmax_t tile_bytes = 0;
+  OIIO::ImageSpec level;
+  for (int m = 0; input->seek_subimage(0, m, level); ++m) {
+    if (level.tile_width <= 0 || level.tile_height <= 0) return "its level " + std::to_string(m) + " is not tiled";
+    const uintmax_t tiles = uintmax_t((level.width + level.tile_width - 1) / level.tile_width) *
+                            uintmax_t((level.height + level.tile_height - 1) / level.tile_height);
+    tile_bytes += tiles * level.tile_bytes();
+  }
+  input->geterror();
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec || size < tile_bytes)
+    return "it has " + std::to_string(ec ? 0 : size) + " bytes, fewer than its tiles' " + std::to_string(tile_bytes);
+  return "";
+}
+
 cached_texture find_cached_mipmap(const std::string& key) {
   namespace fs = std::filesystem;
   fs::path target = mipmap_cache_path(key);
-  if (!fs::exists(target)) return {};
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(target, ec))) return {};
+  const std::string damage = damage_to_cached_copy(target.string());
+  if (!damage.empty()) {
+    log_warning(target.string() + ": the cached MIP-mapped texture is damaged (" + damage + "): it is made again");
+    fs::remove_all(target, ec);  // the cache's own name: whatever is there is not a copy anyone can use
+    if (ec) throw scene_error(target.string(), "", "cannot remove the damaged cached texture: " + ec.message());
+    return {};
+  }
   auto input = OIIO::ImageInput::open(target.string());
   if (!input) {
-    OIIO::geterror();  // an unreadable copy (a crash mid-write cannot leave one): made again
+    OIIO::geterror();
     return {};
   }
   const OIIO::ImageSpec& spec = input->spec();
@@ -154,23 +216,38 @@ std::string texture_cache_folder() {
   static std::string folder;
   std::lock_guard<std::mutex> lock(mutex);
   if (!folder.empty()) return folder;
-  std::vector<fs::path> candidates;
-  if (const char* env = std::getenv("RELIEF_TEXTURE_CACHE")) candidates.push_back(env);
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME")) candidates.push_back(fs::path(xdg) / "relief" / "textures");
-  if (const char* home = std::getenv("HOME")) candidates.push_back(fs::path(home) / ".cache" / "relief" / "textures");
-  candidates.push_back(fs::temp_directory_path() / "relief-textures");
-  for (const fs::path& c : candidates) {
+  auto usable = [](const fs::path& c) {
     std::error_code ec;
     fs::create_directories(c, ec);
-    if (fs::is_directory(c) && access(c.c_str(), W_OK) == 0) return folder = c.string();
+    return fs::is_directory(c, ec) && access(c.c_str(), W_OK) == 0;
+  };
+  // The folder the user names is the one they mean: when it cannot be used, that is an error, not a
+  // quiet fall back to another (which had filled $HOME/.cache unasked).
+  if (const char* env = std::getenv("RELIEF_TEXTURE_CACHE"); env && *env) {
+    if (!usable(env))
+      throw scene_error(env, "", "RELIEF_TEXTURE_CACHE names this folder for the texture cache, but it is not a folder Relief can create and write to");
+    return folder = env;
   }
-  throw scene_error("", "", "no writable folder for the texture cache (set RELIEF_TEXTURE_CACHE)");
+  std::vector<fs::path> candidates;
+  // The XDG base directory spec: a relative XDG_CACHE_HOME is invalid and ignored.
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && fs::path(xdg).is_absolute())
+    candidates.push_back(fs::path(xdg) / "relief" / "textures");
+  if (const char* home = std::getenv("HOME"); home && *home) candidates.push_back(fs::path(home) / ".cache" / "relief" / "textures");
+  std::error_code ec;
+  const fs::path temporary = fs::temp_directory_path(ec);
+  if (!ec) candidates.push_back(temporary / "relief-textures");
+  std::string tried;
+  for (const fs::path& c : candidates) {
+    if (usable(c)) return folder = c.string();
+    tried += (tried.empty() ? "" : ", ") + c.string();
+  }
+  throw scene_error("", "", "no writable folder for the texture cache (tried " + tried + "): set RELIEF_TEXTURE_CACHE to one");
 }
 
 std::string make_mipmap(const texture_image& image, const std::string& key, const std::string& source) {
   namespace fs = std::filesystem;
   fs::path target = mipmap_cache_path(key);
-  if (fs::exists(target)) return target.string();
+  if (!find_cached_mipmap(key).file.empty()) return target.string();
   // The file keeps only the channels that carry something: grey opaque images one, opaque colour
   // three. A height map's tiles are then a quarter as big, for the tile caches and the CPU's.
   bool grey = true, opaque = true;

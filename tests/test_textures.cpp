@@ -4,10 +4,12 @@
 #include "integrator.h"
 #include "log.h"
 #include "render_scene.h"
+#include "scene_error.h"
 #include "scene_loader.h"
 #include "texture_loader.h"
 
 #include <OpenImageIO/imagebuf.h>
+#include <sys/stat.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <gtest/gtest.h>
 
@@ -92,6 +94,88 @@ TEST(Textures, EveryFormatAndDepthLoads) {
     EXPECT_NEAR(c.y, 2.0f / 8, f.tolerance) << f.name;
     EXPECT_NEAR(c.z, 0.25f, f.tolerance) << f.name;
   }
+}
+
+// Colour is read as the file stores it, not multiplied by alpha (OpenImageIO's default for PNG made a
+// red texel with alpha 0.5 read as 0.5 red); two channels must be grey and alpha; an EXR whose data
+// window covers part of its display window is black elsewhere, not stretched over it.
+TEST(Textures, AlphaChannelsAndDataWindows) {
+  OIIO::ImageSpec rgba(4, 4, 4, OIIO::TypeDesc::UINT8);
+  rgba.attribute("oiio:UnassociatedAlpha", 1);  // the bytes written are as given
+  OIIO::ImageBuf half_alpha(rgba);
+  const float red[4] = {1, 0, 0, 128 / 255.0f};
+  OIIO::ImageBufAlgo::fill(half_alpha, red);
+  const std::string png = (temp_dir() / "red_half_alpha.png").string();
+  ASSERT_TRUE(half_alpha.write(png));
+  auto image = load_texture_image(png, texture_colorspace::linear, "test", "texture");
+  EXPECT_FLOAT_EQ(image->texels[0].r, 1.0f);
+  EXPECT_NEAR(image->texels[0].a, 128 / 255.0f, 1e-6f);
+
+  OIIO::ImageBuf red_green(OIIO::ImageSpec(4, 4, 2, OIIO::TypeDesc::FLOAT));  // channels R, G: no alpha
+  const float rg[2] = {0.5f, 0.2f};
+  OIIO::ImageBufAlgo::fill(red_green, rg);
+  const std::string exr = (temp_dir() / "red_green.exr").string();
+  ASSERT_TRUE(red_green.write(exr));
+  try {
+    load_texture_image(exr, texture_colorspace::linear, "scene.json", "textures.t.file");
+    ADD_FAILURE() << "two channels without alpha loaded";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("has two channels (R, G) and the second is not alpha"), std::string::npos) << e.what();
+  }
+
+  OIIO::ImageSpec corner(2, 2, 3, OIIO::TypeDesc::FLOAT);  // pixels (2..3, 0..1) of a 4x4 image
+  corner.x = 2;
+  corner.full_width = corner.full_height = 4;
+  OIIO::ImageBuf window(corner);
+  const float white[3] = {1, 1, 1};
+  OIIO::ImageBufAlgo::fill(window, white);
+  const std::string windowed = (temp_dir() / "data_window.exr").string();
+  ASSERT_TRUE(window.write(windowed));
+  image = load_texture_image(windowed, texture_colorspace::linear, "test", "texture");
+  ASSERT_EQ(image->width, 4);
+  ASSERT_EQ(image->height, 4);
+  EXPECT_EQ(image->texels[0].r, 0.0f);           // (0, 0): outside the data window
+  EXPECT_EQ(image->texels[2].r, 1.0f);           // (2, 0): inside
+  EXPECT_EQ(image->texels[4 * 3 + 3].r, 0.0f);   // (3, 3): outside
+}
+
+// A cached copy damaged after it was made (cut short, emptied, a folder in its place) is made again,
+// with a warning: it had rendered as OpenImageIO's magenta in every later run.
+TEST(Textures, DamagedCachedCopiesAreMadeAgain) {
+  texture_image image;
+  image.width = 128, image.height = 128;
+  for (int i = 0; i < image.width * image.height; ++i) image.texels.push_back({float(i % 7) / 7, 0.5f, 0.25f, 1});
+  const std::string key = "damaged_" + stable_hash(image.texels.data(), image.texels.size() * 16);
+  const std::string file = mipmap_cache_path(key);
+  for (const char* damage : {"cut short", "emptied", "a folder"}) {
+    fs::remove_all(file);
+    make_mipmap(image, key, "test");
+    ASSERT_FALSE(find_cached_mipmap(key).file.empty());
+    const std::string what = damage;
+    if (what == "cut short") fs::resize_file(file, fs::file_size(file) / 2);
+    if (what == "emptied") fs::resize_file(file, 0);
+    if (what == "a folder") fs::remove(file), fs::create_directories(fs::path(file) / "inside");
+    clear_recorded_warnings();
+    EXPECT_TRUE(find_cached_mipmap(key).file.empty()) << damage;
+    ASSERT_EQ(recorded_warnings().size(), 1u) << damage;
+    EXPECT_NE(recorded_warnings()[0].find("the cached MIP-mapped texture is damaged"), std::string::npos) << recorded_warnings()[0];
+    EXPECT_EQ(make_mipmap(image, key, "test"), file);
+    EXPECT_FALSE(find_cached_mipmap(key).file.empty()) << damage << ": not made again";
+  }
+}
+
+// A FIFO is read once, and a texture file is read twice (hashed, then decoded): that waited forever.
+TEST(Textures, OnlyRegularFiles) {
+  const std::string fifo = (temp_dir() / "fifo.png").string();
+  fs::remove(fifo);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  try {
+    file_texture_key(fifo, texture_colorspace::srgb, "scene.json", "textures.t.file");
+    ADD_FAILURE() << "a FIFO was read";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the texture is not a regular file (a FIFO, device or socket)"), std::string::npos) << e.what();
+  }
+  fs::remove(fifo);
 }
 
 // A file MIP-mapped by an earlier load is found by its bytes and not decoded again; an edited file,
