@@ -128,6 +128,8 @@ static void check_number_lines(const std::string& text, const std::string& path)
       }
       if (tokens.size() - 1 > 255)
         fail("a face of " + std::to_string(tokens.size() - 1) + " vertices: the OBJ reader (tinyobjloader) takes at most 255");
+      // tinyobjloader drops a face of one or two vertices without a word.
+      if (tokens.size() - 1 < 3) fail("a face of " + std::to_string(tokens.size() - 1) + " vertices: a face needs at least 3");
     } else if (keyword == "t" && tokens.size() >= 3) {  // t NAME nint/nfloat/nstring ints... floats... strings...
       const std::string &name = tokens[1], &counts = tokens[2];
       int ints = 0, floats = 0, strings = 0;
@@ -136,6 +138,14 @@ static void check_number_lines(const std::string& text, const std::string& path)
       const size_t values = tokens.size() - 3;
       if (ints < 0 || floats < 0 || strings < 0 || size_t(ints) + size_t(floats) + size_t(strings) != values)
         fail("tag '" + name + "': its counts " + counts + " do not match the " + std::to_string(values) + " values on the line");
+      // tinyobjloader reads an integer value with atoi: index 0.5 was vertex 0.
+      for (size_t i = 3; i < 3 + size_t(ints); ++i) {
+        char* end = nullptr;
+        errno = 0;
+        const long long value = std::strtoll(tokens[i].c_str(), &end, 10);
+        if (*end != '\0' || end == tokens[i].c_str() || errno == ERANGE || value < INT_MIN || value > INT_MAX)
+          fail("tag '" + name + "': index '" + tokens[i] + "' is not an integer within 32 bits");
+      }
       for (size_t i = 3 + size_t(ints); i < 3 + size_t(ints) + size_t(floats); ++i)
         if (check("tag '" + name + "' value", tokens[i]) < 0 && (name == "crease" || name == "corner"))
           fail("tag '" + name + "': sharpness " + tokens[i] + " is negative");

@@ -143,6 +143,11 @@ TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of(ngon + "\n").find("line 301: a face of 300 vertices: the OBJ reader (tinyobjloader) takes at most 255"),
             std::string::npos);
   EXPECT_NE(error_of(tri + "vt 0 0\nf 1/0 2/1 3/1\n").find("line 5: face index '1/0': OBJ indices start at 1"), std::string::npos);
+  // tinyobjloader dropped faces of fewer than 3 vertices, and read a tag's index 0.5 as 0.
+  EXPECT_NE(error_of(tri + "f 1 2 3\nf 1 2\n").find("line 5: a face of 2 vertices: a face needs at least 3"), std::string::npos);
+  EXPECT_NE(error_of(tri + "f 1 2 3\nf\n").find("line 5: a face of 0 vertices"), std::string::npos);
+  EXPECT_NE(error_of(tri + "f 1 2 3\nt crease 2/1/0 0.5 1 2\n").find("line 5: tag 'crease': index '0.5' is not an integer"),
+            std::string::npos);
   for (const char* face : {"f 1.5 2 3\n", "f 1 2 3x\n", "f 99999999999 2 3\n", "f 1/1.0 2/1 3/1\n"})
     EXPECT_NE(error_of(tri + "vt 0 0\n" + face).find("line 5: face index"), std::string::npos) << face;
   // Tag counts past the line's values made tinyobjloader read on (1000000000 creases).
