@@ -263,6 +263,19 @@ void check_data_uri_lengths(const std::string& path, const nlohmann::json& gltf)
   }
 }
 
+// The spec allows a node a matrix or translation/rotation/scale, not both; tinygltf then reads the
+// matrix alone, and the rest was dropped without a word.
+void check_node_transforms(const std::string& path, const nlohmann::json& gltf) {
+  auto nodes = gltf.find("nodes");
+  if (nodes == gltf.end() || !nodes->is_array()) return;
+  for (size_t i = 0; i < nodes->size(); ++i) {
+    const nlohmann::json& node = (*nodes)[i];
+    if (node.is_object() && node.contains("matrix") &&
+        (node.contains("translation") || node.contains("rotation") || node.contains("scale")))
+      throw scene_error(path, indexed("nodes", i), "a node has either a matrix or translation/rotation/scale, not both");
+  }
+}
+
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   if (fs::is_directory(path)) throw scene_error(path, "", "is a folder, not a file");
@@ -312,6 +325,7 @@ tinygltf::Model load_model(const std::string& path) {
     if (!gltf.is_discarded()) {
       check_unsigned_members(path, gltf, "");
       check_data_uri_lengths(path, gltf);
+      check_node_transforms(path, gltf);
     }
   }
   tinygltf::TinyGLTF loader;
@@ -603,7 +617,8 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index) {
       fail(ctx, attributes + ".POSITION",
            "vertex " + std::to_string(i / 3) + " has a NaN or infinite coordinate");
 
-  // Other attributes must have one element per vertex.
+  // Other attributes must have one element per vertex, and finite values: a NaN UV made the
+  // tangents NaN, and the normal map vanished without a word.
   auto read_attribute = [&](const char* name, int type) {
     std::string at = attributes + "." + name;
     accessor_view view = view_accessor(ctx, attribute(name), type, at);
@@ -611,7 +626,11 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index) {
     if (view.count != vertex_count)
       fail(ctx, at,
            std::to_string(view.count) + " elements, but POSITION has " + std::to_string(vertex_count));
-    return read_floats(view);
+    std::vector<float> values = read_floats(view);
+    for (size_t i = 0; i < values.size(); ++i)
+      if (!std::isfinite(values[i]))
+        fail(ctx, at, "element " + std::to_string(i / size_t(view.components)) + " has a NaN or infinite value");
+    return values;
   };
 
   std::vector<uint32_t> indices;
@@ -936,7 +955,8 @@ material_data import_material(import_context& ctx, int index) {
     if (info.IsObject() && info.Get("index").IsNumber())
       texture = import_texture(ctx, info.Get("index").GetNumberAsInt(), 0, {}, texture_colorspace::linear,
                                where + ".extensions.KHR_materials_transmission.transmissionTexture");
-    material.transmission = {float(std::clamp(factor, 0.0, 1.0)), texture, 0};  // the red channel
+    material.transmission = {factor_in(ctx, factor, where + ".extensions.KHR_materials_transmission.transmissionFactor", 0, 1),
+                             texture, 0};  // the red channel
   }
   auto ior = gltf.extensions.find("KHR_materials_ior");
   if (ior != gltf.extensions.end() && ior->second.IsObject()) {

@@ -581,6 +581,28 @@ TEST_F(GltfLoaderTest, IdsAndOffsetsMustBeNonNegativeIntegers) {
   EXPECT_EQ(scene.objects.size(), 1u);
 }
 
+// A node with a matrix and a translation: tinygltf reads the matrix alone. A NaN UV made NaN tangents
+// and the normal map vanished. transmissionFactor 2 was clamped where roughness 2 is refused.
+TEST_F(GltfLoaderTest, MatrixWithTrsNanUvsAndTransmissionRefused) {
+  quad_buffer buffer;
+  std::string message = import_error(write(
+      "both.gltf", quad_gltf(buffer, 4, strip_mesh,
+                             R"("nodes": [{"mesh": 0, "matrix": [2,0,0,0, 0,2,0,0, 0,0,2,0, 0,0,0,1], "translation": [5, 0, 0]}])")));
+  EXPECT_NE(message.find("nodes[0]: a node has either a matrix or translation/rotation/scale, not both"), std::string::npos) << message;
+  buffer.uvs[3] = std::nanf("");
+  message = import_error(write("nan_uv.gltf", quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])")));
+  EXPECT_NE(message.find("attributes.TEXCOORD_0: element 1 has a NaN or infinite value"), std::string::npos) << message;
+  buffer = quad_buffer{};
+  message = import_error(write("transmission.gltf",
+                               quad_gltf(buffer, 4,
+                                         R"({"primitives": [{"attributes": {"POSITION": 0}, "indices": 2, "mode": 5, "material": 0}]})",
+                                         R"("extensionsUsed": ["KHR_materials_transmission"], "nodes": [{"mesh": 0}],
+                                            "materials": [{"extensions": {"KHR_materials_transmission": {"transmissionFactor": 2}}}])")));
+  EXPECT_NE(message.find("materials[0].extensions.KHR_materials_transmission.transmissionFactor: value 2 is outside [0, 1]"),
+            std::string::npos)
+      << message;
+}
+
 // A data URI that holds fewer or more bytes than byteLength: tinygltf's message named neither.
 TEST_F(GltfLoaderTest, DataUriLengthMustMatchByteLength) {
   quad_buffer buffer;
