@@ -90,9 +90,17 @@ struct json_reader {
   }
   int integer_in(const json& j, const std::string& path, long long lo, long long hi) const {
     if (!j.is_number_integer()) fail(path, "expected an integer");
-    long long v = j.get<long long>();
-    if (v < lo || v > hi) fail(path, "value " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return int(v);
+    // A value of 2^63 or more read as a long long wraps (2^64 became -1): those compare unsigned.
+    bool inside;
+    if (j.is_number_unsigned()) {
+      const unsigned long long v = j.get<unsigned long long>();
+      inside = hi >= 0 && v <= (unsigned long long)hi && (lo <= 0 || v >= (unsigned long long)lo);
+    } else {
+      const long long v = j.get<long long>();
+      inside = v >= lo && v <= hi;
+    }
+    if (!inside) fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return int(j.get<long long>());
   }
   bool boolean(const json& j, const std::string& path) const {
     if (!j.is_boolean()) fail(path, "expected true or false");
@@ -100,6 +108,8 @@ struct json_reader {
   }
   std::string string(const json& j, const std::string& path) const {
     if (!j.is_string()) fail(path, "expected a string");
+    // "\u0000" is valid JSON, but a file name ends there and a name written to an OBJ is cut short.
+    if (j.get_ref<const std::string&>().find('\0') != std::string::npos) fail(path, "the string holds a NUL character (\\u0000)");
     return j.get<std::string>();
   }
   template <int N> glm::vec<N, float> vector(const json& j, const std::string& path) const {
@@ -136,6 +146,10 @@ struct json_reader {
 };
 
 // ---- sections ----
+
+void require_mesh_file(const json_reader& r, const std::string& file, const std::string& path) {
+  if (!fs::exists(file)) r.fail(path, "mesh file not found: " + file);
+}
 
 camera_data read_camera(const json_reader& r, const json& j) {
   r.check_keys(j, "camera", {"from", "to", "up", "yfov", "aperture", "focus_distance"});
@@ -622,6 +636,8 @@ void check_animated_values(const json_reader& r, const json& root) {
         std::string op = json_reader::index_path("objects", k);
         keyed.check_keys(o, op, object_keys);
         if (o.contains("transform")) read_transform(keyed, o["transform"], op + ".transform");
+        if (o.contains("mesh") && key["objects"][o["name"].get<std::string>()].contains("mesh") && o["mesh"].is_string())
+          require_mesh_file(keyed, keyed.resolve(keyed.string(o["mesh"], op + ".mesh")), op + ".mesh");
         if (o.contains("material")) {
           std::string name = keyed.string(o["material"], op + ".material");
           if (!at.contains("materials") || !at["materials"].contains(name)) keyed.fail(op + ".material", "unknown material '" + name + "'");
@@ -719,8 +735,12 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
                           "environment", "animation"});
   if (root.contains("animation")) {
     animation_frames(root, path);  // validates the block even when no frame is asked for
-    if (frame) root = scene_json_at_frame(root, *frame, path);
-    else check_animated_values(r, root);
+    if (frame) {
+      root = scene_json_at_frame(root, *frame, path);
+      r.context = "frame " + std::to_string(*frame);  // the values are the frame's, between or at keys
+    } else {
+      check_animated_values(r, root);
+    }
   } else if (frame) {
     throw scene_error(path, "", "--frames asks for frame " + std::to_string(*frame) + ", but the scene has no animation block");
   }
@@ -752,6 +772,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
   }
 
   std::map<std::string, int> obj_meshes;  // one cage per OBJ file, shared by the objects naming it
+  std::map<std::string, size_t> object_names;
   if (root.contains("objects")) {
     const json& objects = r.array(root["objects"], "objects");
     for (size_t i = 0; i < objects.size(); ++i) {
@@ -760,6 +781,10 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       r.check_keys(o, op, object_keys);
       object_data object;
       object.name = o.contains("name") ? r.string(o["name"], op + ".name") : "object" + std::to_string(i);
+      // Animation keys change objects by name: with two of one name, a key moved both.
+      if (!object_names.emplace(object.name, i).second)
+        r.fail(op + ".name", "'" + object.name + "' is also the name of objects[" + std::to_string(object_names[object.name]) +
+                                 "]: object names must be unique (animation keys refer to objects by name)");
       if (o.contains("material")) {
         std::string name = r.string(o["material"], op + ".material");
         auto it = material_ids.find(name);
@@ -783,7 +808,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       const json& subdivision = o.contains("subdivision") ? o["subdivision"] : empty_block;
 
       if (mesh_json.is_string()) {
-        std::string file = r.resolve(mesh_json.get<std::string>());
+        std::string file = r.resolve(r.string(mesh_json, op + ".mesh"));
         std::string ext = lowercase_extension(file);
         if (ext == ".gltf" || ext == ".glb") {
           gltf_import_options options;
@@ -800,14 +825,14 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
             no_cage.face_sizes.resize(1);
             read_subdivision(r, subdivision, op + ".subdivision", no_cage, options.subdivision);
           }
-          if (!fs::exists(file)) r.fail(op + ".mesh", "mesh file not found: " + file);
+          require_mesh_file(r, file, op + ".mesh");
           import_gltf(file, scene, options);
           continue;
         }
         if (ext != ".obj") r.fail(op + ".mesh", "unsupported mesh file '" + file + "' (expected .obj, .gltf or .glb)");
         auto found = obj_meshes.find(file);
         if (found == obj_meshes.end()) {
-          if (!fs::exists(file)) r.fail(op + ".mesh", "mesh file not found: " + file);
+          require_mesh_file(r, file, op + ".mesh");
           found = obj_meshes.emplace(file, int(scene.meshes.size())).first;
           scene.meshes.push_back(load_obj(file));
         }

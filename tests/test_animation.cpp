@@ -84,6 +84,16 @@ TEST(Animation, ErrorsNameTheFileAndTheKey) {
   EXPECT_NE(error_of(R"({ "keys": [ { "camera": {} } ] })").find("animation.keys[0].frame"), std::string::npos);
   EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1 }, { "frame": 1 } ] })").find("two keys for frame 1"), std::string::npos);
   EXPECT_NE(error_of(R"({ "keys": [] })").find("a.json"), std::string::npos);
+  // A frame's errors name the frame: its values may lie between keys, in no line of the file.
+  try {
+    parse_scene_json(scene_with(R"({ "keys": [ { "frame": 1, "camera": { "from": [0, 0, 5] } },
+                                                { "frame": 3, "camera": { "from": [0, 0, -5] } } ] })")
+                         .dump(),
+                     "s.json", 2);
+    ADD_FAILURE() << "frame 2 puts the camera on its target";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("s.json: frame 2: camera: 'from' and 'to' are the same point"), std::string::npos) << e.what();
+  }
   // The whole loader: a frame of a scene without animation is an error, one with it parses.
   EXPECT_THROW(parse_scene_json(R"({ "relief": 1 })", "s.json", 3), scene_error);
   scene_data s = parse_scene_json(scene_with(two_keys).dump(), "s.json", 15);
@@ -119,6 +129,10 @@ TEST(Animation, KeyValuesCheckedWithoutFrames) {
                 .find("animation.keys[1] (frame 20): objects[0].trasnform"),
             std::string::npos);
   EXPECT_EQ(error_without_frames(R"({ "frame": 20, "materials": { "clay": { "roughness": 0.9 } } })"), "");
+  // A key's mesh file is checked too (it failed only when --frames reached it).
+  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "mesh": "/nonexistent/other.obj" } } })")
+                .find("animation.keys[1] (frame 20): objects[0].mesh: mesh file not found: /nonexistent/other.obj"),
+            std::string::npos);
   // Warnings name the key too: a key that scales the object to zero warned as if the scene did.
   clear_recorded_warnings();
   EXPECT_EQ(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "transform": { "scale": [1, 0, 1] } } } })"), "");

@@ -236,6 +236,23 @@ TEST(SceneLoader, DanglingNamesAndIndices) {
                 .find("textures.t.file: texture file not found: /tmp/missing.png"), std::string::npos);
 }
 
+// Two objects of one name (an animation key moved both), a NUL in a string (a file name ended there),
+// and an integer of 2^63 or more (read as a long long it wrapped, and the message quoted -1).
+TEST(SceneLoader, UniqueNamesNoNulsAndHugeIntegers) {
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { "name": "a", )" + cube_inline + R"( }, { "name": "a", )" + cube_inline + R"( } ] })")
+                .find("objects[1].name: 'a' is also the name of objects[0]: object names must be unique"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "a.png\u0000.exr" } } })")
+                .find("textures.t.file: the string holds a NUL character"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "max_bounces": 18446744073709551615 } })")
+                .find("render.max_bounces: value 18446744073709551615 is outside [0, 1024]"),
+            std::string::npos)
+      << error_of(R"({ "relief": 1, "render": { "max_bounces": 18446744073709551615 } })");
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "max_bounces": 9223372036854775808 } })").find("value 9223372036854775808 is outside"),
+            std::string::npos);
+}
+
 TEST(SceneLoader, RectLightEdgesMustBePerpendicular) {
   std::string e = error_of(R"({ "relief": 1, "lights": [ { "type": "rect", "center": [0, 1, 0], "u": [1, 0, 0],
                                "v": [0.9, 0, 1], "radiance": [1, 1, 1] } ] })");
