@@ -215,7 +215,7 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   if (j.contains("wrap")) t.wrap_u = t.wrap_v = r.enumeration<texture_wrap>(j["wrap"], path + ".wrap");
   if (j.contains("offset")) t.transform.offset = r.vector<2>(j["offset"], path + ".offset");
   if (j.contains("scale")) t.transform.scale = r.vector<2>(j["scale"], path + ".scale");
-  if (j.contains("rotation")) t.transform.rotation = float(r.number(j["rotation"], path + ".rotation"));
+  if (j.contains("rotation")) t.transform.rotation = float(std::fmod(r.number(j["rotation"], path + ".rotation"), 360.0));  // as the sky's
   // A file an earlier run already MIP-mapped is not decoded again: only its bytes are hashed.
   t.mipmap_key = file_texture_key(t.file, t.colorspace, r.file, path + ".file");
   cached_texture cached = find_cached_mipmap(t.mipmap_key);
@@ -508,6 +508,8 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
       l.v = r.vector<3>(required("v"), path + ".v");
       l.radiance = r.nonnegative_vector3(required("radiance"), path + ".radiance");
       if (glm::length(glm::cross(l.u, l.v)) <= 0) r.fail(path, "rect light has zero area (u and v parallel)");
+      // As spheres' radii: past 1e9 its sampled points lose their precision, and at 1e10 it lit nothing.
+      if (glm::length(l.u) > 1e9f || glm::length(l.v) > 1e9f) r.fail(path, "rect light edges u and v must be at most 1e9 long");
       if (std::abs(glm::dot(l.u, l.v)) > 1e-4f * glm::length(l.u) * glm::length(l.v))
         r.fail(path, "rect light edges u and v must be perpendicular");
       break;
@@ -873,7 +875,8 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
                     " are negative: the sky emits no negative light, so they read as 0");
     }
     if (e.contains("intensity")) scene.environment.intensity = r.number_in(e["intensity"], "environment.intensity", 0, 1e9);
-    if (e.contains("rotation")) scene.environment.rotation = float(r.number(e["rotation"], "environment.rotation"));
+    // Reduced to one turn in double precision: as a float, 1e10 degrees kept no digit of its angle.
+    if (e.contains("rotation")) scene.environment.rotation = float(std::fmod(r.number(e["rotation"], "environment.rotation"), 360.0));
   }
   if (scene.objects.empty()) log_warning(path + ": the scene has no objects");
   return scene;

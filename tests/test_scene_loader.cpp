@@ -253,6 +253,17 @@ TEST(SceneLoader, UniqueNamesNoNulsAndHugeIntegers) {
             std::string::npos);
 }
 
+// Angles are reduced to one turn before they become floats: 1e10 degrees (280 plus whole turns) kept
+// none of its angle and turned the sky elsewhere. Rect lights past 1e9 lit nothing.
+TEST(SceneLoader, HugeAnglesAndLights) {
+  scene_data s = parse_scene_json(R"({ "relief": 1, "environment": { "color": [1, 1, 1], "rotation": 1e10 } })", "s.json");
+  EXPECT_NEAR(s.environment.rotation, 280.0f, 1e-3f);
+  EXPECT_NE(error_of(R"({ "relief": 1, "lights": [ { "type": "rect", "center": [0, 1, 0], "u": [1e10, 0, 0],
+                          "v": [0, 0, 1], "radiance": [1, 1, 1] } ] })")
+                .find("lights[0]: rect light edges u and v must be at most 1e9 long"),
+            std::string::npos);
+}
+
 TEST(SceneLoader, RectLightEdgesMustBePerpendicular) {
   std::string e = error_of(R"({ "relief": 1, "lights": [ { "type": "rect", "center": [0, 1, 0], "u": [1, 0, 0],
                                "v": [0.9, 0, 1], "radiance": [1, 1, 1] } ] })");
