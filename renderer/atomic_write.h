@@ -33,7 +33,8 @@ inline void write_text_file(const std::string& path, const std::string& text) {
   write_atomically(path, [&](const std::string& temporary) {
     std::ofstream file(temporary);
     file << text;
-    if (!file) throw std::runtime_error(path + ": write failed");
+    file.close();  // the buffer's last bytes go out here: a full disk shows only now
+    if (!file) throw std::runtime_error(path + ": write failed (is the disk full?)");
   });
 }
 

@@ -172,9 +172,18 @@ std::string render_hash(const std::string& path, const scene_data& scene, const 
   return stable_hash(text.data(), text.size());
 }
 
+// An output naming one of the scene's own inputs replaced it: a render written over its texture, a
+// baked normal map over the height map it was baked from.
+static void check_not_an_input(const std::string& output, const scene_data& scene) {
+  for (const std::string& input : scene_input_files(scene))
+    check_not_the_same_file(output, input, "is one of the scene's inputs; write to a file of its own");
+}
+
 // One image: the scene as written, or its animation at `frame`, to `output` (and `png`).
 int render_one(const render_command& cmd, std::optional<int> frame, const std::string& output, const std::string& png) {
   scene_data scene = cmd.scene.load(frame);
+  check_not_an_input(output, scene);
+  if (!png.empty()) check_not_an_input(png, scene);
   if (cmd.spp > 0) scene.render.spp = cmd.spp;
   if (cmd.seed >= 0) scene.render.seed = uint32_t(cmd.seed);
 
@@ -308,6 +317,7 @@ int run_tessellate(const tessellate_command& cmd) {
   set_quiet(cmd.quiet);
   check_output_path(cmd.output, {".obj"}, "the tessellated meshes are written as OBJ text: give an .obj file");
   scene_data scene = cmd.scene.load();
+  check_not_an_input(cmd.output, scene);
   auto rs = cmd.scene.prepare(scene);
   write_render_meshes_obj(*rs, cmd.output);
   if (!cmd.quiet)
@@ -370,6 +380,7 @@ int run_bake(const bake_command& cmd) {
   set_quiet(cmd.quiet);
   check_output_path(cmd.output, {".exr", ".png"}, "a normal map is written as a float .exr or a 16-bit .png");
   scene_data scene = load_scene(cmd.scene);
+  check_not_an_input(cmd.output, scene);
   prepare_options options;
   options.detail = detail_mode::none;  // only the texture bindings are needed from the render scene
   auto rs = prepare_render_scene(scene, scene.film.width, scene.film.height, options);
@@ -469,8 +480,11 @@ struct bench_command {
 int run_bench_command(const bench_command& cmd) {
   set_quiet(true);
   // Outputs and scenes are checked before minutes of measuring, not after.
-  for (const std::string& output : {cmd.scaling, cmd.json})
-    if (!output.empty()) check_output_path(output);
+  for (const std::string& output : {cmd.scaling, cmd.json}) {
+    if (output.empty()) continue;
+    check_output_path(output);
+    for (const std::string& scene : cmd.scenes) check_not_the_same_file(output, scene, "is one of the scenes to measure; write to a file of its own");
+  }
   const bool default_scenes = cmd.scenes == bench_command{}.scenes;
   if (default_scenes)
     for (const std::string& scene : cmd.scenes)
@@ -695,7 +709,7 @@ int main(int argc, char** argv) {
   if (threads > 0)
     thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(threads));
 
-  try {
+  auto run = [&]() -> int {
     if (*render_app) return run_render(render);
     if (*diff_app) return run_diff(diff);
     if (*info_app) return run_info(info);
@@ -705,6 +719,17 @@ int main(int argc, char** argv) {
     if (*bake_app) return run_bake(bake);
     if (*regress_app) return run_regress(regress);
     if (*merge_app) return run_merge(merge);
+    return 0;
+  };
+  try {
+    const int status = run();
+    // What was printed reaches standard output's file at exit, where a full disk or a closed
+    // descriptor went unseen (`info > /dev/full` exited 0).
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      print_error(std::string("cannot write to standard output: ") + std::strerror(errno));
+      return status != 0 ? status : *diff_app ? 2 : 1;
+    }
+    return status;
   } catch (const scene_error& e) {
     print_error(e.what());
     return 1;

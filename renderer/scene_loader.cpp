@@ -915,6 +915,17 @@ camera_data default_camera_for(const scene_data& scene) {
   return camera;
 }
 
+std::vector<std::string> scene_input_files(const scene_data& scene) {
+  std::vector<std::string> files = {scene.path};
+  for (const polygon_mesh& mesh : scene.meshes) files.push_back(mesh.source);
+  for (const bezier_patch_set& set : scene.patch_sets) files.push_back(set.source);
+  for (const texture_data& t : scene.textures)
+    if (t.file.find('#') == std::string::npos || fs::exists(t.file)) files.push_back(t.file);  // not "<file>#image<i>"
+  files.erase(std::remove_if(files.begin(), files.end(), [](const std::string& f) { return f.empty() || !fs::is_regular_file(f); }),
+              files.end());
+  return files;
+}
+
 void prepare_textures(scene_data& scene) {
   for (size_t i = 0; i < scene.textures.size(); ++i) {
     texture_data& t = scene.textures[i];

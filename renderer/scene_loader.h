@@ -17,6 +17,10 @@ namespace relief {
 // scene as written.
 scene_data load_scene(const std::string& path, std::optional<int> frame = std::nullopt);
 
+// The files the scene was read from: the scene file, its meshes, patch files and textures. No output
+// may replace one of them.
+std::vector<std::string> scene_input_files(const scene_data& scene);
+
 // Makes the MIP-mapped copy of every texture (texture_loader.h) and releases the decoded texels of
 // all but the environment map. load_scene does this; parse_scene_json does not.
 void prepare_textures(scene_data& scene);

@@ -103,6 +103,7 @@ if(early_paths)
   add_test(NAME build.early_loaded_libraries
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/startup_order_test.sh $<TARGET_FILE:relief> ${early_paths})
 endif()
+add_test(NAME cli.outputs_over_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/outputs_over_inputs_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_disk_test.sh $<TARGET_FILE:relief> ${out})
 set_tests_properties(cli.full_disk PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})

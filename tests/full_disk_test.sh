@@ -37,4 +37,12 @@ message=$("$relief" bake-normal scenes/showcase/wall.json -o "$disk/normal.png" 
 echo "$message"
 echo "$message" | grep -q "$disk/normal.png: write failed" || fail "bake-normal's message does not name normal.png"
 [ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+# Standard output on the full disk (printf's buffer reached the file at exit, unchecked), and a JSON report.
+"$relief" info scenes/tests/materials.json > "$disk/info.txt" 2>"$out/full_disk_info.log" && fail "info > full disk exited 0"
+grep -q "cannot write to standard output: No space left on device" "$out/full_disk_info.log" || fail "info: $(cat "$out/full_disk_info.log")"
+rm -f "$disk/info.txt"
+message=$("$relief" bench scenes/tests/materials.json --spp 1 --repeat 1 --min-seconds 0 --threads 1 --json "$disk/bench.json" 2>&1) &&
+  fail "bench --json exited 0"
+echo "$message" | grep -q "$disk/bench.json: write failed" || fail "bench's message: $message"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
 echo "every write to the full disk failed cleanly"

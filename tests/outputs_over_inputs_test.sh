@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# No output may replace one of the run's own inputs: a render over the scene's EXR texture, a baked
+# normal map over the height map it is baked from, bench's JSON over the scene it measures. Each is
+# refused before any work, and the input is left as it was. Runs on copies, so that a failure of
+# this test cannot damage the repository's files. Usage: outputs_over_inputs_test.sh RELIEF OUT_DIR
+set -u
+relief=$1
+root="$(cd "$(dirname "$0")/.." && pwd)"
+work=$(mktemp -d "$2/outputs_over_inputs.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+cp "$root/scenes/assets/textures/relief_cobblestone/cobblestone_vector_tangent.exr" "$work/vector.exr"
+cp "$root/scenes/assets/textures/relief_cobblestone/cobblestone_height.png" "$work/height.png"
+cat > "$work/scene.json" <<'JSON'
+{ "relief": 1, "film": { "width": 16, "height": 16 },
+  "textures": { "v": { "file": "vector.exr", "colorspace": "linear" }, "h": { "file": "height.png", "colorspace": "linear" } },
+  "materials": { "m": { "base_color": "v", "height": { "texture": "h", "scale": 0.05 }, "detail": "displacement" } },
+  "objects": [ { "name": "plane", "material": "m",
+                 "mesh": { "positions": [[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1]], "faces": [[0, 3, 2, 1]],
+                           "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]], "uv_faces": [[0, 3, 2, 1]] },
+                 "subdivision": { "scheme": "bilinear", "level": 2 } } ] }
+JSON
+sums() { md5sum "$work/vector.exr" "$work/height.png" "$work/scene.json"; }
+before=$(sums)
+expect_refused() {  # what, then the command
+  local what=$1; shift
+  message=$("$@" 2>&1) && fail "$what: exited 0"
+  echo "$message"
+  echo "$message" | grep -q "$what" || fail "message does not say: $what"
+  [ "$(sums)" = "$before" ] || fail "an input changed"
+}
+expect_refused "vector.exr: is one of the scene's inputs" "$relief" render "$work/scene.json" -o "$work/vector.exr" --spp 1 --quiet
+expect_refused "height.png: is one of the scene's inputs" "$relief" bake-normal "$work/scene.json" -o "$work/height.png" --resolution 16 --quiet
+expect_refused "scene.json: is one of the scenes to measure" "$relief" bench "$work/scene.json" --spp 1 --repeat 1 --min-seconds 0 --json "$work/scene.json"
+echo "every output naming an input was refused, and the inputs are unchanged"
