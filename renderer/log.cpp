@@ -25,13 +25,13 @@ void log_note(const std::string& message) {
   std::fprintf(stderr, "relief: %s\n", printable_utf8(message).c_str());
 }
 
-std::string printable_utf8(const std::string& text) {
+std::string printable_utf8(const std::string& text, bool keep_newlines) {
   static const char* hex = "0123456789ABCDEF";
   std::string out;
   for (size_t i = 0; i < text.size();) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
     size_t length = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
-    bool valid = length > 0 && i + length <= text.size() && (length > 1 || (c >= 0x20 && c != 0x7F) || c == '\n');
+    bool valid = length > 0 && i + length <= text.size() && (length > 1 || (c >= 0x20 && c != 0x7F) || (c == '\n' && keep_newlines));
     for (size_t k = 1; valid && k < length; ++k) valid = (static_cast<unsigned char>(text[i + k]) >> 6) == 0x2;
     if (valid) {
       out.append(text, i, length);

@@ -15,7 +15,8 @@ std::vector<std::string> recorded_warnings();
 void clear_recorded_warnings();
 // Text for the terminal: bytes that are not UTF-8, and control characters, become \xNN (messages quote
 // files, and a parse error's "last read" quotes a garbage file's raw bytes). Warnings, notes and
-// main's errors all pass through it.
-std::string printable_utf8(const std::string& text);
+// main's errors all pass through it. Newlines are kept unless `keep_newlines` is false (one-line
+// fields, such as an OBJ's object names).
+std::string printable_utf8(const std::string& text, bool keep_newlines = true);
 
 }  // namespace relief

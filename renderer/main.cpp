@@ -670,7 +670,7 @@ int main(int argc, char** argv) {
   regress_app->add_option("--threads", regress.threads, "Worker threads")->check(integer)->check(CLI::Range(1, 4096));
   regress_app->add_option("--measure", regress.measure, "Render each case with seeds 1..N and print its metric's spread (to set thresholds)")
       ->check(integer)->check(CLI::Range(2, 64));
-  regress_app->add_flag("--quiet", regress.quiet, "No output but errors");
+  regress_app->add_flag("--quiet", regress.quiet, "No output but errors: failing and broken cases only");
 
   diff_command diff;
   CLI::App* diff_app = app.add_subcommand(

@@ -1,5 +1,7 @@
 #include "obj_writer.h"
 
+#include "log.h"
+
 #include "atomic_write.h"
 
 #include <cstdio>
@@ -15,7 +17,9 @@ static void write_obj(const render_scene& rs, const std::string& path, const std
   size_t base = 1;
   for (const render_object& o : rs.objects) {
     const triangle_mesh& m = o.mesh;
-    std::fprintf(file, "o %s\n", o.name.c_str());
+    // A newline in a name (glTF and scene names can hold one) ended the line, and the rest read as
+    // OBJ statements: control bytes are written as \xNN, as in Relief's messages.
+    std::fprintf(file, "o %s\n", printable_utf8(o.name, false).c_str());
     for (const vec3& p : m.positions) {
       vec3 w = vec3(o.world_from_object * vec4(p, 1));
       std::fprintf(file, "v %.9g %.9g %.9g\n", w.x, w.y, w.z);

@@ -550,7 +550,7 @@ int run_regress(const regress_options& options) {
       if (!flip.empty()) write_flip_png(flip, f.width, f.height, (fs::path(options.report_dir) / (c.name + ".flip.png")).string());
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!options.quiet)
+    if (!options.quiet || !r.passed)  // --quiet: "no output but errors", and a failing case is one
       std::printf("%-40s %-6s %11.5g %11.5g  %s%s  FLIP %.4f  %.1f s\n", c.name.c_str(), r.metric.c_str(), r.value, r.threshold,
                   r.passed ? "PASS" : "FAIL", c.expect_fail ? " (mutation, must fail)" : "", r.flip, r.seconds);
     std::fflush(stdout);
@@ -577,7 +577,7 @@ int run_regress(const regress_options& options) {
       case_result r;
       r.name = c.name, r.metric = c.compare.metric, r.expect_fail = c.expect_fail;
       r.details = std::string("the case could not run: ") + e.what();
-      if (!options.quiet) std::printf("%-40s %-6s ERROR  %s\n", c.name.c_str(), r.metric.c_str(), e.what());
+      std::printf("%-40s %-6s ERROR  %s\n", c.name.c_str(), r.metric.c_str(), e.what());  // even with --quiet
       std::fflush(stdout);
       results.push_back(r);
     }

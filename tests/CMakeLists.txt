@@ -93,6 +93,10 @@ set_tests_properties(cli.regress_filter_no_backtracking PROPERTIES TIMEOUT 30)
 # A case that cannot run fails alone and names itself; the suite goes on (it stopped at the first).
 relief_cli_test(regress_case_error 1 "no_reference +rmse +ERROR +cannot read image .*nothing.exr.*\n.*materials .*PASS.*\n2 cases: 1 passed, 1 failed"
                 regress tests/bad_inputs/suite_one_broken.json)
+# --quiet is "no output but errors": a case that cannot run still says so (it printed nothing, exit 1).
+relief_cli_test(regress_quiet_shows_errors 1 "no_reference +rmse +ERROR +cannot read image"
+                regress tests/bad_inputs/suite_one_broken.json --quiet)
+add_test(NAME cli.tessellate_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tessellate_names_test.sh $<TARGET_FILE:relief> ${out})
 relief_cli_test(regress_update_missing_folder 1 "nowhere/materials.exr: output folder does not exist"
                 regress tests/bad_inputs/suite_update_nowhere.json --update)
 relief_cli_test(regress_bad_version 1 "bad_suite_version.json: relief_suite: expected the suite format version 1"
