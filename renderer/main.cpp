@@ -168,6 +168,14 @@ std::string render_hash(const std::string& path, const scene_data& scene, const 
            << scene.render.dicing_rate << ' ' << o.texture_filtering << o.bump_shadowing << o.terminator_offset
            << o.stochastic_textures;
   if (frame) settings << " frame " << *frame;
+  // And what the scene reads: tiles rendered while a texture or mesh changed merged into one image
+  // of two scenes. A file texture's cache key is already a hash of its bytes.
+  for (const std::string& input : scene_input_files(scene)) {
+    if (input == scene.path) continue;
+    auto texture = std::find_if(scene.textures.begin(), scene.textures.end(), [&](const texture_data& t) { return t.file == input; });
+    const std::string bytes = texture != scene.textures.end() && !texture->mipmap_key.empty() ? texture->mipmap_key : read_file(input);
+    settings << ' ' << input << ' ' << stable_hash(bytes.data(), bytes.size());
+  }
   text += settings.str();
   return stable_hash(text.data(), text.size());
 }

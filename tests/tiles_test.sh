@@ -21,10 +21,24 @@ expect_refusal "$out"/tile{0,1,2}.exr                    # a gap
 expect_refusal "$out"/tile{0,0,1,2,3}.exr                # an overlap
 "$relief" render $scene -o "$out/other3.exr" --spp 8 --tile 3/4 --quiet
 expect_refusal "$out"/tile{0,1,2}.exr "$out/other3.exr"  # another render (other spp)
+# A tile rendered after the scene's texture changed is another render too (the hash covered only the
+# scene file and the settings, and the merge was half red, half green).
+mkdir -p "$out/textured"
+cp scenes/assets/textures/relief_cobblestone/cobblestone_height.png "$out/textured/t.png"
+cat > "$out/textured/s.json" <<'JSON'
+{ "relief": 1, "film": { "width": 16, "height": 16 }, "textures": { "t": { "file": "t.png" } },
+  "materials": { "m": { "base_color": "t" } },
+  "objects": [ { "name": "quad", "material": "m", "mesh": { "positions": [[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]],
+                 "faces": [[0, 1, 2, 3]], "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]], "uv_faces": [[0, 1, 2, 3]] } } ] }
+JSON
+"$relief" render "$out/textured/s.json" -o "$out/textured0.exr" --spp 1 --tile 0/2 --quiet
+cp scenes/assets/subdiv/keenan_spot/spot_texture.png "$out/textured/t.png"
+"$relief" render "$out/textured/s.json" -o "$out/textured1.exr" --spp 1 --tile 1/2 --quiet
+expect_refusal "$out/textured0.exr" "$out/textured1.exr"
 # Two tiles of the same size at other places hold other pixels: diff refuses to compare them.
 "$relief" render $scene -o "$out/left.exr" --spp 1 --region 0,0,16,16 --quiet
 "$relief" render $scene -o "$out/right.exr" --spp 1 --region 16,0,32,16 --quiet
 if "$relief" diff "$out/left.exr" "$out/right.exr" --fail 1e9 >"$out/diff.log" 2>&1; then echo "diff compared two different tiles"; exit 1; fi
 grep -q "data window mismatch: .*left.exr' holds pixels 0,0 to 16,16, .*right.exr' holds 16,0 to 32,16" "$out/diff.log" \
   || { cat "$out/diff.log"; exit 1; }
-echo "4 tiles merged bit-identical to the whole render; gap, overlap and foreign tile refused; tiles at other places not compared"
+echo "4 tiles merged bit-identical to the whole render; gap, overlap, foreign tile and a tile of a changed texture refused; tiles at other places not compared"
