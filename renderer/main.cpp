@@ -749,7 +749,7 @@ int main(int argc, char** argv) {
     print_error(e.path1().string() + ": " + e.code().message());
     return 1;
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "relief: error: out of memory: the scene, its tessellation or the film needs more than this "
+    std::fprintf(stderr, "relief: error: out of memory: the scene, its textures, its tessellation or the film needs more than this "
                          "machine can give (lower the resolution or max_level, or raise dicing_rate)\n");
     return 1;
   } catch (const std::exception& e) {

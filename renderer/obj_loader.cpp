@@ -156,6 +156,15 @@ static void check_number_lines(const std::string& text, const std::string& path)
 polygon_mesh parse_obj(const std::string& text, const std::string& path) {
   // A UTF-8 byte-order mark (some Windows tools write one) made tinyobjloader skip the first line.
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) return parse_obj(text.substr(3), path);
+  // Lines ended by a lone CR (classic Mac OS): tinyobjloader splits them, the checks did not, and a
+  // file of valid vertices was refused as "'v' is not a finite number". Read them as LF.
+  for (size_t i = text.find('\r'); i != std::string::npos; i = text.find('\r', i + 1))
+    if (i + 1 == text.size() || text[i + 1] != '\n') {
+      std::string unified = text;
+      for (size_t k = 0; k < unified.size(); ++k)
+        if (unified[k] == '\r' && (k + 1 == unified.size() || unified[k + 1] != '\n')) unified[k] = '\n';
+      return parse_obj(unified, path);
+    }
   check_number_lines(text, path);
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;  // faces keep their arity: they are a subdivision cage

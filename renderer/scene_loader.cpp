@@ -164,6 +164,7 @@ camera_data read_camera(const json_reader& r, const json& j) {
   if (glm::length(c.to - c.from) <= 0) r.fail("camera", "'from' and 'to' are the same point");
   if (!std::isfinite(glm::length(c.to - c.from)))
     r.fail("camera", "'from' and 'to' are too far apart: their distance overflows a float");
+  if (!(glm::length(c.up) > 0)) r.fail("camera.up", "'up' is the zero vector: it gives no direction");
   if (glm::length(glm::cross(c.to - c.from, c.up)) <= 1e-12f * glm::length(c.to - c.from))
     r.fail("camera.up", "'up' is parallel to the viewing direction");
   return c;
@@ -354,6 +355,7 @@ polygon_mesh read_inline_mesh(const json_reader& r, const json& j, const std::st
   polygon_mesh mesh;
   mesh.source = r.file;
   const json& positions = r.array(j["positions"], path + ".positions");
+  if (positions.empty()) r.fail(path + ".positions", "the mesh has no positions");  // faces said "value 0 is outside [0, -1]"
   for (size_t i = 0; i < positions.size(); ++i)
     mesh.positions.push_back(r.vector<3>(positions[i], json_reader::index_path(path + ".positions", i)));
   auto read_faces = [&](const json& faces, const std::string& fpath, size_t count, std::vector<int>& out,
@@ -873,6 +875,9 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       if (sky.image->negative_texels > 0)
         r.warn("environment.texture", std::to_string(sky.image->negative_texels) + " texel(s) of " + sky.file +
                     " are negative: the sky emits no negative light, so they read as 0");
+      if (sky.image->width != 2 * sky.image->height)
+        r.warn("environment.texture", sky.file + " is " + std::to_string(sky.image->width) + "x" + std::to_string(sky.image->height) +
+                                          ", not 2:1: an equirectangular map of it is stretched");
     }
     if (e.contains("intensity")) scene.environment.intensity = r.number_in(e["intensity"], "environment.intensity", 0, 1e9);
     // Reduced to one turn in double precision: as a float, 1e10 degrees kept no digit of its angle.

@@ -10,6 +10,6 @@ message=$( (ulimit -v 8000000; "$relief" render scenes/tests/materials.json --wi
             -o "$out" --quiet) 2>&1)
 code=$?
 [ "$code" -eq 1 ] || { echo "exit $code, expected 1: $message"; exit 1; }
-echo "$message" | grep -q "out of memory: the scene, its tessellation or the film needs more" || { echo "message: $message"; exit 1; }
+echo "$message" | grep -q "out of memory: the scene, its textures, its tessellation or the film needs more" || { echo "message: $message"; exit 1; }
 [ ! -e "$out" ] || { echo "an output file was written"; exit 1; }
 echo "$message"

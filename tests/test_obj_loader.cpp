@@ -143,6 +143,9 @@ TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of(ngon + "\n").find("line 301: a face of 300 vertices: the OBJ reader (tinyobjloader) takes at most 255"),
             std::string::npos);
   EXPECT_NE(error_of(tri + "vt 0 0\nf 1/0 2/1 3/1\n").find("line 5: face index '1/0': OBJ indices start at 1"), std::string::npos);
+  // Lines ended by lone CRs (classic Mac OS) read as lines, as tinyobjloader reads them.
+  EXPECT_EQ(parse_obj("v 0 0 0\rv 1 0 0\rv 1 1 0\rf 1 2 3\r", "cage.obj").positions.size(), 3u);
+  EXPECT_NE(error_of("v 0 0 0\rv 1 0 nan\rv 1 1 0\rf 1 2 3\r").find("line 2: vertex coordinate 'nan'"), std::string::npos);
   // tinyobjloader dropped faces of fewer than 3 vertices, and read a tag's index 0.5 as 0.
   EXPECT_NE(error_of(tri + "f 1 2 3\nf 1 2\n").find("line 5: a face of 2 vertices: a face needs at least 3"), std::string::npos);
   EXPECT_NE(error_of(tri + "f 1 2 3\nf\n").find("line 5: a face of 0 vertices"), std::string::npos);

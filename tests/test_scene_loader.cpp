@@ -264,6 +264,15 @@ TEST(SceneLoader, HugeAnglesAndLights) {
             std::string::npos);
 }
 
+TEST(SceneLoader, ZeroUpAndEmptyPositions) {
+  EXPECT_NE(error_of(R"({ "relief": 1, "camera": { "from": [0, 0, 5], "to": [0, 0, 0], "up": [0, 0, 0] } })")
+                .find("camera.up: 'up' is the zero vector"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { "mesh": { "positions": [], "faces": [[0, 1, 2]] } } ] })")
+                .find("objects[0].mesh.positions: the mesh has no positions"),
+            std::string::npos);
+}
+
 TEST(SceneLoader, RectLightEdgesMustBePerpendicular) {
   std::string e = error_of(R"({ "relief": 1, "lights": [ { "type": "rect", "center": [0, 1, 0], "u": [1, 0, 0],
                                "v": [0.9, 0, 1], "radiance": [1, 1, 1] } ] })");
