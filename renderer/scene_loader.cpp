@@ -244,6 +244,16 @@ struct material_context {
     if (j.is_number()) return {vec3(r.nonnegative(j, path)), -1};
     return {r.nonnegative_vector3(j, path), -1};
   }
+  // A base colour reflects at most all the light: above 1 it was clamped to 1 without a word.
+  color_param albedo(const json& j, const std::string& path) const {
+    color_param c = color(j, path);
+    if (j.is_number() && c.factor.x > 1) r.fail(path, "value " + j.dump() + " is outside [0, 1]: a base colour reflects at most all the light");
+    if (j.is_array())
+      for (size_t k = 0; k < 3; ++k)
+        if (c.factor[int(k)] > 1)
+          r.fail(json_reader::index_path(path, k), "value " + j[k].dump() + " is outside [0, 1]: a base colour reflects at most all the light");
+    return c;
+  }
   float_param scalar(const json& j, const std::string& path, double lo, double hi) const {
     if (j.is_string()) return {1, texture_named(j, path), 0};
     return {r.number_in(j, path, lo, hi), -1, 0};
@@ -259,7 +269,7 @@ material_data read_material(const material_context& m, const std::string& name, 
   material_data mat;
   mat.name = name;
   if (j.contains("type")) mat.type = r.enumeration<material_type>(j["type"], path + ".type");
-  if (j.contains("base_color")) mat.base_color = m.color(j["base_color"], path + ".base_color");
+  if (j.contains("base_color")) mat.base_color = m.albedo(j["base_color"], path + ".base_color");
   if (j.contains("metallic")) mat.metallic = m.scalar(j["metallic"], path + ".metallic", 0, 1);
   if (j.contains("roughness")) mat.roughness = m.scalar(j["roughness"], path + ".roughness", 0, 1);
   if (j.contains("emission")) mat.emission = m.color(j["emission"], path + ".emission");

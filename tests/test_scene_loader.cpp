@@ -264,6 +264,15 @@ TEST(SceneLoader, HugeAnglesAndLights) {
             std::string::npos);
 }
 
+TEST(SceneLoader, BaseColourAtMostOne) {
+  EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": [0.5, 5, 0.5] } } })")
+                .find("materials.m.base_color[1]: value 5 is outside [0, 1]: a base colour reflects at most all the light"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": 1.5 } } })").find("materials.m.base_color: value 1.5 is outside"),
+            std::string::npos);
+  EXPECT_EQ(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": [1, 1, 1], "emission": [5, 5, 5] } } })"), "<no error>");
+}
+
 TEST(SceneLoader, ZeroUpAndEmptyPositions) {
   EXPECT_NE(error_of(R"({ "relief": 1, "camera": { "from": [0, 0, 5], "to": [0, 0, 0], "up": [0, 0, 0] } })")
                 .find("camera.up: 'up' is the zero vector"),
