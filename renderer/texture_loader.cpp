@@ -282,9 +282,19 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
   // Another run may make the same file at the same time: each writes privately, then renames.
   write_atomically(target.string(), [&](const std::string& temporary) {
     std::stringstream log;
-    if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, buffer, temporary, config, &log))
-      throw scene_error(source, "", "cannot make a MIP-mapped texture in " + target.parent_path().string() + ": " +
-                                        OIIO::geterror() + log.str());
+    if (!OIIO::ImageBufAlgo::make_texture(OIIO::ImageBufAlgo::MakeTxTexture, buffer, temporary, config, &log)) {
+      // libtiff's reasons come as several lines about the temporary file; the first says enough,
+      // and a full disk, the likely cause, is said plainly.
+      std::string reason = OIIO::geterror() + log.str();
+      reason = reason.substr(0, reason.find('\n'));
+      std::error_code ec;
+      const fs::space_info space = fs::space(target.parent_path(), ec);
+      const uintmax_t needed = uintmax_t(values.size()) * sizeof(float) * 4 / 3;  // the MIP chain
+      if (!ec && space.available < needed)  // then the reason is libtiff's about a temporary file
+        reason = "the disk is full (" + std::to_string(space.available) + " bytes free, the copy needs about " +
+                 std::to_string(needed) + ")";
+      throw scene_error(source, "", "cannot make a MIP-mapped texture in " + target.parent_path().string() + ": " + reason);
+    }
   });
   return target.string();
 }

@@ -45,4 +45,10 @@ message=$("$relief" bench scenes/tests/materials.json --spp 1 --repeat 1 --min-s
   fail "bench --json exited 0"
 echo "$message" | grep -q "$disk/bench.json: write failed" || fail "bench's message: $message"
 [ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+# The texture cache on the full disk: libtiff's lines about a temporary file became "the disk is full".
+message=$(RELIEF_TEXTURE_CACHE="$disk" "$relief" render scenes/showcase/wall.json -o "$out/full_disk_cache.exr" "${small[@]}" 2>&1) &&
+  fail "render with the cache on a full disk exited 0"
+echo "$message"
+echo "$message" | grep -q "cannot make a MIP-mapped texture in $disk: the disk is full" || fail "the cache's message: $message"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
 echo "every write to the full disk failed cleanly"
