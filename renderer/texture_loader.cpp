@@ -222,10 +222,12 @@ std::string texture_cache_folder() {
     return fs::is_directory(c, ec) && access(c.c_str(), W_OK) == 0;
   };
   // The folder the user names is the one they mean: when it cannot be used, that is an error, not a
-  // quiet fall back to another (which had filled $HOME/.cache unasked).
+  // quiet fall back to another (which had filled $HOME/.cache unasked). A folder that exists but
+  // cannot be written to serves the copies it holds (a farm's shared cache); making another fails.
   if (const char* env = std::getenv("RELIEF_TEXTURE_CACHE"); env && *env) {
-    if (!usable(env))
-      throw scene_error(env, "", "RELIEF_TEXTURE_CACHE names this folder for the texture cache, but it is not a folder Relief can create and write to");
+    std::error_code ec;
+    if (!usable(env) && !fs::is_directory(env, ec))
+      throw scene_error(env, "", "RELIEF_TEXTURE_CACHE names this folder for the texture cache, but it is not a folder and cannot be made one");
     return folder = env;
   }
   std::vector<fs::path> candidates;
@@ -279,6 +281,9 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
   // uncompressed; the colour texture's first reads cost each rendering thread 122 M. The price is
   // disk: that scene's two copies take 18.5 MB instead of 1.5 MB.
   config.attribute("compression", "none");
+  if (access(target.parent_path().c_str(), W_OK) != 0)  // a read-only cache serves its copies, but takes no new one
+    throw scene_error(source, "", "cannot make a MIP-mapped texture in " + target.parent_path().string() +
+                                      ": the folder is read-only (a RELIEF_TEXTURE_CACHE shared read-only must already hold every copy)");
   // Another run may make the same file at the same time: each writes privately, then renames.
   write_atomically(target.string(), [&](const std::string& temporary) {
     std::stringstream log;

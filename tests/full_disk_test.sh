@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Writing to a full disk (a 64 KiB tmpfs, filled): every output fails with a message naming the file
+# Writing to a full disk (a 64 KiB tmpfs, filled), or to a read-only texture cache: every output fails with a message naming the file
 # the user gave, a non-zero exit, and nothing left behind, neither a cut-off file nor a temporary.
 # When only the --png preview fails, the render's EXR is kept and the message says where it is.
 # Needs root to mount the tmpfs; skipped (exit 77) where that is not allowed.
@@ -51,4 +51,20 @@ message=$(RELIEF_TEXTURE_CACHE="$disk" "$relief" render scenes/showcase/wall.jso
 echo "$message"
 echo "$message" | grep -q "cannot make a MIP-mapped texture in $disk: the disk is full" || fail "the cache's message: $message"
 [ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+# A read-only texture cache (a farm's shared one) serves the copies it holds; one it lacks cannot be
+# made, and the message says why. A RELIEF_TEXTURE_CACHE that is a file is an error, not ignored.
+filled=$(mktemp -d) readonly_view=$(mktemp -d)
+RELIEF_TEXTURE_CACHE="$filled" "$relief" render scenes/showcase/wall.json -o "$out/cache_fill.exr" "${small[@]}" || fail "filling the cache"
+mount --bind "$filled" "$readonly_view" && mount -o remount,bind,ro "$readonly_view" || fail "cannot make a read-only view"
+RELIEF_TEXTURE_CACHE="$readonly_view" "$relief" render scenes/showcase/wall.json -o "$out/cache_ro.exr" "${small[@]}" ||
+  { umount "$readonly_view"; fail "a read-only cache holding the copies did not serve them"; }
+message=$(RELIEF_TEXTURE_CACHE="$readonly_view" "$relief" render scenes/default.json -o "$out/cache_ro2.exr" "${small[@]}" 2>&1)
+status=$?
+umount "$readonly_view"
+rm -rf "$filled" "$readonly_view"
+[ $status -ne 0 ] || fail "a copy was made in a read-only cache?"
+echo "$message" | grep -q "the folder is read-only" || fail "the read-only cache's message: $message"
+message=$(RELIEF_TEXTURE_CACHE="$out/full_disk_info.log" "$relief" render scenes/showcase/wall.json -o "$out/cache_file.exr" "${small[@]}" 2>&1) &&
+  fail "a cache that is a file was accepted"
+echo "$message" | grep -q "RELIEF_TEXTURE_CACHE names this folder for the texture cache, but it is not a folder" || fail "$message"
 echo "every write to the full disk failed cleanly"
