@@ -678,7 +678,21 @@ subdivision_settings settings_from_tags(const subdivision_tags& tags) {
 // ---- the scene file ----
 
 // The parse follows the JSON path so that a second equal key can be named.
+// "line L, column C" of a byte offset, for messages a person can find.
+static std::string line_and_column(const std::string& text, size_t byte) {
+  byte = std::min(byte, text.size());
+  int line = 1, column = 1;
+  for (size_t i = 0; i + 1 < byte; ++i) {
+    if (text[i] == '\n') ++line, column = 1;
+    else ++column;
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
 json parse_relief_json(const std::string& text, const std::string& path) {
+  // nlohmann::json ends the document at a NUL byte: what followed, garbage or more JSON, went unread.
+  if (size_t nul = text.find('\0'); nul != std::string::npos)
+    throw scene_error(path, line_and_column(text, nul + 1), "malformed JSON (a NUL byte: the file is not text)");
   struct level {
     bool array = false;
     size_t index = 0;
@@ -728,16 +742,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
   try {
     root = parse_relief_json(text, path);
   } catch (const json::parse_error& e) {
-    // Turn the byte offset into a line and column a person can find.
-    size_t byte = std::min<size_t>(e.byte, text.size());
-    int line = 1, column = 1;
-    for (size_t i = 0; i + 1 < byte; ++i) {
-      if (text[i] == '\n') ++line, column = 1;
-      else ++column;
-    }
-    std::string message = json_message(e.what());
-    throw scene_error(path, "line " + std::to_string(line) + ", column " + std::to_string(column),
-                      "malformed JSON (" + message + ")");
+    throw scene_error(path, line_and_column(text, e.byte), "malformed JSON (" + json_message(e.what()) + ")");
   } catch (const json::exception& e) {
     // A number past a double's range (1e400) is not a syntax error to nlohmann::json, which throws
     // out_of_range without a position: the file is still named.

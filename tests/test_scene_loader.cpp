@@ -264,6 +264,13 @@ TEST(SceneLoader, HugeAnglesAndLights) {
             std::string::npos);
 }
 
+// nlohmann::json ends a document at a NUL byte: what followed went unread, and the file loaded.
+TEST(SceneLoader, NulByteIsNotText) {
+  const std::string text("{ \"relief\": 1 }\0{ garbage", 26);
+  EXPECT_NE(error_of(text).find("test.json: line 1, column 16: malformed JSON (a NUL byte: the file is not text)"), std::string::npos)
+      << error_of(text);
+}
+
 TEST(SceneLoader, BaseColourAtMostOne) {
   EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": [0.5, 5, 0.5] } } })")
                 .find("materials.m.base_color[1]: value 5 is outside [0, 1]: a base colour reflects at most all the light"),
