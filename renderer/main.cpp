@@ -161,7 +161,7 @@ pixel_region parse_region(const render_command& cmd, int width, int height) {
 // pixels. Tiles carry it, and `relief merge` refuses tiles whose hashes differ.
 std::string render_hash(const std::string& path, const scene_data& scene, const render_options& o,
                         std::optional<int> frame) {
-  std::string text = read_file(path);
+  std::string text = scene.file_bytes_hash.empty() ? read_file(path) : scene.file_bytes_hash;
   std::ostringstream settings;
   settings << RELIEF_VERSION << ' ' << scene.film.width << 'x' << scene.film.height << ' ' << o.spp << ' ' << o.seed << ' '
            << o.max_bounces << ' ' << int(scene.render.detail) << ' ' << int(scene.render.subdivision) << ' '
@@ -174,7 +174,7 @@ std::string render_hash(const std::string& path, const scene_data& scene, const 
     if (input == scene.path) continue;
     auto texture = std::find_if(scene.textures.begin(), scene.textures.end(), [&](const texture_data& t) { return t.file == input; });
     const std::string bytes = texture != scene.textures.end() && !texture->mipmap_key.empty() ? texture->mipmap_key : read_file(input);
-    settings << ' ' << input << ' ' << stable_hash(bytes.data(), bytes.size());
+    settings << ' ' << stable_hash(bytes.data(), bytes.size());  // not the path: tiles may name the scene differently
   }
   text += settings.str();
   return stable_hash(text.data(), text.size());

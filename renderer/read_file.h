@@ -14,7 +14,8 @@
 
 namespace relief {
 
-inline std::string read_file(const std::string& path) {
+// `pipes_too`: a FIFO or pipe (`relief render <(...)`) is read too, for a caller that reads it once.
+inline std::string read_file(const std::string& path, bool pipes_too = false) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
@@ -22,7 +23,8 @@ inline std::string read_file(const std::string& path) {
   if (fs::is_directory(status)) throw scene_error(path, "", "is a folder, not a file");
   // A FIFO can be read once, and some inputs are read twice (a scene again for its render hash):
   // the second read waited forever for a writer.
-  if (!fs::is_regular_file(status)) throw scene_error(path, "", "is not a regular file (a FIFO, device or socket)");
+  if (!fs::is_regular_file(status) && !(pipes_too && fs::is_fifo(status)))
+    throw scene_error(path, "", "is not a regular file (a FIFO, device or socket)");
   std::ifstream file(path, std::ios::binary);
   if (!file) throw scene_error(path, "", std::string("cannot open: ") + std::strerror(errno));
   std::string text;

@@ -298,6 +298,7 @@ struct environment_data {
 
 struct scene_data {
   std::string path;  // the file the scene came from
+  std::string file_bytes_hash;  // of a JSON scene file's bytes as read (a piped scene cannot be read again)
   std::optional<camera_data> camera;  // unset: a default camera frames the scene bounds
   film_settings film;
   render_settings render;

@@ -800,8 +800,9 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       r.check_keys(o, op, object_keys);
       object_data object;
       object.name = o.contains("name") ? r.string(o["name"], op + ".name") : "object" + std::to_string(i);
-      // Animation keys change objects by name: with two of one name, a key moved both.
-      if (!object_names.emplace(object.name, i).second)
+      // Animation keys change objects by name: with two of one name, a key moved both. (An unnamed
+      // object's "object<i>" is no name a key can give.)
+      if (o.contains("name") && !object_names.emplace(object.name, i).second)
         r.fail(op + ".name", "'" + object.name + "' is also the name of objects[" + std::to_string(object_names[object.name]) +
                                  "]: object names must be unique (animation keys refer to objects by name)");
       if (o.contains("material")) {
@@ -985,7 +986,9 @@ scene_data load_scene(const std::string& path, std::optional<int> frame) {
     prepare_textures(scene);
     return scene;
   }
-  scene = parse_scene_json(read_file(path), path, frame);
+  const std::string text = read_file(path, /*pipes_too=*/true);  // read once: render_hash keeps its hash
+  scene = parse_scene_json(text, path, frame);
+  scene.file_bytes_hash = stable_hash(text.data(), text.size());
   if (!scene.camera) scene.camera = default_camera_for(scene);
   prepare_textures(scene);
   return scene;

@@ -88,11 +88,11 @@ std::shared_ptr<const texture_image> load_texture_image(const std::string& path,
     for (int c = 0; c < spec.nchannels; ++c) names += std::string(c ? ", " : "") + std::string(spec.channel_name(c));
     return names;
   };
-  // Two channels are grey and alpha (as PNG stores them); R and G alone would have read as grey.
+  // Two channels are read as grey and alpha (as PNG stores them): right for a roughness or height
+  // map's first channel, but R and G meant as colour or a normal map read as grey. Said once here.
   if (spec.nchannels == 2 && spec.alpha_channel != 1)
-    throw scene_error(referenced_from, where,
-                      "texture " + path + " has two channels (" + channel_list() +
-                          ") and the second is not alpha: Relief reads grey, grey and alpha, RGB or RGBA");
+    log_warning(referenced_from + ": " + where + ": texture " + path + " has two channels (" + channel_list() +
+                "), the second not named alpha: Relief reads them as grey and alpha (a colour or normal map needs RGB)");
   if (buffer.nsubimages() > 1)
     log_warning(referenced_from + ": " + where + ": texture " + path + " has " + std::to_string(buffer.nsubimages()) +
                 " parts (subimages); Relief reads the first, with channels " + channel_list());
@@ -243,7 +243,7 @@ std::string texture_cache_folder() {
     if (usable(c)) return folder = c.string();
     tried += (tried.empty() ? "" : ", ") + c.string();
   }
-  throw scene_error("", "", "no writable folder for the texture cache (tried " + tried + "): set RELIEF_TEXTURE_CACHE to one");
+  throw std::runtime_error("no writable folder for the texture cache (tried " + tried + "): set RELIEF_TEXTURE_CACHE to one");
 }
 
 std::string make_mipmap(const texture_image& image, const std::string& key, const std::string& source) {

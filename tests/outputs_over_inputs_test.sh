@@ -32,4 +32,13 @@ expect_refused() {  # what, then the command
 expect_refused "vector.exr: is one of the scene's inputs" "$relief" render "$work/scene.json" -o "$work/vector.exr" --spp 1 --quiet
 expect_refused "height.png: is one of the scene's inputs" "$relief" bake-normal "$work/scene.json" -o "$work/height.png" --resolution 16 --quiet
 expect_refused "scene.json: is one of the scenes to measure" "$relief" bench "$work/scene.json" --spp 1 --repeat 1 --min-seconds 0 --json "$work/scene.json"
+# An output that is a FIFO (or a device: as root, --json /dev/full made /dev/full a JSON file) is not
+# replaced by a plain file.
+mkfifo "$work/fifo.json"
+expect_refused "fifo.json: is not a regular file" "$relief" bench "$work/scene.json" --spp 1 --repeat 1 --min-seconds 0 --json "$work/fifo.json"
+[ -p "$work/fifo.json" ] || fail "the FIFO was replaced"
+# A scene through a pipe is read once (render_hash keeps its hash), and renders.
+"$relief" render <(cat "$work/scene.json") -o "$work/piped.exr" --spp 1 --quiet 2>"$work/piped.log"
+grep -q "texture file not found: /dev/fd/" "$work/piped.log" ||
+  { cat "$work/piped.log"; fail "a piped scene was not read (its relative texture names resolve from /dev/fd)"; }
 echo "every output naming an input was refused, and the inputs are unchanged"

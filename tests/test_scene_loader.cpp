@@ -242,6 +242,9 @@ TEST(SceneLoader, UniqueNamesNoNulsAndHugeIntegers) {
   EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { "name": "a", )" + cube_inline + R"( }, { "name": "a", )" + cube_inline + R"( } ] })")
                 .find("objects[1].name: 'a' is also the name of objects[0]: object names must be unique"),
             std::string::npos);
+  // An unnamed object's default name ("object1") is no name a key can give: it does not clash.
+  EXPECT_EQ(error_of(R"({ "relief": 1, "objects": [ { "name": "object1", )" + cube_inline + R"( }, { )" + cube_inline + R"( } ] })"),
+            "<no error>");
   EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "a.png\u0000.exr" } } })")
                 .find("textures.t.file: the string holds a NUL character"),
             std::string::npos);

@@ -116,12 +116,13 @@ TEST(Textures, AlphaChannelsAndDataWindows) {
   OIIO::ImageBufAlgo::fill(red_green, rg);
   const std::string exr = (temp_dir() / "red_green.exr").string();
   ASSERT_TRUE(red_green.write(exr));
-  try {
-    load_texture_image(exr, texture_colorspace::linear, "scene.json", "textures.t.file");
-    ADD_FAILURE() << "two channels without alpha loaded";
-  } catch (const scene_error& e) {
-    EXPECT_NE(std::string(e.what()).find("has two channels (R, G) and the second is not alpha"), std::string::npos) << e.what();
-  }
+  clear_recorded_warnings();  // read as grey and alpha (right for a roughness map), with a warning
+  image = load_texture_image(exr, texture_colorspace::linear, "scene.json", "textures.t.file");
+  EXPECT_EQ(image->texels[0], glm::vec4(0.5f, 0.5f, 0.5f, 0.2f));
+  ASSERT_EQ(recorded_warnings().size(), 1u);
+  EXPECT_NE(recorded_warnings()[0].find("has two channels (R, G), the second not named alpha: Relief reads them as grey and alpha"),
+            std::string::npos)
+      << recorded_warnings()[0];
 
   OIIO::ImageSpec corner(2, 2, 3, OIIO::TypeDesc::FLOAT);  // pixels (2..3, 0..1) of a 4x4 image
   corner.x = 2;

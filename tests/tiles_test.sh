@@ -35,6 +35,10 @@ JSON
 cp scenes/assets/subdiv/keenan_spot/spot_texture.png "$out/textured/t.png"
 "$relief" render "$out/textured/s.json" -o "$out/textured1.exr" --spp 1 --tile 1/2 --quiet
 expect_refusal "$out/textured0.exr" "$out/textured1.exr"
+# The same scene named two ways (relative, absolute) is the same render: its tiles merge.
+"$relief" render "$out/textured/s.json" -o "$out/spelled0.exr" --spp 1 --tile 0/2 --quiet
+(cd "$out" && "$relief" render textured/s.json -o "$out/spelled1.exr" --spp 1 --tile 1/2 --quiet)
+"$relief" merge "$out/spelled0.exr" "$out/spelled1.exr" -o "$out/spelled.exr" || { echo "one scene named two ways did not merge"; exit 1; }
 # Two tiles of the same size at other places hold other pixels: diff refuses to compare them.
 "$relief" render $scene -o "$out/left.exr" --spp 1 --region 0,0,16,16 --quiet
 "$relief" render $scene -o "$out/right.exr" --spp 1 --region 16,0,32,16 --quiet
