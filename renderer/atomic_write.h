@@ -14,14 +14,18 @@
 namespace relief {
 
 // `write(temporary_path)` throws on failure; a failed rename throws std::filesystem::filesystem_error.
+// The rename would replace a device or FIFO with a plain file: as root, `--json /dev/full` made
+// /dev/full a JSON file. Checked here, and by check_output_path before any work.
+inline void require_replaceable(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
+    throw std::runtime_error(path + ": is not a regular file (a device, FIFO or socket): outputs are written to files");
+}
+
 template <typename Write> void write_atomically(const std::string& path, Write write) {
   namespace fs = std::filesystem;
   fs::path target(path);
-  // The rename would replace a device or FIFO with a plain file: as root, `--json /dev/full` made
-  // /dev/full a JSON file.
-  std::error_code ec;
-  if (fs::exists(target, ec) && !fs::is_regular_file(target, ec))
-    throw std::runtime_error(path + ": is not a regular file (a device, FIFO or socket): outputs are written to files");
+  require_replaceable(path);
   fs::path temporary = target.parent_path() / ("." + target.stem().string() + ".tmp" + std::to_string(getpid()) +
                                                target.extension().string());
   try {

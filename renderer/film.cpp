@@ -25,9 +25,7 @@ void check_output_path(const std::string& path) {
   if (!fs::is_directory(folder)) throw std::runtime_error(path + ": output folder does not exist: " + folder.string());
   if (access(folder.c_str(), W_OK) != 0) throw std::runtime_error(path + ": output folder is not writable: " + folder.string());
   if (fs::is_directory(path)) throw std::runtime_error(path + ": is a directory");
-  std::error_code ec;
-  if (fs::exists(path, ec) && !fs::is_regular_file(path, ec))  // see write_atomically
-    throw std::runtime_error(path + ": is not a regular file (a device, FIFO or socket): outputs are written to files");
+  require_replaceable(path);
 }
 
 void check_output_path(const std::string& path, const std::vector<std::string>& extensions, const std::string& what) {

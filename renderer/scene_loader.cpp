@@ -942,9 +942,13 @@ std::vector<std::string> scene_input_files(const scene_data& scene) {
   for (const bezier_patch_set& set : scene.patch_sets) files.push_back(set.source);
   for (const texture_data& t : scene.textures)
     if (t.file.find('#') == std::string::npos || fs::exists(t.file)) files.push_back(t.file);  // not "<file>#image<i>"
-  files.erase(std::remove_if(files.begin(), files.end(), [](const std::string& f) { return f.empty() || !fs::is_regular_file(f); }),
-              files.end());
-  return files;
+  // Each file once, in the order first met: a glTF's meshes (and inline meshes, the scene) share
+  // one, which render_hash would otherwise read and hash once per mesh.
+  std::vector<std::string> unique;
+  std::set<std::string> seen;
+  for (const std::string& f : files)
+    if (!f.empty() && fs::is_regular_file(f) && seen.insert(f).second) unique.push_back(f);
+  return unique;
 }
 
 void prepare_textures(scene_data& scene) {
