@@ -286,6 +286,17 @@ image_errors errors_against(const rendered& img, const rendered& ref) {
 
 }  // namespace
 
+bool modes_differ(const scene_data& scene, const std::vector<detail_mode>& modes) {
+  const material_data plain;  // an object without a material has no detail
+  for (const object_data& object : scene.objects) {
+    if (object.shape == shape_type::bspline_curves) continue;  // curves take no surface detail
+    const material_data& m = object.material >= 0 ? scene.materials[size_t(object.material)] : plain;
+    for (detail_mode mode : modes)
+      if (resolve_detail(m, mode) != resolve_detail(m, modes.front())) return true;
+  }
+  return false;
+}
+
 compare_report run_compare(const compare_options& options) {
   if (options.modes.empty()) throw std::runtime_error("compare: no modes given");
   for (size_t i = 0; i < options.modes.size(); ++i)  // each mode's files are named after it

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "material.h"
+#include "scene.h"
 
 #include <string>
 #include <vector>
@@ -46,6 +47,10 @@ struct compare_report {
 
 // Throws std::runtime_error when a render fails or an output cannot be written.
 compare_report run_compare(const compare_options& options);
+
+// Whether some object of the scene is drawn differently by two of the modes: false when no material
+// has a height, normal or vector displacement map that the modes realise, and every render would be alike.
+bool modes_differ(const scene_data& scene, const std::vector<detail_mode>& modes);
 
 // The per-pixel error the sheet shows and the report averages: |Y(a) - Y(b)| / (Y(b) + 0.01), on the
 // luminance Y of the beauty.

@@ -371,6 +371,9 @@ int run_compare_command(const compare_command& cmd) {
   if (!cmd.subdivision.empty()) pass("--subdivision", cmd.subdivision);
   scene_data scene = load_scene(cmd.scene);  // a broken scene fails here, once, not in every render
   options.noise_seed = (cmd.seed >= 0 ? cmd.seed : scene.render.seed) + 1;
+  if (!modes_differ(scene, options.modes))
+    log_warning(cmd.scene + ": no material has a height, normal or vector displacement map that these modes "
+                "draw differently: every mode renders the same image");
   compare_report report = run_compare(options);
   if (!cmd.quiet)
     std::fprintf(stderr, "relief: wrote %s/{%s}.exr, sheet.png, report.json, report.md\n", cmd.output.c_str(), cmd.modes.c_str());

@@ -99,3 +99,21 @@ TEST(Compare, AFailedRunLeavesTheFolderAsItWas) {
   }
   fs::remove_all(dir);
 }
+
+// `compare` warns when every mode would render alike: no object has detail that the modes realise.
+TEST(Compare, ModesDifferOnlyWithDetailMaps) {
+  scene_data scene;
+  scene.objects.resize(1);  // no material: no detail
+  const std::vector<detail_mode> all = {detail_mode::none, detail_mode::bump, detail_mode::normal, detail_mode::displacement};
+  EXPECT_FALSE(modes_differ(scene, all));
+  scene.materials.resize(1);
+  scene.objects[0].material = 0;
+  EXPECT_FALSE(modes_differ(scene, all)) << "a material without maps";
+  scene.materials[0].normal_map.texture = 0;
+  EXPECT_TRUE(modes_differ(scene, all)) << "the normal mode draws the normal map, none does not";
+  EXPECT_FALSE(modes_differ(scene, {detail_mode::none, detail_mode::bump})) << "bump needs a height map";
+  scene.materials[0].height.texture = 0;
+  EXPECT_TRUE(modes_differ(scene, {detail_mode::none, detail_mode::bump}));
+  scene.objects[0].shape = shape_type::bspline_curves;
+  EXPECT_FALSE(modes_differ(scene, all)) << "curves take no surface detail";
+}
