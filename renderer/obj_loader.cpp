@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <vector>
 
@@ -154,6 +155,13 @@ static void check_number_lines(const std::string& text, const std::string& path)
 }
 
 polygon_mesh parse_obj(const std::string& text, const std::string& path) {
+  // tinyobjloader stops a line at a NUL byte, and messages quoting the line were cut there. A file
+  // saved as UTF-16 (a Windows editor's "Unicode") has one in every other byte and read as no faces.
+  if (text.rfind("\xFF\xFE", 0) == 0 || text.rfind("\xFE\xFF", 0) == 0)
+    throw scene_error(path, "", "the file is UTF-16 text; save the OBJ as UTF-8 or ASCII");
+  if (size_t nul = text.find('\0'); nul != std::string::npos)
+    throw scene_error(path, "line " + std::to_string(1 + std::count(text.begin(), text.begin() + nul, '\n')),
+                      "a NUL byte: an OBJ is text (UTF-16, or binary data?)");
   // A UTF-8 byte-order mark (some Windows tools write one) made tinyobjloader skip the first line.
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) return parse_obj(text.substr(3), path);
   // Lines ended by a lone CR (classic Mac OS): tinyobjloader splits them, the checks did not, and a
@@ -244,7 +252,35 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
     if (int repaired = repaired_face_index(mesh, h); repaired >= 0) holes.push_back(repaired);
   }
   mesh.tags.holes = std::move(holes);
+  for (const std::string& repeat : repeated_sharpnesses(mesh.tags.creases, mesh.tags.corners))
+    log_warning(path + ": a crease or corner tag given twice, " + repeat + ": the last is used");
   return mesh;
+}
+
+std::vector<std::string> repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,
+                                              size_t first_crease, size_t first_corner) {
+  std::vector<std::string> repeats;
+  auto said = [](float a, float b) {
+    std::ostringstream text;
+    text << "sharpness " << a << ", then " << b;
+    return text.str();
+  };
+  std::map<std::pair<int, int>, float> edges;
+  for (size_t i = first_crease; i < creases.size(); ++i) {
+    const crease_data& c = creases[i];
+    auto [at, added] = edges.try_emplace({std::min(c.v0, c.v1), std::max(c.v0, c.v1)}, c.sharpness);
+    if (!added && at->second != c.sharpness)
+      repeats.push_back("edge " + std::to_string(at->first.first) + "-" + std::to_string(at->first.second) + ": " + said(at->second, c.sharpness));
+    at->second = c.sharpness;
+  }
+  std::map<int, float> vertices;
+  for (size_t i = first_corner; i < corners.size(); ++i) {
+    const corner_data& c = corners[i];
+    auto [at, added] = vertices.try_emplace(c.vertex, c.sharpness);
+    if (!added && at->second != c.sharpness) repeats.push_back("vertex " + std::to_string(c.vertex) + ": " + said(at->second, c.sharpness));
+    at->second = c.sharpness;
+  }
+  return repeats;
 }
 
 int repaired_face_index(const polygon_mesh& mesh, int file_face) {

@@ -7,6 +7,7 @@
 #include "scene.h"
 
 #include <string>
+#include <vector>
 
 namespace relief {
 
@@ -24,5 +25,11 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where = "");
 // Face `file_face` of the file as an index into the repaired mesh, or -1 when the repair removed it:
 // holes name faces as the file numbers them.
 int repaired_face_index(const polygon_mesh& mesh, int file_face);
+
+// The creases from `first_crease` on and the corners from `first_corner` on that repeat an earlier
+// one of those with another sharpness, each as "edge 3-4: sharpness 1, then 2" or "vertex 5: ...".
+// The last is used (OpenSubdiv and Embree both keep it); the loaders warn with these.
+std::vector<std::string> repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,
+                                              size_t first_crease = 0, size_t first_corner = 0);
 
 }  // namespace relief

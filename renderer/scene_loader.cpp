@@ -429,6 +429,8 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
   if (j.contains("uv_interpolation"))
     s.uv_interp = r.enumeration<uv_interpolation>(j["uv_interpolation"], path + ".uv_interpolation");
   long long last_vertex = (long long)mesh.positions.size() - 1;
+  // The scene's creases and corners override the mesh file's; within the scene, one given twice warns.
+  const size_t file_creases = s.creases.size(), file_corners = s.corners.size();
   if (j.contains("creases")) {
     const json& creases = r.array(j["creases"], path + ".creases");
     for (size_t i = 0; i < creases.size(); ++i) {
@@ -461,6 +463,8 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
       s.corners.push_back({r.integer_in(c[0], cp + "[0]", 0, last_vertex), r.number_in(c[1], cp + "[1]", 0, 1e6)});
     }
   }
+  for (const std::string& repeat : repeated_sharpnesses(s.creases, s.corners, file_creases, file_corners))
+    r.warn(path, "a crease or corner given twice, " + repeat + ": the last is used");
   if (j.contains("holes")) {  // face indices as the mesh file numbers them, before its repair
     const json& holes = r.array(j["holes"], path + ".holes");
     const long long file_faces = (long long)(mesh.face_sizes.size() + mesh.removed_faces.size());

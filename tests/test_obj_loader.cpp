@@ -1,4 +1,5 @@
 // OBJ cages: faces keep their arity, UVs stay face-varying, OpenSubdiv tags are read.
+#include "log.h"
 #include "obj_loader.h"
 #include "scene_error.h"
 
@@ -116,6 +117,18 @@ TEST(ObjLoader, ByteOrderMarkHexAndShortVertices) {
   EXPECT_EQ(error("v 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 1 1 0\nvt 0.5\nf 1 2 3\n"), "") << "w, vertex colours and 1D UVs still load";
 }
 
+// A crease or corner tag given twice with two sharpnesses keeps the last, as OpenSubdiv does, and warns.
+TEST(ObjLoader, RepeatedCreasesWarn) {
+  const std::string quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
+  clear_recorded_warnings();
+  polygon_mesh m = parse_obj(quad + "t crease 2/1/0 0 1 2\nt crease 2/1/0 1 0 4\nt corner 1/1/0 2 1\nt corner 1/1/0 2 1\n", "cage.obj");
+  EXPECT_EQ(m.tags.creases.size(), 2u);
+  auto warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u) << "the corner repeats its sharpness: nothing to say";
+  EXPECT_EQ(warnings[0], "cage.obj: a crease or corner tag given twice, edge 0-1: sharpness 2, then 4: the last is used");
+  clear_recorded_warnings();
+}
+
 TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 9\n").find("cage.obj: face 0"), std::string::npos);
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\n").find("no faces"), std::string::npos);
@@ -160,6 +173,11 @@ TEST(ObjLoader, Errors) {
       << "finite values in range still load";
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 4\n").find("some faces have texture"),
             std::string::npos);
+  // A NUL byte cut messages short (tinyobjloader ends a line there); UTF-16 read as "no faces".
+  EXPECT_NE(error_of(tri + std::string("f 1 2\0 3\n", 11)).find("cage.obj: line 4: a NUL byte: an OBJ is text"), std::string::npos);
+  std::string utf16 = "\xFF\xFE";
+  for (char c : tri + "f 1 2 3\n") utf16 += std::string(1, c) + '\0';
+  EXPECT_NE(error_of(utf16).find("cage.obj: the file is UTF-16 text; save the OBJ as UTF-8 or ASCII"), std::string::npos);
   try {
     load_obj("/nonexistent/cage.obj");
     FAIL();

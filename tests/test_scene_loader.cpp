@@ -207,6 +207,14 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
   clear_recorded_warnings();
   parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 10, "max_level": 10 } } ] })", "ok.json");
   EXPECT_TRUE(recorded_warnings().empty());
+  // A crease or corner given twice: the last sharpness is used (OpenSubdiv's and Embree's rule), and it says so.
+  parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline +
+                       R"(, "subdivision": { "creases": [[0, 1, 2], [2, 3, 1], [1, 0, 3]], "corners": [[2, 1], [2, 1]] } } ] })",
+                   "c.json");
+  warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "c.json: objects[0].subdivision: a crease or corner given twice, edge 0-1: sharpness 2, then 3: the last is used");
+  clear_recorded_warnings();
 }
 
 TEST(SceneLoader, TextureThatIsAFolder) {
