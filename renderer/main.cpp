@@ -710,6 +710,14 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    // CLI11 reads a misspelt command as a missing one ("A subcommand is required"): name it.
+    if (argc > 1 && argv[1][0] != '-' && app.get_subcommands().empty()) {
+      std::string names;
+      for (const CLI::App* command : app.get_subcommands({})) names += (names.empty() ? "" : ", ") + command->get_name();
+      std::fprintf(stderr, "relief: unknown command '%s' (the commands: %s)\nRun with --help for more information.\n",
+                   printable_utf8(argv[1]).c_str(), names.c_str());
+      return 2;
+    }
     int code = app.exit(e);
     return code == 0 ? 0 : 2;
   }
