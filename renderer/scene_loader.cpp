@@ -934,6 +934,16 @@ camera_data default_camera_for(const scene_data& scene) {
   // A three-quarter view from the front, slightly above, with the bounding sphere filling the frame.
   vec3 direction = glm::normalize(vec3(0.6f, 0.45f, 1.0f));
   float distance = radius / std::sin(glm::radians(camera.yfov) * 0.5f) * 1.1f;
+  // Geometry far out puts the framing camera farther still: said here, or the camera takes the blame.
+  if (!(glm::length(center) + distance <= 1e18f)) {
+    char reach[32];
+    float farthest = 0;
+    for (int k = 0; k < 3; ++k) farthest = std::max({farthest, std::abs(lo[k]), std::abs(hi[k])});
+    std::snprintf(reach, sizeof reach, "%.3g", double(farthest));
+    throw scene_error(scene.path, "", std::string("the scene has no camera, and one framing its geometry (which reaches ") + reach +
+                                          " from the origin) would stand beyond the 1e18 that Embree traces: check the "
+                                          "geometry's coordinates, or give the scene a camera");
+  }
   camera.to = center;
   camera.from = center + direction * distance;
   camera.up = {0, 1, 0};

@@ -373,6 +373,16 @@ TEST(SceneLoader, RelativePathsAndTexturesFromTheSceneFolder) {
   EXPECT_EQ(s.objects[0].subdivision.creases.size(), 2u);
   EXPECT_EQ(s.objects[1].subdivision.creases.size(), 1u);
   EXPECT_TRUE(s.camera) << "a default camera frames the scene";
+  // Geometry too far out for a framing camera says so (the camera's 'from' was blamed).
+  std::ofstream(dir / "far.obj") << "v 0 0 0\nv 1e30 0 0\nv 0 1 0\nf 1 2 3\n";
+  try {
+    load_scene((dir / "far.obj").string());
+    ADD_FAILURE() << "a camera framed geometry 1e30 away";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("far.obj: the scene has no camera, and one framing its geometry (which reaches 1e+30 from "
+                                         "the origin) would stand beyond the 1e18 that Embree traces"),
+              std::string::npos) << e.what();
+  }
   fs::remove_all(dir);
 }
 
