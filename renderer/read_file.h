@@ -10,11 +10,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <string>
 
 namespace relief {
 
-// `pipes_too`: a FIFO or pipe (`relief render <(...)`) is read too, for a caller that reads it once.
+// `pipes_too`: a FIFO or pipe (`relief render <(...)`) is read too. A pipe gives its bytes once, so
+// they are kept: a later read of the same path (the scene again for each of --frames) gets them again.
 inline std::string read_file(const std::string& path, bool pipes_too = false) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -25,12 +28,20 @@ inline std::string read_file(const std::string& path, bool pipes_too = false) {
   // the second read waited forever for a writer.
   if (!fs::is_regular_file(status) && !(pipes_too && fs::is_fifo(status)))
     throw scene_error(path, "", "is not a regular file (a FIFO, device or socket)");
+  static std::mutex piped_mutex;
+  static std::map<std::string, std::string> piped;
+  std::unique_lock<std::mutex> lock(piped_mutex, std::defer_lock);
+  if (fs::is_fifo(status)) {
+    lock.lock();
+    if (auto found = piped.find(path); found != piped.end()) return found->second;
+  }
   std::ifstream file(path, std::ios::binary);
   if (!file) throw scene_error(path, "", std::string("cannot open: ") + std::strerror(errno));
   std::string text;
   char buffer[1 << 16];
   while (file.read(buffer, sizeof buffer) || file.gcount() > 0) text.append(buffer, size_t(file.gcount()));
   if (file.bad()) throw scene_error(path, "", "cannot read the whole file (a read error)");
+  if (lock.owns_lock()) piped[path] = text;
   return text;
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Frames: `--frames 1..8` writes one numbered EXR per frame of the scene's animation; a frame rendered
 # on its own (one cluster task) is bit-identical to the same frame of the sequence; frames differ;
-# a frame splits into tiles that merge back bit for bit, and tiles of two frames are refused.
+# a frame splits into tiles that merge back bit for bit, and tiles of two frames are refused; a scene
+# given through a pipe renders every frame.
 # Usage: frames_test.sh RELIEF OUT_DIR
 set -eu
 relief=$1 out=$2/frames
@@ -23,4 +24,10 @@ same "$out/merged.exr" "$out/seq_0005.exr" || { echo "merged tiles of frame 5 di
 if "$relief" merge "$out/tile0_0005.exr" "$out/tile1_0004.exr" -o "$out/refused.exr" 2>/dev/null; then
   echo "tiles of frames 5 and 4 were merged"; exit 1
 fi
-echo "8 frames written; a lone frame equals the sequence's bit for bit; tiles of a frame merge exactly; mixed frames refused"
+# A scene through a pipe gives its bytes once: every frame after the first read an empty scene.
+# (The mesh path made absolute: a piped scene's relative paths start from /dev/fd.)
+sed "s|\"cube.obj\"|\"$PWD/scenes/tests/cube.obj\"|" $scene > "$out/absolute.json"
+"$relief" render <(cat "$out/absolute.json") --frames 4..5 -o "$out/piped_####.exr" --quiet
+same "$out/piped_0005.exr" "$out/seq_0005.exr" || { echo "frame 5 of a piped scene differs from frame 5"; exit 1; }
+echo "8 frames written; a lone frame equals the sequence's bit for bit; tiles of a frame merge exactly; mixed frames refused;"\
+  "a piped scene renders every frame"
