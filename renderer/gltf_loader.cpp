@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <optional>
@@ -75,13 +76,16 @@ struct import_context {
   throw scene_error(ctx.path, where, problem);
 }
 
+// A number as messages quote it ("1e+30").
+std::string number_text(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+
 // A number of the file as the float Relief keeps it.
 float to_float(const import_context& ctx, double value, const std::string& where) {
-  if (!fits_float(value)) {
-    std::ostringstream text;
-    text << value;
-    fail(ctx, where, "value " + text.str() + " does not fit a 32-bit float");
-  }
+  if (!fits_float(value)) fail(ctx, where, "value " + number_text(value) + " does not fit a 32-bit float");
   return float(value);
 }
 
@@ -276,6 +280,51 @@ void check_node_transforms(const std::string& path, const nlohmann::json& gltf) 
   }
 }
 
+// tinygltf takes a perspective camera's numbers as given, and reads an aspectRatio of 0 as absent.
+// The spec: 0 < yfov < pi, znear > 0, and aspectRatio > 0 where it is given.
+void check_cameras(const std::string& path, const nlohmann::json& gltf) {
+  auto cameras = gltf.find("cameras");
+  if (cameras == gltf.end() || !cameras->is_array()) return;
+  for (size_t i = 0; i < cameras->size(); ++i) {
+    const nlohmann::json& camera = (*cameras)[i];
+    if (!camera.is_object() || !camera.contains("perspective") || !camera["perspective"].is_object()) continue;
+    const nlohmann::json& perspective = camera["perspective"];
+    const std::string where = indexed("cameras", i) + ".perspective";
+    auto check = [&](const char* key, double above, double below, const std::string& rule) {
+      if (!perspective.contains(key)) return;  // yfov and znear are required: tinygltf says so
+      const nlohmann::json& value = perspective[key];
+      if (!value.is_number() || !(value.get<double>() > above && value.get<double>() < below))
+        throw scene_error(path, where + "." + key, "value " + shortened(value.dump()) + " is not " + rule + ", as glTF requires");
+    };
+    const double infinity = std::numeric_limits<double>::infinity();
+    check("yfov", 0, glm::pi<double>(), "between 0 and pi (radians)");
+    check("znear", 0, infinity, "above 0");
+    check("aspectRatio", 0, infinity, "above 0");
+  }
+}
+
+// glTF URIs are relative paths or data: URIs. tinygltf joined an absolute path or a file:// URI to
+// the file's folder: an image that exists "could not be decoded" or was "not found", a buffer too.
+void check_relative_uris(const std::string& path, const nlohmann::json& gltf) {
+  for (const char* list : {"buffers", "images"}) {
+    auto items = gltf.find(list);
+    if (items == gltf.end() || !items->is_array()) continue;
+    for (size_t i = 0; i < items->size(); ++i) {
+      const nlohmann::json& item = (*items)[i];
+      if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
+      const std::string& uri = item["uri"].get_ref<const std::string&>();
+      const bool drive = uri.size() >= 3 && std::isalpha(static_cast<unsigned char>(uri[0])) && uri[1] == ':' &&
+                         (uri[2] == '/' || uri[2] == '\\');  // a Windows path, C:/ or C:\ (backslash)
+      const bool absolute = !uri.empty() && (uri[0] == '/' || uri[0] == '\\' || drive);
+      if (!absolute && lowercase(uri.substr(0, 5)) != "file:") continue;
+      const std::string what = std::string(list) == "images" ? "image" : "buffer";
+      throw scene_error(path, indexed(list, i) + ".uri",
+                        what + " URI \"" + shortened(uri) +
+                            "\" is an absolute path; glTF URIs are relative to the .gltf or .glb file's folder");
+    }
+  }
+}
+
 tinygltf::Model load_model(const std::string& path) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   if (fs::is_directory(path)) throw scene_error(path, "", "is a folder, not a file");
@@ -326,6 +375,8 @@ tinygltf::Model load_model(const std::string& path) {
       check_unsigned_members(path, gltf, "");
       check_data_uri_lengths(path, gltf);
       check_node_transforms(path, gltf);
+      check_cameras(path, gltf);
+      check_relative_uris(path, gltf);
     }
   }
   tinygltf::TinyGLTF loader;
@@ -749,12 +800,16 @@ std::shared_ptr<const texture_image> decode_image(import_context& ctx, int image
   return cached;
 }
 
-texture_wrap wrap_from_gl(int mode) {
+// glTF's three wrap modes; any other number was read as REPEAT.
+texture_wrap wrap_from_gl(const import_context& ctx, int mode, const std::string& where) {
   switch (mode) {
     case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return texture_wrap::clamp;
     case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: return texture_wrap::mirror;
-    default: return texture_wrap::repeat;  // 10497, and glTF's default
+    case TINYGLTF_TEXTURE_WRAP_REPEAT: return texture_wrap::repeat;  // also glTF's default
   }
+  fail(ctx, where,
+       "value " + std::to_string(mode) +
+           " is not a glTF wrap mode: 33071 (CLAMP_TO_EDGE), 33648 (MIRRORED_REPEAT) or 10497 (REPEAT)");
 }
 
 bool read_number(const tinygltf::Value& object, const char* key, double& out) {
@@ -813,8 +868,9 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
     if (size_t(texture.sampler) >= model.samplers.size())
       fail(ctx, texture_where + ".sampler", "sampler " + std::to_string(texture.sampler) + " does not exist");
     const tinygltf::Sampler& sampler = model.samplers[size_t(texture.sampler)];
-    wrap_u = wrap_from_gl(sampler.wrapS);
-    wrap_v = wrap_from_gl(sampler.wrapT);
+    std::string sampler_where = indexed("samplers", size_t(texture.sampler));
+    wrap_u = wrap_from_gl(ctx, sampler.wrapS, sampler_where + ".wrapS");
+    wrap_v = wrap_from_gl(ctx, sampler.wrapT, sampler_where + ".wrapT");
   }
 
   uv_transform transform;
@@ -969,7 +1025,14 @@ material_data import_material(import_context& ctx, int index) {
   int normal_texture = import_texture(ctx, normal.index, normal.texCoord, normal.extensions,
                                       texture_colorspace::linear, where + ".normalTexture");
   if (normal_texture >= 0) {
-    material.normal_map = {normal_texture, to_float(ctx, normal.scale, where + ".normalTexture.scale"), normal_map_convention::opengl};
+    const std::string scale_where = where + ".normalTexture.scale";
+    const float scale = to_float(ctx, normal.scale, scale_where);
+    // Legal, as the scaled normal is normalized, but past 100 every tilted normal lies almost in the
+    // surface: more likely a mistake than a look (a scene file's normal map strength stops at 100).
+    if (std::abs(scale) > 100)
+      warn(ctx, scale_where + ": value " + number_text(normal.scale) +
+                    " is outside [-100, 100], far past a normal map's usual strength (about 1); read as given");
+    material.normal_map = {normal_texture, scale, normal_map_convention::opengl};
     material.detail = detail_mode::normal;
   }
   return material;
@@ -1017,10 +1080,14 @@ mat4 local_transform(const import_context& ctx, const tinygltf::Node& node, cons
     if (!node.rotation.empty()) {
       if (node.rotation.size() != 4) fail(ctx, where + ".rotation", "expected 4 numbers (x, y, z, w)");
       glm::dquat q(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]);  // (w, x, y, z)
+      // The spec asks for a unit quaternion. Exporters round, so a length within [0.9, 1.1] is
+      // normalized without a word; any other (zero, [0, 0, 0, 2], an axis and angle) means no
+      // rotation Relief could know, and is an error.
       double length = glm::length(q);
-      if (!(length > 0) || !std::isfinite(length))
-        fail(ctx, where + ".rotation", "not a unit quaternion");
-      m = m * mat4(glm::mat4_cast(q / length));  // renormalized: exporters round
+      if (!(length >= 0.9 && length <= 1.1))
+        fail(ctx, where + ".rotation",
+             "not a unit quaternion (its length is " + number_text(length) + "); glTF rotations are (x, y, z, w) of length 1");
+      m = m * mat4(glm::mat4_cast(q / length));
     }
     if (!node.scale.empty()) {
       if (node.scale.size() != 3) fail(ctx, where + ".scale", "expected 3 numbers");
@@ -1086,10 +1153,10 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
     warn(ctx, where + ": " + camera.type + " cameras are not supported; skipped");
     return;
   }
-  double yfov = camera.perspective.yfov;  // radians
+  double yfov = camera.perspective.yfov;  // radians, in (0, pi): check_cameras
   std::optional<vec3> y = world_axis(world, 1), z = world_axis(world, 2);
-  if (!(yfov > 0 && yfov < glm::pi<double>()) || !y || !z) {
-    warn(ctx, where + ": the camera has an invalid field of view or a degenerate transform; skipped");
+  if (!y || !z) {
+    warn(ctx, where + ": the camera's transform is degenerate; skipped");
     return;
   }
   camera_data data;
@@ -1168,29 +1235,68 @@ void import_light(import_context& ctx, int node_index, const mat4& world) {
   ctx.scene.lights.push_back(data);
 }
 
-// Depth-first, parents before children; `on_path` catches cycles, which glTF forbids.
-void import_node(import_context& ctx, int node_index, const std::string& where, const mat4& parent,
-                 std::vector<char>& on_path) {
-  if (node_index < 0 || size_t(node_index) >= ctx.model.nodes.size())
-    fail(ctx, where, "node " + std::to_string(node_index) + " does not exist");
-  if (on_path[size_t(node_index)])
-    fail(ctx, where, "node " + std::to_string(node_index) + " is its own ancestor");
-  on_path[size_t(node_index)] = 1;
+// glTF's nodes form disjoint trees: at most one parent each, and no node its own ancestor. A node
+// under two parents was imported twice (and one shared at every level of a chain, 2^depth times);
+// a cycle that no scene reaches was dropped without a word. Returns each node's parent, -1 for none.
+std::vector<int> node_parents(const import_context& ctx) {
+  const std::vector<tinygltf::Node>& nodes = ctx.model.nodes;
+  std::vector<int> parent(nodes.size(), -1);
+  for (size_t i = 0; i < nodes.size(); ++i)
+    for (size_t k = 0; k < nodes[i].children.size(); ++k) {
+      const int child = nodes[i].children[k];
+      const std::string where = indexed(indexed("nodes", i) + ".children", k);
+      if (child < 0 || size_t(child) >= nodes.size())
+        fail(ctx, where, "node " + std::to_string(child) + " does not exist");
+      const int first = parent[size_t(child)];
+      if (first == int(i))
+        fail(ctx, where, indexed("nodes", size_t(child)) + " appears twice in " + indexed("nodes", i) + ".children");
+      if (first >= 0)
+        fail(ctx, where,
+             indexed("nodes", size_t(child)) + " appears as a child of " + indexed("nodes", size_t(first)) +
+                 " and of " + indexed("nodes", i) + "; a glTF node has at most one parent");
+      parent[size_t(child)] = int(i);
+    }
+  // With one parent each, a cycle is a chain of parents that comes back to itself. Each node's chain
+  // is followed up to a root or to a node already known to reach one: every node is walked once.
+  enum : char { unknown, on_walk, reaches_root };
+  std::vector<char> state(nodes.size(), unknown);
+  std::vector<size_t> walk;
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    walk.clear();
+    for (size_t n = i; state[n] != reaches_root;) {
+      if (state[n] == on_walk)
+        fail(ctx, indexed("nodes", n), "the node is its own ancestor (a cycle through children); glTF nodes form trees");
+      state[n] = on_walk;
+      walk.push_back(n);
+      if (parent[n] < 0) break;
+      n = size_t(parent[n]);
+    }
+    for (size_t n : walk) state[n] = reaches_root;
+  }
+  return parent;
+}
 
-  const tinygltf::Node& node = ctx.model.nodes[size_t(node_index)];
-  std::string node_where = indexed("nodes", size_t(node_index));
-  mat4 world = parent * local_transform(ctx, node, node_where);
-  if (node.mesh >= 0) import_mesh_instance(ctx, node_index, world);
-  if (node.camera >= 0) import_camera(ctx, node_index, world);
-  import_light(ctx, node_index, world);
-  for (size_t k = 0; k < node.children.size(); ++k)
-    import_node(ctx, node.children[k], indexed(node_where + ".children", k), world, on_path);
-
-  on_path[size_t(node_index)] = 0;
+// Depth-first, parents before children, with a stack of its own: a chain of 200,000 nodes, one
+// call per level, overflowed the thread's stack. The hierarchy is a set of trees (node_parents).
+void import_node(import_context& ctx, int root, const std::string& where, const mat4& parent) {
+  if (root < 0 || size_t(root) >= ctx.model.nodes.size())
+    fail(ctx, where, "node " + std::to_string(root) + " does not exist");
+  std::vector<std::pair<int, mat4>> pending = {{root, parent}};  // a node and its parent's world
+  while (!pending.empty()) {
+    const auto [node_index, parent_world] = pending.back();
+    pending.pop_back();
+    const tinygltf::Node& node = ctx.model.nodes[size_t(node_index)];
+    const mat4 world = parent_world * local_transform(ctx, node, indexed("nodes", size_t(node_index)));
+    if (node.mesh >= 0) import_mesh_instance(ctx, node_index, world);
+    if (node.camera >= 0) import_camera(ctx, node_index, world);
+    import_light(ctx, node_index, world);
+    for (auto child = node.children.rbegin(); child != node.children.rend(); ++child)  // first child on top
+      pending.push_back({*child, world});
+  }
 }
 
 // The default scene's nodes, or every node that is nobody's child when there is no default scene.
-std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx) {
+std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx, const std::vector<int>& parent) {
   const tinygltf::Model& model = ctx.model;
   std::vector<std::pair<int, std::string>> roots;
   if (model.defaultScene >= 0) {
@@ -1198,15 +1304,22 @@ std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx) {
       fail(ctx, "scene", "scene " + std::to_string(model.defaultScene) + " does not exist");
     const tinygltf::Scene& scene = model.scenes[size_t(model.defaultScene)];
     std::string where = indexed("scenes", size_t(model.defaultScene)) + ".nodes";
-    for (size_t k = 0; k < scene.nodes.size(); ++k) roots.push_back({scene.nodes[k], indexed(where, k)});
+    // A scene lists root nodes, each once: a child or a repeat here was imported twice.
+    std::set<int> listed;
+    for (size_t k = 0; k < scene.nodes.size(); ++k) {
+      const int node = scene.nodes[k];
+      const std::string at = indexed(where, k);
+      if (node >= 0 && size_t(node) < model.nodes.size() && parent[size_t(node)] >= 0)
+        fail(ctx, at,
+             indexed("nodes", size_t(node)) + " is a child of " + indexed("nodes", size_t(parent[size_t(node)])) +
+                 "; a scene lists root nodes only");
+      if (!listed.insert(node).second) fail(ctx, at, indexed("nodes", size_t(node)) + " is listed twice");
+      roots.push_back({node, at});
+    }
     return roots;
   }
-  std::vector<char> is_child(model.nodes.size(), 0);
-  for (const tinygltf::Node& node : model.nodes)
-    for (int child : node.children)
-      if (child >= 0 && size_t(child) < model.nodes.size()) is_child[size_t(child)] = 1;
   for (size_t i = 0; i < model.nodes.size(); ++i)
-    if (!is_child[i]) roots.push_back({int(i), indexed("nodes", i)});
+    if (parent[i] < 0) roots.push_back({int(i), indexed("nodes", i)});
   return roots;
 }
 
@@ -1217,6 +1330,7 @@ void import_gltf(const std::string& path, scene_data& scene, const gltf_import_o
   import_context ctx(path, model, scene, options);
   check_version(ctx);
   check_required_extensions(ctx);
+  const std::vector<int> parent = node_parents(ctx);
 
   // Materials first, in the file's order, so that glTF material i is scene material first + i.
   if (options.material_override < 0) {
@@ -1227,8 +1341,7 @@ void import_gltf(const std::string& path, scene_data& scene, const gltf_import_o
     }
   }
 
-  std::vector<char> on_path(model.nodes.size(), 0);
-  for (const auto& [node, where] : root_nodes(ctx)) import_node(ctx, node, where, options.parent, on_path);
+  for (const auto& [node, where] : root_nodes(ctx, parent)) import_node(ctx, node, where, options.parent);
 }
 
 }  // namespace relief

@@ -702,4 +702,168 @@ TEST_F(GltfLoaderTest, IntegerPositionsWithoutQuantizationWarn) {
   EXPECT_EQ(declared.meshes[0].positions, scene.meshes[0].positions);
 }
 
+// ---- values the spec rules out, which were read as something else ----
+
+const std::string textured_mesh =
+    R"({"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "mode": 5, "material": 0}]})";
+
+// An unknown wrap mode was read as REPEAT.
+TEST_F(GltfLoaderTest, SamplerWrapModeMustBeGltfs) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  quad_buffer buffer;
+  auto with_sampler = [&](const std::string& name, const std::string& sampler) {
+    return write(name, quad_gltf(buffer, 4, textured_mesh,
+                                 R"("materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+                                    "textures": [{"source": 0, "sampler": 0}], "images": [{"uri": "logo.png"}],
+                                    "samplers": [)" + sampler + R"(], "nodes": [{"mesh": 0}])"));
+  };
+  std::string message = import_error(with_sampler("wrap_s.gltf", R"({"wrapS": 12345})"));
+  EXPECT_NE(message.find("samplers[0].wrapS: value 12345 is not a glTF wrap mode"), std::string::npos) << message;
+  message = import_error(with_sampler("wrap_t.gltf", R"({"wrapS": 33071, "wrapT": 0})"));
+  EXPECT_NE(message.find("samplers[0].wrapT: value 0 is not a glTF wrap mode"), std::string::npos) << message;
+  scene_data scene;  // the three modes, and glTF's default (repeat)
+  import_gltf(with_sampler("wrap_ok.gltf", R"({"wrapS": 10497, "wrapT": 33648})"), scene, {});
+  ASSERT_EQ(scene.textures.size(), 1u);
+  EXPECT_EQ(scene.textures[0].wrap_u, texture_wrap::repeat);
+  EXPECT_EQ(scene.textures[0].wrap_v, texture_wrap::mirror);
+}
+
+// A normal map's scale past a float's range is an error; a huge one that fits is legal (the scaled
+// normal is normalized) but makes every normal lie in the surface: a warning.
+TEST_F(GltfLoaderTest, NormalTextureScale) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  quad_buffer buffer;
+  auto with_scale = [&](const std::string& name, const std::string& scale) {
+    return write(name, quad_gltf(buffer, 4, textured_mesh,
+                                 R"("materials": [{"normalTexture": {"index": 0, "scale": )" + scale + R"(}}],
+                                    "textures": [{"source": 0}], "images": [{"uri": "logo.png"}], "nodes": [{"mesh": 0}])"));
+  };
+  std::string message = import_error(with_scale("overflow.gltf", "1e39"));
+  EXPECT_NE(message.find("materials[0].normalTexture.scale: value 1e+39 does not fit a 32-bit float"), std::string::npos) << message;
+  scene_data scene;
+  import_gltf(with_scale("huge.gltf", "1e30"), scene, {});
+  EXPECT_FLOAT_EQ(scene.materials.at(0).normal_map.strength, 1e30f);  // read as given
+  EXPECT_TRUE(any_warning_contains("materials[0].normalTexture.scale: value 1e+30 is outside [-100, 100]"));
+  clear_recorded_warnings();
+  scene_data usual;
+  import_gltf(with_scale("usual.gltf", "-2"), usual, {});
+  EXPECT_FLOAT_EQ(usual.materials.at(0).normal_map.strength, -2);
+  EXPECT_FALSE(any_warning_contains("normalTexture.scale"));
+}
+
+// aspectRatio 0 read as absent, a negative one and a znear of 0 were taken; a yfov of 0 or pi
+// skipped the camera with a warning.
+TEST_F(GltfLoaderTest, CameraPerspectiveOutsideTheSpecRefused) {
+  quad_buffer buffer;
+  auto with_camera = [&](const std::string& name, const std::string& perspective) {
+    return write(name, quad_gltf(buffer, 4, strip_mesh,
+                                 R"("cameras": [{"type": "perspective", "perspective": )" + perspective + R"(}],
+                                    "nodes": [{"mesh": 0}, {"camera": 0}])"));
+  };
+  struct bad_camera {
+    const char* perspective;
+    const char* message;
+  };
+  for (const bad_camera& bad : {
+           bad_camera{R"({"yfov": 0.8, "znear": 0.1, "aspectRatio": 0})", "cameras[0].perspective.aspectRatio: value 0 is not above 0"},
+           bad_camera{R"({"yfov": 0.8, "znear": 0.1, "aspectRatio": -1.5})", "cameras[0].perspective.aspectRatio: value -1.5 is not above 0"},
+           bad_camera{R"({"yfov": 0.8, "znear": 0.1, "aspectRatio": "wide"})", "cameras[0].perspective.aspectRatio: value \"wide\" is not above 0"},
+           bad_camera{R"({"yfov": 0, "znear": 0.1})", "cameras[0].perspective.yfov: value 0 is not between 0 and pi"},
+           bad_camera{R"({"yfov": 3.2, "znear": 0.1})", "cameras[0].perspective.yfov: value 3.2 is not between 0 and pi"},
+           bad_camera{R"({"yfov": 0.8, "znear": 0})", "cameras[0].perspective.znear: value 0 is not above 0"}}) {
+    std::string message = import_error(with_camera("camera.gltf", bad.perspective));
+    EXPECT_NE(message.find(bad.message), std::string::npos) << message;
+  }
+  scene_data scene;
+  import_gltf(with_camera("camera_ok.gltf", R"({"yfov": 0.8, "znear": 0.1, "aspectRatio": 1.5})"), scene, {});
+  EXPECT_TRUE(scene.camera.has_value());
+}
+
+// Any non-zero quaternion was normalized: [0, 0, 0, 2] or an axis-angle written by mistake turned
+// into some rotation without a word. Exporters' rounding is still normalized.
+TEST_F(GltfLoaderTest, RotationMustBeAUnitQuaternion) {
+  quad_buffer buffer;
+  auto with_rotation = [&](const std::string& name, const std::string& rotation) {
+    return write(name, quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0, "rotation": )" + rotation + "}]"));
+  };
+  std::string message = import_error(with_rotation("double.gltf", "[0, 0, 0, 2]"));
+  EXPECT_NE(message.find("nodes[0].rotation: not a unit quaternion (its length is 2)"), std::string::npos) << message;
+  message = import_error(with_rotation("axis_angle.gltf", "[0, 1, 0, 1.5707963]"));
+  EXPECT_NE(message.find("nodes[0].rotation: not a unit quaternion"), std::string::npos) << message;
+  message = import_error(with_rotation("zero.gltf", "[0, 0, 0, 0]"));
+  EXPECT_NE(message.find("nodes[0].rotation: not a unit quaternion (its length is 0)"), std::string::npos) << message;
+  scene_data scene;  // rounded: 90 degrees about +Y, normalized
+  import_gltf(with_rotation("rounded.gltf", "[0, 0.7072, 0, 0.7072]"), scene, {});
+  ASSERT_EQ(scene.objects.size(), 1u);
+  expect_near(vec3(scene.objects[0].world_from_object * vec4(1, 0, 0, 0)), {0, 0, -1});
+}
+
+// glTF's nodes form disjoint trees. A node under two parents was imported twice, a cycle that no
+// scene reaches was dropped without a word, and a scene root that is also a child came in twice.
+TEST_F(GltfLoaderTest, NodeHierarchyMustBeTrees) {
+  quad_buffer buffer;
+  auto with_nodes = [&](const std::string& name, const std::string& nodes) {
+    return write(name, quad_gltf(buffer, 4, strip_mesh, nodes));
+  };
+  std::string message = import_error(with_nodes(
+      "two_parents.gltf", R"("scene": 0, "scenes": [{"nodes": [0, 1]}],
+                             "nodes": [{"children": [2]}, {"children": [2]}, {"mesh": 0}])"));
+  EXPECT_NE(message.find("nodes[1].children[0]: nodes[2] appears as a child of nodes[0] and of nodes[1]"), std::string::npos)
+      << message;
+  message = import_error(with_nodes("twice.gltf", R"("nodes": [{"children": [1, 1]}, {"mesh": 0}])"));
+  EXPECT_NE(message.find("nodes[0].children[1]: nodes[1] appears twice in nodes[0].children"), std::string::npos) << message;
+  // No default scene: the roots are the nodes nobody lists as a child, and a cycle has none.
+  message = import_error(with_nodes("loose_cycle.gltf", R"("nodes": [{"mesh": 0, "children": [1]}, {"children": [0]}])"));
+  EXPECT_NE(message.find("is its own ancestor"), std::string::npos) << message;
+  message = import_error(with_nodes(
+      "unreached_cycle.gltf", R"("scene": 0, "scenes": [{"nodes": [0]}],
+                                 "nodes": [{"mesh": 0}, {"children": [2]}, {"children": [3]}, {"children": [1]}])"));
+  EXPECT_NE(message.find("is its own ancestor"), std::string::npos) << message;
+  message = import_error(with_nodes(
+      "child_root.gltf", R"("scene": 0, "scenes": [{"nodes": [0, 1]}], "nodes": [{"children": [1]}, {"mesh": 0}])"));
+  EXPECT_NE(message.find("scenes[0].nodes[1]: nodes[1] is a child of nodes[0]"), std::string::npos) << message;
+  message = import_error(with_nodes("root_twice.gltf", R"("scene": 0, "scenes": [{"nodes": [0, 0]}], "nodes": [{"mesh": 0}])"));
+  EXPECT_NE(message.find("scenes[0].nodes[1]: nodes[0] is listed twice"), std::string::npos) << message;
+}
+
+// A hierarchy as deep as its node count: one frame per level overflowed the stack.
+TEST_F(GltfLoaderTest, DeepNodeChain) {
+  quad_buffer buffer;
+  const int depth = 200000;
+  std::string nodes = R"("nodes": [)";
+  for (int i = 0; i + 1 < depth; ++i) nodes += R"({"children": [)" + std::to_string(i + 1) + "]},";
+  nodes += R"({"mesh": 0, "translation": [1, 0, 0]}])";
+  scene_data scene;
+  import_gltf(write("deep_chain.gltf", quad_gltf(buffer, 4, strip_mesh, nodes)), scene, {});
+  ASSERT_EQ(scene.objects.size(), 1u);
+  expect_near(vec3(scene.objects[0].world_from_object[3]), {1, 0, 0});
+}
+
+// glTF URIs are relative or data: URIs. tinygltf joined an absolute path to the file's folder:
+// "could not be decoded" or "file not found" for an image that exists.
+TEST_F(GltfLoaderTest, AbsoluteUriRefused) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  const std::string logo = (dir_ / "logo.png").string();
+  quad_buffer buffer;
+  auto with_image = [&](const std::string& name, const std::string& uri) {
+    return write(name, quad_gltf(buffer, 4, textured_mesh,
+                                 R"("materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+                                    "textures": [{"source": 0}], "images": [{"uri": ")" + uri + R"("}], "nodes": [{"mesh": 0}])"));
+  };
+  for (const std::string& uri : {logo, "file://" + logo, std::string("C:\\\\models\\\\logo.png")}) {
+    std::string message = import_error(with_image("absolute.gltf", uri));
+    EXPECT_NE(message.find("images[0].uri: image URI \""), std::string::npos) << message;
+    EXPECT_NE(message.find("\" is an absolute path; glTF URIs are relative to the .gltf or .glb file's folder"), std::string::npos)
+        << message;
+  }
+  scene_data scene;  // the same image, relative
+  import_gltf(with_image("relative.gltf", "logo.png"), scene, {});
+  EXPECT_EQ(scene.textures.size(), 1u);
+  // A buffer's URI likewise (tinygltf: "File not found").
+  std::ofstream(dir_ / "quad.bin", std::ios::binary) << "";
+  std::string file = quad_gltf(buffer, 4, strip_mesh, R"("nodes": [{"mesh": 0}])");
+  std::string message = import_error(write("buffer.gltf", replaced(file, buffer.uri(), (dir_ / "quad.bin").string())));
+  EXPECT_NE(message.find("buffers[0].uri: buffer URI \""), std::string::npos) << message;
+}
+
 }  // namespace
