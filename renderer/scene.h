@@ -166,6 +166,7 @@ struct texture_data {
   std::shared_ptr<const texture_image> image;
   std::string mipmap_file;  // MIP-mapped linear copy for the TextureSystem; empty until made
   std::string mipmap_key;   // the copy's cache key when it comes from a file (a hash of the bytes)
+  uint64_t negative_texels = 0;  // of the file, decoded or as its cached copy records
 };
 
 // ---- geometry ----

@@ -222,6 +222,7 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   cached_texture cached = find_cached_mipmap(t.mipmap_key);
   if (!cached.file.empty()) t.mipmap_file = cached.file, t.width = cached.width, t.height = cached.height;
   else t.image = load_texture_image(t.file, t.colorspace, r.file, path + ".file");
+  t.negative_texels = t.image ? t.image->negative_texels : cached.negative_texels;
   if (uint64_t nonfinite = t.image ? t.image->nonfinite_texels : cached.nonfinite_texels)
     r.warn(path + ".file", std::to_string(nonfinite) + " texel(s) of " + t.file +
                 " are NaN or infinite; they read as 0");
@@ -231,6 +232,7 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
 struct material_context {
   const json_reader& r;
   const std::map<std::string, int>& texture_ids;
+  const std::vector<texture_data>* textures = nullptr;  // unset: the textures are not read (animation checks)
 
   int texture_named(const json& j, const std::string& path) const {
     std::string name = r.string(j, path);
@@ -238,9 +240,19 @@ struct material_context {
     if (it == texture_ids.end()) r.fail(path, "unknown texture '" + name + "'");
     return it->second;
   }
+  // A texture for a colour or a [0, 1] amount, which shading reads as 0 or more: height, normal and
+  // vector displacement maps may hold negative values, these may not.
+  int nonnegative_texture(const json& j, const std::string& path) const {
+    const int id = texture_named(j, path);
+    if (textures && (*textures)[size_t(id)].negative_texels > 0) {
+      const texture_data& t = (*textures)[size_t(id)];
+      r.warn(path, std::to_string(t.negative_texels) + " texel(s) of " + t.file + " are negative; they read as 0");
+    }
+    return id;
+  }
   // A colour: [r, g, b], a single number (grey), or a texture name.
   color_param color(const json& j, const std::string& path) const {
-    if (j.is_string()) return {{1, 1, 1}, texture_named(j, path)};
+    if (j.is_string()) return {{1, 1, 1}, nonnegative_texture(j, path)};
     if (j.is_number()) return {vec3(r.nonnegative(j, path)), -1};
     return {r.nonnegative_vector3(j, path), -1};
   }
@@ -255,7 +267,7 @@ struct material_context {
     return c;
   }
   float_param scalar(const json& j, const std::string& path, double lo, double hi) const {
-    if (j.is_string()) return {1, texture_named(j, path), 0};
+    if (j.is_string()) return {1, nonnegative_texture(j, path), 0};
     return {r.number_in(j, path, lo, hi), -1, 0};
   }
 };
@@ -787,7 +799,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
   std::map<std::string, int> material_ids;
   if (root.contains("materials")) {
     r.expect_object(root["materials"], "materials");
-    material_context context{r, texture_ids};
+    material_context context{r, texture_ids, &scene.textures};
     for (const auto& item : root["materials"].items()) {
       material_ids[item.key()] = int(scene.materials.size());
       scene.materials.push_back(read_material(context, item.key(), item.value()));

@@ -21,9 +21,9 @@
 
 namespace relief {
 
-// The MIP-mapped copy's record of texture_image::nonfinite_texels, in the one free-text field that
-// its TIFF keeps ("relief:" attributes are dropped): "relief nonfinite_texels N".
-static const char* const nonfinite_prefix = "relief nonfinite_texels ";
+// The MIP-mapped copy's record of texture_image's nonfinite_texels and negative_texels, in the one
+// free-text field that its TIFF keeps ("relief:" attributes are dropped).
+static const char* const texel_counts_format = "relief nonfinite_texels %llu negative_texels %llu";
 
 static void require_texture_file(const std::string& path, const std::string& referenced_from, const std::string& where) {
   if (!std::filesystem::exists(path)) throw scene_error(referenced_from, where, "texture file not found: " + path);
@@ -150,8 +150,8 @@ std::string file_texture_key(const std::string& path, texture_colorspace colorsp
   // The seed names what else the copy depends on: the colourspace it is decoded in, and this
   // scheme's version (raise it when decoding or MIP-map making changes what a file turns into).
   // 2: copies record the source's NaN and infinite texels; 3: colour is read unassociated from alpha,
-  // and a partial data window is placed in its display window
-  const uint64_t version = 3;
+  // and a partial data window is placed in its display window; 4: copies record negative texels too
+  const uint64_t version = 4;
   uint64_t seed = 0xcbf29ce484222325ULL ^ (version << 32) ^ (uint64_t(colorspace) + 1);
   return "file-" + stable_hash(bytes.data(), bytes.size(), seed);
 }
@@ -204,10 +204,9 @@ cached_texture find_cached_mipmap(const std::string& key) {
     return {};
   }
   const OIIO::ImageSpec& spec = input->spec();
-  const std::string description = spec.get_string_attribute("ImageDescription");
-  const bool counted = description.rfind(nonfinite_prefix, 0) == 0;
-  return {target.string(), spec.width, spec.height,
-          counted ? std::strtoull(description.c_str() + std::strlen(nonfinite_prefix), nullptr, 10) : 0};
+  unsigned long long nonfinite = 0, negative = 0;  // no record: none of either
+  std::sscanf(spec.get_string_attribute("ImageDescription").c_str(), texel_counts_format, &nonfinite, &negative);
+  return {target.string(), spec.width, spec.height, nonfinite, negative};
 }
 
 std::string texture_cache_folder() {
@@ -268,7 +267,12 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
   if (channels == 4) spec.channelnames = {"R", "G", "B", "A"};
   spec.alpha_channel = -1;  // alpha is data here (a cut-out mask), never premultiplied
   // Kept so that a later run, which reads this copy and not the source, still warns about them.
-  if (image.nonfinite_texels > 0) spec.attribute("ImageDescription", nonfinite_prefix + std::to_string(image.nonfinite_texels));
+  if (image.nonfinite_texels > 0 || image.negative_texels > 0) {
+    char counts[96];
+    std::snprintf(counts, sizeof counts, texel_counts_format, (unsigned long long)image.nonfinite_texels,
+                  (unsigned long long)image.negative_texels);
+    spec.attribute("ImageDescription", counts);
+  }
   OIIO::ImageBuf buffer(spec, values.data());
   OIIO::ImageSpec config;
   config.tile_width = config.tile_height = 64;

@@ -43,6 +43,7 @@ struct cached_texture {
   std::string file;
   int width = 0, height = 0;
   uint64_t nonfinite_texels = 0;  // the source image's (texture_image::nonfinite_texels), kept in the copy
+  uint64_t negative_texels = 0;   // and its texture_image::negative_texels
 };
 cached_texture find_cached_mipmap(const std::string& key);
 

@@ -292,6 +292,44 @@ TEST(Textures, NegativeSkyTexelsWarn) {
             warnings.end());
 }
 
+// A colour or [0, 1] amount read from a texture with negative texels says they read as 0, from the
+// file and again from its cached copy; a height map may hold negative values without a word.
+TEST(Textures, NegativeColourTexelsWarnFromTheFileAndFromItsCopy) {
+  std::random_device entropy;
+  const float salt = float(entropy() % 1000000) * 1e-7f;  // bytes no earlier run wrote: the first load decodes
+  OIIO::ImageBuf image(OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::FLOAT));
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      float rgb[3] = {0.5f, 0.25f + salt, x == 3 && y < 2 ? -0.5f : 0.5f};
+      image.setpixel(x, y, rgb);
+    }
+  const std::string path = (temp_dir() / "negative_colour.exr").string();
+  ASSERT_TRUE(image.write(path, OIIO::TypeDesc::FLOAT)) << image.geterror();
+  auto scene = [&](const std::string& material) {
+    return R"({ "relief": 1, "textures": { "t": { "file": ")" + path + R"(" } }, "materials": { "m": )" + material + " } }";
+  };
+  auto negatives = [] {
+    std::vector<std::string> said;
+    for (const std::string& w : recorded_warnings())
+      if (w.find("negative") != std::string::npos) said.push_back(w);
+    return said;
+  };
+  clear_recorded_warnings();
+  scene_data first = parse_scene_json(scene(R"({ "base_color": "t", "roughness": "t" })"), "c.json");
+  ASSERT_TRUE(first.textures[0].image);
+  std::vector<std::string> expected = {"c.json: materials.m.base_color: 2 texel(s) of " + path + " are negative; they read as 0",
+                                       "c.json: materials.m.roughness: 2 texel(s) of " + path + " are negative; they read as 0"};
+  EXPECT_EQ(negatives(), expected);
+  prepare_textures(first);
+  clear_recorded_warnings();
+  scene_data again = parse_scene_json(scene(R"({ "emission": "t" })"), "e.json");
+  EXPECT_FALSE(again.textures[0].image);  // the cached copy, not the file
+  EXPECT_EQ(negatives(), std::vector<std::string>{"e.json: materials.m.emission: 2 texel(s) of " + path + " are negative; they read as 0"});
+  clear_recorded_warnings();
+  parse_scene_json(scene(R"({ "height": { "texture": "t" } })"), "h.json");
+  EXPECT_TRUE(negatives().empty());
+}
+
 TEST(Textures, SrgbIsDecodedAndLinearIsNot) {
   OIIO::ImageBuf grey(OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::UINT8));
   float half[3] = {128 / 255.0f, 128 / 255.0f, 128 / 255.0f};
