@@ -192,7 +192,8 @@ const std::set<std::string> supported_extensions = {
 
 // tinygltf reads an optional id, offset or stride that is negative or not written as an integer as
 // if it were absent: `"byteOffset": -4` read from byte 0, and a node's `"mesh": -2` or `"mesh": 0.5`
-// dropped the mesh without a word. glTF's schema makes every one of them a non-negative integer.
+// dropped the mesh without a word, and `"wrapS": "33071"` read as REPEAT. glTF's schema makes every
+// one of them a non-negative integer.
 const std::set<std::string> unsigned_members = {
     "buffer", "bufferView", "byteOffset", "byteLength", "byteStride", "count", "componentType", "target",
     "indices", "material", "mode", "index", "texCoord", "mesh", "camera", "skin", "skeleton", "node",
@@ -219,7 +220,7 @@ void check_unsigned_members(const std::string& path, const nlohmann::json& value
     if (key == "extensions" && member.is_object()) {
       for (const auto& [name, extension] : member.items())  // others are ignored, so not checked
         if (supported_extensions.count(name)) check_unsigned_members(path, extension, at + "." + name);
-    } else if (unsigned_members.count(key) && member.is_number()) {
+    } else if (unsigned_members.count(key) && !member.is_structured()) {  // an animation channel's target is an object
       check_unsigned(path, member, at);
     } else if (unsigned_lists.count(key) && member.is_array()) {
       for (size_t i = 0; i < member.size(); ++i)
@@ -287,7 +288,9 @@ void check_cameras(const std::string& path, const nlohmann::json& gltf) {
   if (cameras == gltf.end() || !cameras->is_array()) return;
   for (size_t i = 0; i < cameras->size(); ++i) {
     const nlohmann::json& camera = (*cameras)[i];
-    if (!camera.is_object() || !camera.contains("perspective") || !camera["perspective"].is_object()) continue;
+    if (!camera.is_object() || !(camera.contains("type") && camera["type"] == "perspective") || !camera.contains("perspective") ||
+        !camera["perspective"].is_object())
+      continue;  // an orthographic camera's unused perspective block is not read
     const nlohmann::json& perspective = camera["perspective"];
     const std::string where = indexed("cameras", i) + ".perspective";
     auto check = [&](const char* key, double above, double below, const std::string& rule) {
@@ -300,7 +303,41 @@ void check_cameras(const std::string& path, const nlohmann::json& gltf) {
     check("yfov", 0, glm::pi<double>(), "between 0 and pi (radians)");
     check("znear", 0, infinity, "above 0");
     check("aspectRatio", 0, infinity, "above 0");
+    const double znear = perspective.value("znear", 0.0);
+    check("zfar", znear, infinity, "above znear (" + number_text(znear) + ")");
   }
+}
+
+// glTF's three wrap modes, checked in every sampler: one that no texture uses is as wrong.
+void check_samplers(const std::string& path, const nlohmann::json& gltf) {
+  auto samplers = gltf.find("samplers");
+  if (samplers == gltf.end() || !samplers->is_array()) return;
+  for (size_t i = 0; i < samplers->size(); ++i)
+    for (const char* key : {"wrapS", "wrapT"}) {
+      const nlohmann::json& sampler = (*samplers)[i];
+      if (!sampler.is_object() || !sampler.contains(key)) continue;
+      const nlohmann::json& mode = sampler[key];  // a non-negative integer: check_unsigned_members
+      if (mode != TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE && mode != TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT &&
+          mode != TINYGLTF_TEXTURE_WRAP_REPEAT)
+        throw scene_error(path, indexed("samplers", i) + "." + key,
+                          "value " + shortened(mode.dump()) +
+                              " is not a glTF wrap mode: 33071 (CLAMP_TO_EDGE), 33648 (MIRRORED_REPEAT) or 10497 (REPEAT)");
+    }
+}
+
+// URIs in glTF are percent-encoded ("my%20image.png").
+std::string decode_uri(const std::string& uri) {
+  std::string out;
+  for (size_t i = 0; i < uri.size(); ++i) {
+    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
+      out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      out += uri[i];
+    }
+  }
+  return out;
 }
 
 // glTF URIs are relative paths or data: URIs. tinygltf joined an absolute path or a file:// URI to
@@ -312,7 +349,7 @@ void check_relative_uris(const std::string& path, const nlohmann::json& gltf) {
     for (size_t i = 0; i < items->size(); ++i) {
       const nlohmann::json& item = (*items)[i];
       if (!item.is_object() || !item.contains("uri") || !item["uri"].is_string()) continue;
-      const std::string& uri = item["uri"].get_ref<const std::string&>();
+      const std::string uri = decode_uri(item["uri"].get_ref<const std::string&>());  // as tinygltf reads it: %2F is /
       const bool drive = uri.size() >= 3 && std::isalpha(static_cast<unsigned char>(uri[0])) && uri[1] == ':' &&
                          (uri[2] == '/' || uri[2] == '\\');  // a Windows path, C:/ or C:\ (backslash)
       const bool absolute = !uri.empty() && (uri[0] == '/' || uri[0] == '\\' || drive);
@@ -376,6 +413,7 @@ tinygltf::Model load_model(const std::string& path) {
       check_data_uri_lengths(path, gltf);
       check_node_transforms(path, gltf);
       check_cameras(path, gltf);
+      check_samplers(path, gltf);
       check_relative_uris(path, gltf);
     }
   }
@@ -756,21 +794,6 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index) {
 
 // ---- textures ----
 
-// URIs in glTF are percent-encoded ("my%20image.png").
-std::string decode_uri(const std::string& uri) {
-  std::string out;
-  for (size_t i = 0; i < uri.size(); ++i) {
-    if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(static_cast<unsigned char>(uri[i + 1])) &&
-        std::isxdigit(static_cast<unsigned char>(uri[i + 2]))) {
-      out += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
-      i += 2;
-    } else {
-      out += uri[i];
-    }
-  }
-  return out;
-}
-
 std::string image_file(const import_context& ctx, int image_index) {
   const std::string& uri = ctx.model.images[size_t(image_index)].uri;
   if (uri.empty() || uri.rfind("data:", 0) == 0) return ctx.path + "#image" + std::to_string(image_index);
@@ -800,16 +823,12 @@ std::shared_ptr<const texture_image> decode_image(import_context& ctx, int image
   return cached;
 }
 
-// glTF's three wrap modes; any other number was read as REPEAT.
-texture_wrap wrap_from_gl(const import_context& ctx, int mode, const std::string& where) {
+texture_wrap wrap_from_gl(int mode) {
   switch (mode) {
     case TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE: return texture_wrap::clamp;
     case TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT: return texture_wrap::mirror;
-    case TINYGLTF_TEXTURE_WRAP_REPEAT: return texture_wrap::repeat;  // also glTF's default
+    default: return texture_wrap::repeat;  // 10497, and glTF's default (check_samplers refused others)
   }
-  fail(ctx, where,
-       "value " + std::to_string(mode) +
-           " is not a glTF wrap mode: 33071 (CLAMP_TO_EDGE), 33648 (MIRRORED_REPEAT) or 10497 (REPEAT)");
 }
 
 bool read_number(const tinygltf::Value& object, const char* key, double& out) {
@@ -868,9 +887,8 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
     if (size_t(texture.sampler) >= model.samplers.size())
       fail(ctx, texture_where + ".sampler", "sampler " + std::to_string(texture.sampler) + " does not exist");
     const tinygltf::Sampler& sampler = model.samplers[size_t(texture.sampler)];
-    std::string sampler_where = indexed("samplers", size_t(texture.sampler));
-    wrap_u = wrap_from_gl(ctx, sampler.wrapS, sampler_where + ".wrapS");
-    wrap_v = wrap_from_gl(ctx, sampler.wrapT, sampler_where + ".wrapT");
+    wrap_u = wrap_from_gl(sampler.wrapS);
+    wrap_v = wrap_from_gl(sampler.wrapT);
   }
 
   uv_transform transform;

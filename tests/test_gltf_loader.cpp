@@ -721,6 +721,12 @@ TEST_F(GltfLoaderTest, SamplerWrapModeMustBeGltfs) {
   EXPECT_NE(message.find("samplers[0].wrapS: value 12345 is not a glTF wrap mode"), std::string::npos) << message;
   message = import_error(with_sampler("wrap_t.gltf", R"({"wrapS": 33071, "wrapT": 0})"));
   EXPECT_NE(message.find("samplers[0].wrapT: value 0 is not a glTF wrap mode"), std::string::npos) << message;
+  // Written as a string, tinygltf read it as absent: REPEAT.
+  message = import_error(with_sampler("wrap_string.gltf", R"({"wrapS": "33071"})"));
+  EXPECT_NE(message.find("samplers[0].wrapS: value \"33071\" is not a non-negative integer"), std::string::npos) << message;
+  // A sampler no texture uses is as wrong.
+  message = import_error(with_sampler("wrap_unused.gltf", R"({"wrapS": 33071}, {"wrapT": 12345})"));
+  EXPECT_NE(message.find("samplers[1].wrapT: value 12345 is not a glTF wrap mode"), std::string::npos) << message;
   scene_data scene;  // the three modes, and glTF's default (repeat)
   import_gltf(with_sampler("wrap_ok.gltf", R"({"wrapS": 10497, "wrapT": 33648})"), scene, {});
   ASSERT_EQ(scene.textures.size(), 1u);
@@ -770,13 +776,20 @@ TEST_F(GltfLoaderTest, CameraPerspectiveOutsideTheSpecRefused) {
            bad_camera{R"({"yfov": 0.8, "znear": 0.1, "aspectRatio": "wide"})", "cameras[0].perspective.aspectRatio: value \"wide\" is not above 0"},
            bad_camera{R"({"yfov": 0, "znear": 0.1})", "cameras[0].perspective.yfov: value 0 is not between 0 and pi"},
            bad_camera{R"({"yfov": 3.2, "znear": 0.1})", "cameras[0].perspective.yfov: value 3.2 is not between 0 and pi"},
-           bad_camera{R"({"yfov": 0.8, "znear": 0})", "cameras[0].perspective.znear: value 0 is not above 0"}}) {
+           bad_camera{R"({"yfov": 0.8, "znear": 0})", "cameras[0].perspective.znear: value 0 is not above 0"},
+           bad_camera{R"({"yfov": 0.8, "znear": 0.5, "zfar": 0.2})", "cameras[0].perspective.zfar: value 0.2 is not above znear (0.5)"}}) {
     std::string message = import_error(with_camera("camera.gltf", bad.perspective));
     EXPECT_NE(message.find(bad.message), std::string::npos) << message;
   }
   scene_data scene;
-  import_gltf(with_camera("camera_ok.gltf", R"({"yfov": 0.8, "znear": 0.1, "aspectRatio": 1.5})"), scene, {});
+  import_gltf(with_camera("camera_ok.gltf", R"({"yfov": 0.8, "znear": 0.1, "zfar": 100, "aspectRatio": 1.5})"), scene, {});
   EXPECT_TRUE(scene.camera.has_value());
+  // An orthographic camera's perspective block is not read, so not checked.
+  const std::string ortho = quad_gltf(buffer, 4, strip_mesh, R"("cameras": [{"type": "orthographic",
+      "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}, "perspective": {"yfov": 0, "znear": 0.1}}],
+      "nodes": [{"mesh": 0}, {"camera": 0}])");
+  scene_data orthographic;
+  EXPECT_NO_THROW(import_gltf(write("ortho.gltf", ortho), orthographic, {}));
 }
 
 // Any non-zero quaternion was normalized: [0, 0, 0, 2] or an axis-angle written by mistake turned
@@ -850,7 +863,9 @@ TEST_F(GltfLoaderTest, AbsoluteUriRefused) {
                                  R"("materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
                                     "textures": [{"source": 0}], "images": [{"uri": ")" + uri + R"("}], "nodes": [{"mesh": 0}])"));
   };
-  for (const std::string& uri : {logo, "file://" + logo, std::string("C:\\\\models\\\\logo.png")}) {
+  std::string encoded = logo;  // percent-encoded slashes, which tinygltf decodes before it reads
+  for (size_t at = encoded.find('/'); at != std::string::npos; at = encoded.find('/', at)) encoded.replace(at, 1, "%2F");
+  for (const std::string& uri : {logo, "file://" + logo, std::string("C:\\\\models\\\\logo.png"), encoded}) {
     std::string message = import_error(with_image("absolute.gltf", uri));
     EXPECT_NE(message.find("images[0].uri: image URI \""), std::string::npos) << message;
     EXPECT_NE(message.find("\" is an absolute path; glTF URIs are relative to the .gltf or .glb file's folder"), std::string::npos)
