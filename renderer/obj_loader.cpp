@@ -155,13 +155,10 @@ static void check_number_lines(const std::string& text, const std::string& path)
 }
 
 polygon_mesh parse_obj(const std::string& text, const std::string& path) {
-  // tinyobjloader stops a line at a NUL byte, and messages quoting the line were cut there. A file
-  // saved as UTF-16 (a Windows editor's "Unicode") has one in every other byte and read as no faces.
+  // A file saved as UTF-16 (a Windows editor's "Unicode") has a NUL in every other byte, and read as
+  // no faces.
   if (text.rfind("\xFF\xFE", 0) == 0 || text.rfind("\xFE\xFF", 0) == 0)
-    throw scene_error(path, "", "the file is UTF-16 text; save the OBJ as UTF-8 or ASCII");
-  if (size_t nul = text.find('\0'); nul != std::string::npos)
-    throw scene_error(path, "line " + std::to_string(1 + std::count(text.begin(), text.begin() + nul, '\n')),
-                      "a NUL byte: an OBJ is text (UTF-16, or binary data?)");
+    throw scene_error(path, "", "the file is UTF-16 (or UTF-32) text; save the OBJ as UTF-8 or ASCII");
   // A UTF-8 byte-order mark (some Windows tools write one) made tinyobjloader skip the first line.
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) return parse_obj(text.substr(3), path);
   // Lines ended by a lone CR (classic Mac OS): tinyobjloader splits them, the checks did not, and a
@@ -173,6 +170,10 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
         if (unified[k] == '\r' && (k + 1 == unified.size() || unified[k + 1] != '\n')) unified[k] = '\n';
       return parse_obj(unified, path);
     }
+  // tinyobjloader stops a line at a NUL byte, and messages quoting the line were cut there.
+  if (size_t nul = text.find('\0'); nul != std::string::npos)
+    throw scene_error(path, "line " + std::to_string(1 + std::count(text.begin(), text.begin() + long(nul), '\n')),
+                      "a NUL byte: an OBJ is text (UTF-16, or binary data?)");
   check_number_lines(text, path);
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;  // faces keep their arity: they are a subdivision cage
@@ -252,35 +253,42 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
     if (int repaired = repaired_face_index(mesh, h); repaired >= 0) holes.push_back(repaired);
   }
   mesh.tags.holes = std::move(holes);
-  for (const std::string& repeat : repeated_sharpnesses(mesh.tags.creases, mesh.tags.corners))
-    log_warning(path + ": a crease or corner tag given twice, " + repeat + ": the last is used");
+  if (std::string repeats = repeated_sharpnesses(mesh.tags.creases, mesh.tags.corners); !repeats.empty())
+    log_warning(path + ": crease or corner tags given twice with two sharpnesses (the last is used): " + repeats);
   return mesh;
 }
 
-std::vector<std::string> repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,
-                                              size_t first_crease, size_t first_corner) {
-  std::vector<std::string> repeats;
-  auto said = [](float a, float b) {
-    std::ostringstream text;
-    text << "sharpness " << a << ", then " << b;
-    return text.str();
+std::string repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,
+                                 size_t first_crease, size_t first_corner) {
+  struct given {
+    std::vector<float> sharpnesses;  // in the order given
+    bool differ = false;
   };
-  std::map<std::pair<int, int>, float> edges;
-  for (size_t i = first_crease; i < creases.size(); ++i) {
-    const crease_data& c = creases[i];
-    auto [at, added] = edges.try_emplace({std::min(c.v0, c.v1), std::max(c.v0, c.v1)}, c.sharpness);
-    if (!added && at->second != c.sharpness)
-      repeats.push_back("edge " + std::to_string(at->first.first) + "-" + std::to_string(at->first.second) + ": " + said(at->second, c.sharpness));
-    at->second = c.sharpness;
+  std::map<std::pair<int, int>, given> edges;  // vertex -1 for a corner's
+  auto add = [&](std::pair<int, int> key, float sharpness) {
+    given& g = edges[key];
+    g.differ = g.differ || (!g.sharpnesses.empty() && g.sharpnesses.back() != sharpness);
+    g.sharpnesses.push_back(sharpness);
+  };
+  for (size_t i = first_crease; i < creases.size(); ++i)
+    add({std::min(creases[i].v0, creases[i].v1), std::max(creases[i].v0, creases[i].v1)}, creases[i].sharpness);
+  for (size_t i = first_corner; i < corners.size(); ++i) add({-1, corners[i].vertex}, corners[i].sharpness);
+  std::ostringstream text;
+  size_t said = 0, more = 0;
+  for (const auto& [key, g] : edges) {
+    if (!g.differ) continue;
+    if (said == 3) {  // a generated cage may repeat thousands: three say what is going on
+      ++more;
+      continue;
+    }
+    text << (said++ ? "; " : "");
+    if (key.first < 0) text << "vertex " << key.second;
+    else text << "edge " << key.first << "-" << key.second;
+    if (g.sharpnesses.size() == 2) text << ": sharpness " << g.sharpnesses[0] << ", then " << g.sharpnesses[1];
+    else text << ": " << g.sharpnesses.size() << " sharpnesses, the last " << g.sharpnesses.back();
   }
-  std::map<int, float> vertices;
-  for (size_t i = first_corner; i < corners.size(); ++i) {
-    const corner_data& c = corners[i];
-    auto [at, added] = vertices.try_emplace(c.vertex, c.sharpness);
-    if (!added && at->second != c.sharpness) repeats.push_back("vertex " + std::to_string(c.vertex) + ": " + said(at->second, c.sharpness));
-    at->second = c.sharpness;
-  }
-  return repeats;
+  if (more) text << "; and " << more << " more";
+  return text.str();
 }
 
 int repaired_face_index(const polygon_mesh& mesh, int file_face) {

@@ -26,10 +26,11 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where = "");
 // holes name faces as the file numbers them.
 int repaired_face_index(const polygon_mesh& mesh, int file_face);
 
-// The creases from `first_crease` on and the corners from `first_corner` on that repeat an earlier
-// one of those with another sharpness, each as "edge 3-4: sharpness 1, then 2" or "vertex 5: ...".
-// The last is used (OpenSubdiv and Embree both keep it); the loaders warn with these.
-std::vector<std::string> repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,
-                                              size_t first_crease = 0, size_t first_corner = 0);
+// The creases from `first_crease` on and the corners from `first_corner` on that repeat one of those
+// with another sharpness, said in a line: "edge 3-4: sharpness 1, then 2; vertex 5: 3 sharpnesses,
+// the last 0" (at most three, then "and N more"); empty when none. The last is used (OpenSubdiv and
+// Embree both keep it); the loaders warn with this.
+std::string repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,
+                                 size_t first_crease = 0, size_t first_corner = 0);
 
 }  // namespace relief

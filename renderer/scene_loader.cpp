@@ -475,8 +475,8 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
       s.corners.push_back({r.integer_in(c[0], cp + "[0]", 0, last_vertex), r.number_in(c[1], cp + "[1]", 0, 1e6)});
     }
   }
-  for (const std::string& repeat : repeated_sharpnesses(s.creases, s.corners, file_creases, file_corners))
-    r.warn(path, "a crease or corner given twice, " + repeat + ": the last is used");
+  if (std::string repeats = repeated_sharpnesses(s.creases, s.corners, file_creases, file_corners); !repeats.empty())
+    r.warn(path, "creases or corners given twice with two sharpnesses (the last is used): " + repeats);
   if (j.contains("holes")) {  // face indices as the mesh file numbers them, before its repair
     const json& holes = r.array(j["holes"], path + ".holes");
     const long long file_faces = (long long)(mesh.face_sizes.size() + mesh.removed_faces.size());

@@ -125,7 +125,17 @@ TEST(ObjLoader, RepeatedCreasesWarn) {
   EXPECT_EQ(m.tags.creases.size(), 2u);
   auto warnings = recorded_warnings();
   ASSERT_EQ(warnings.size(), 1u) << "the corner repeats its sharpness: nothing to say";
-  EXPECT_EQ(warnings[0], "cage.obj: a crease or corner tag given twice, edge 0-1: sharpness 2, then 4: the last is used");
+  EXPECT_EQ(warnings[0], "cage.obj: crease or corner tags given twice with two sharpnesses (the last is used): edge 0-1: sharpness 2, then 4");
+  clear_recorded_warnings();
+  // A generated cage repeating thousands: one warning, three named.
+  std::string many = quad;
+  for (int i = 0; i < 2000; ++i) many += "t crease 2/1/0 " + std::to_string(i % 4) + " " + std::to_string((i + 1) % 4) + " " + std::to_string(i % 7) + "\n";
+  many += "t corner 1/1/0 2 1\nt corner 1/1/0 2 3\nt corner 1/1/0 2 0\n";
+  parse_obj(many, "many.obj");
+  warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "many.obj: crease or corner tags given twice with two sharpnesses (the last is used): vertex 2: 3 sharpnesses, "
+                         "the last 0; edge 0-1: 500 sharpnesses, the last 1; edge 0-3: 500 sharpnesses, the last 4; and 2 more");
   clear_recorded_warnings();
 }
 
@@ -174,10 +184,12 @@ TEST(ObjLoader, Errors) {
   EXPECT_NE(error_of("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 4\n").find("some faces have texture"),
             std::string::npos);
   // A NUL byte cut messages short (tinyobjloader ends a line there); UTF-16 read as "no faces".
-  EXPECT_NE(error_of(tri + std::string("f 1 2\0 3\n", 11)).find("cage.obj: line 4: a NUL byte: an OBJ is text"), std::string::npos);
+  EXPECT_NE(error_of(tri + std::string("f 1 2\0 3\n", 9)).find("cage.obj: line 4: a NUL byte: an OBJ is text"), std::string::npos);
   std::string utf16 = "\xFF\xFE";
   for (char c : tri + "f 1 2 3\n") utf16 += std::string(1, c) + '\0';
-  EXPECT_NE(error_of(utf16).find("cage.obj: the file is UTF-16 text; save the OBJ as UTF-8 or ASCII"), std::string::npos);
+  const char lone_crs[] = "v 0 0 0\rv 1 0 0\rv 1 1 0\rf 1 2\0 3\r";
+  EXPECT_NE(error_of(std::string(lone_crs, sizeof lone_crs - 1)).find("line 4: a NUL byte"), std::string::npos) << "lone CRs end lines";
+  EXPECT_NE(error_of(utf16).find("cage.obj: the file is UTF-16 (or UTF-32) text; save the OBJ as UTF-8 or ASCII"), std::string::npos);
   try {
     load_obj("/nonexistent/cage.obj");
     FAIL();

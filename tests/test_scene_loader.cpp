@@ -213,7 +213,8 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
                    "c.json");
   warnings = recorded_warnings();
   ASSERT_EQ(warnings.size(), 1u);
-  EXPECT_EQ(warnings[0], "c.json: objects[0].subdivision: a crease or corner given twice, edge 0-1: sharpness 2, then 3: the last is used");
+  EXPECT_EQ(warnings[0], "c.json: objects[0].subdivision: creases or corners given twice with two sharpnesses (the last is used): edge 0-1: "
+                         "sharpness 2, then 3");
   clear_recorded_warnings();
 }
 
