@@ -32,6 +32,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #ifndef RELIEF_VERSION
@@ -369,9 +370,15 @@ int run_compare_command(const compare_command& cmd) {
   if (cmd.seed >= 0) pass("--seed", std::to_string(cmd.seed));
   if (cmd.dicing_rate > 0) pass("--dicing-rate", std::to_string(cmd.dicing_rate));
   if (!cmd.subdivision.empty()) pass("--subdivision", cmd.subdivision);
+  // Each mode renders in a process of its own, and a pipe gives its bytes to the first reader only.
+  if (std::filesystem::is_fifo(cmd.scene))
+    throw scene_error(cmd.scene, "", "compare renders each mode in a process of its own, which cannot read a pipe again: "
+                                     "give the scene as a file");
   scene_data scene = load_scene(cmd.scene);  // a broken scene fails here, once, not in every render
   options.noise_seed = (cmd.seed >= 0 ? cmd.seed : scene.render.seed) + 1;
-  if (!modes_differ(scene, options.modes))
+  // (One mode, or one given twice, which run_compare refuses, compares nothing.)
+  const std::set<detail_mode> distinct(options.modes.begin(), options.modes.end());
+  if (distinct.size() > 1 && distinct.size() == options.modes.size() && !modes_differ(scene, options.modes))
     log_warning(cmd.scene + ": no material has a height, normal or vector displacement map that these modes "
                 "draw differently: every mode renders the same image");
   compare_report report = run_compare(options);

@@ -41,4 +41,6 @@ expect_refused "fifo.json: is not a regular file" "$relief" bench "$work/scene.j
 "$relief" render <(cat "$work/scene.json") -o "$work/piped.exr" --spp 1 --quiet 2>"$work/piped.log"
 grep -q "texture file not found: /dev/fd/" "$work/piped.log" ||
   { cat "$work/piped.log"; fail "a piped scene was not read (its relative texture names resolve from /dev/fd)"; }
+# compare renders each mode in a process of its own: a pipe would be empty for them.
+expect_refused "cannot read a pipe again: give the scene as a file" "$relief" compare <(cat "$work/scene.json") -o "$work/compare" --spp 1 --quiet
 echo "every output naming an input was refused, and the inputs are unchanged"
