@@ -921,19 +921,23 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
 
 // ---- bounds and default camera ----
 
+// Grows [lo, hi] by the object's world-space cage (or shape).
+static void add_object_bounds(const scene_data& scene, const object_data& object, vec3& lo, vec3& hi) {
+  if (object.shape != shape_type::mesh) {
+    shape_bounds(scene, object, lo, hi);
+    return;
+  }
+  for (const vec3& p : scene.meshes[object.mesh].positions) {
+    vec3 w = vec3(object.world_from_object * vec4(p, 1));
+    lo = glm::min(lo, w);
+    hi = glm::max(hi, w);
+  }
+}
+
 void scene_bounds(const scene_data& scene, vec3& lo, vec3& hi) {
   lo = vec3(std::numeric_limits<float>::max());
   hi = -lo;
-  for (const auto& object : scene.objects)
-    if (object.shape != shape_type::mesh) {
-      shape_bounds(scene, object, lo, hi);
-    } else {
-      for (const vec3& p : scene.meshes[object.mesh].positions) {
-        vec3 w = vec3(object.world_from_object * vec4(p, 1));
-        lo = glm::min(lo, w);
-        hi = glm::max(hi, w);
-      }
-    }
+  for (const auto& object : scene.objects) add_object_bounds(scene, object, lo, hi);
   if (lo.x > hi.x) lo = vec3(-1), hi = vec3(1);
 }
 
@@ -948,13 +952,21 @@ camera_data default_camera_for(const scene_data& scene) {
   float distance = radius / std::sin(glm::radians(camera.yfov) * 0.5f) * 1.1f;
   // Geometry far out puts the framing camera farther still: said here, or the camera takes the blame.
   if (!(glm::length(center) + distance <= 1e18f)) {
+    float farthest = 0;  // the object that reaches farthest is the one to name
+    const object_data* far_object = nullptr;
+    for (const object_data& object : scene.objects) {
+      vec3 object_lo(std::numeric_limits<float>::max()), object_hi(-std::numeric_limits<float>::max());
+      add_object_bounds(scene, object, object_lo, object_hi);
+      for (int k = 0; k < 3; ++k)
+        for (float reach : {std::abs(object_lo[k]), std::abs(object_hi[k])})
+          if (object_lo.x <= object_hi.x && !(reach <= farthest)) farthest = reach, far_object = &object;
+    }
     char reach[32];
-    float farthest = 0;
-    for (int k = 0; k < 3; ++k) farthest = std::max({farthest, std::abs(lo[k]), std::abs(hi[k])});
     std::snprintf(reach, sizeof reach, "%.3g", double(farthest));
-    throw scene_error(scene.path, "", std::string("the scene has no camera, and one framing its geometry (which reaches ") + reach +
-                                          " from the origin) would stand beyond the 1e18 that Embree traces: check the "
-                                          "geometry's coordinates, or give the scene a camera");
+    throw scene_error(scene.path, far_object ? "object '" + far_object->name + "'" : "",
+                      std::string("the scene has no camera, and one framing its geometry (which reaches ") + reach +
+                          " from the origin) would stand beyond the 1e18 that Embree traces: check the geometry's "
+                          "coordinates, or give the scene a camera");
   }
   camera.to = center;
   camera.from = center + direction * distance;

@@ -380,9 +380,17 @@ TEST(SceneLoader, RelativePathsAndTexturesFromTheSceneFolder) {
     load_scene((dir / "far.obj").string());
     ADD_FAILURE() << "a camera framed geometry 1e30 away";
   } catch (const scene_error& e) {
-    EXPECT_NE(std::string(e.what()).find("far.obj: the scene has no camera, and one framing its geometry (which reaches 1e+30 from "
-                                         "the origin) would stand beyond the 1e18 that Embree traces"),
+    EXPECT_NE(std::string(e.what()).find("far.obj: object 'far': the scene has no camera, and one framing its geometry (which reaches "
+                                         "1e+30 from the origin) would stand beyond the 1e18 that Embree traces"),
               std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "two.json") << R"({ "relief": 1, "objects": [ { "name": "near", "mesh": "far.obj", "transform": { "scale": [1e-30, 1e-30, 1e-30] } },
+                                                                  { "name": "faraway", "mesh": "far.obj" } ] })";
+  try {
+    load_scene((dir / "two.json").string());
+    ADD_FAILURE() << "a camera framed geometry 1e30 away";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("two.json: object 'faraway': the scene has no camera"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
 }
