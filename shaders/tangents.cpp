@@ -134,8 +134,16 @@ tangent_frame make_tangent_frame(glm::vec3 interpolated_normal, glm::vec4 interp
 glm::vec3 apply_normal_map(const tangent_frame& frame, glm::vec3 texel, float strength, bool green_down) {
   glm::vec3 c = 2.0f * texel - 1.0f;  // tangent space: +x along t, +y along b, +z along n
   if (green_down) c.y = -c.y;
-  c.x *= strength;
-  c.y *= strength;
+  // (s x, s y, z) points as (x, y, z / s) does for s > 0 (and as (-x, -y, z / |s|) for s < 0): past a
+  // strength of 1, z is scaled down instead, and glTF's 1e30 (any float is legal) does not overflow
+  // to the unmapped normal.
+  if (std::abs(strength) > 1) {
+    const float sign = strength < 0 ? -1.0f : 1.0f;
+    c = {sign * c.x, sign * c.y, c.z / std::abs(strength)};
+  } else {
+    c.x *= strength;
+    c.y *= strength;
+  }
   const glm::vec3 n = c.x * frame.t + c.y * frame.b + c.z * frame.n;
   const float len = glm::length(n);
   return len > 0 && std::isfinite(len) ? n / len : frame.n;

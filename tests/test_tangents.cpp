@@ -317,6 +317,17 @@ TEST(NormalMap, Decode) {
   expect_near(apply_normal_map(f, {1, 0, 0.75f}, 0, true), f.n, 1e-6f, "strength 0", 1);
   glm::vec3 weak = apply_normal_map(f, texel, 0.5f, false);
   EXPECT_GT(glm::dot(weak, f.n), glm::dot(up, f.n));
+  // Past 1 the tilt grows toward the surface, a negative strength mirrors it in x and y (glTF scales
+  // x and y only), and a strength past a float's square root did not overflow to N.
+  auto scaled = [&](float s) {
+    const glm::vec3 c = 2.0f * texel - 1.0f;
+    return glm::normalize(s * c.x * f.t + s * c.y * f.b + c.z * f.n);
+  };
+  for (float s : {1.5f, 4.0f, -1.0f, -3.0f, 1e3f})
+    expect_near(apply_normal_map(f, texel, s, false), scaled(s), 1e-6f, "strength", int(s));
+  const glm::vec3 huge = apply_normal_map(f, texel, 1e30f, false);
+  EXPECT_NEAR(glm::dot(huge, f.n), 0, 1e-6);
+  EXPECT_NEAR(glm::dot(huge, f.t), 0.2 / std::sqrt(0.4), 1e-6) << "tilted all the way along c's (0.2, 0.6), not the unmapped normal";
 
   // A texel that decodes to zero keeps N.
   expect_near(apply_normal_map(f, {0.5f, 0.5f, 0.5f}, 1, false), f.n, 1e-6f, "zero texel", 0);
