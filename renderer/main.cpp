@@ -498,17 +498,20 @@ struct bench_command {
 int run_bench_command(const bench_command& cmd) {
   set_quiet(true);
   // Outputs and scenes are checked before minutes of measuring, not after.
-  for (const std::string& output : {cmd.scaling, cmd.json}) {
-    if (output.empty()) continue;
-    check_output_path(output);
-    for (const std::string& scene : cmd.scenes) check_not_the_same_file(output, scene, "is one of the scenes to measure; write to a file of its own");
-  }
   const bool default_scenes = cmd.scenes == bench_command{}.scenes;
   if (default_scenes)
     for (const std::string& scene : cmd.scenes)
       if (!std::filesystem::exists(scene))
         throw std::runtime_error(scene + ": file not found (the default scenes are the repository's: run relief bench "
                                  "from the repository's root, or name the scenes)");
+  for (const std::string& output : {cmd.scaling, cmd.json}) {
+    if (output.empty()) continue;
+    check_output_path(output);
+    for (const std::string& scene : cmd.scenes) {
+      check_not_the_same_file(output, scene, "is one of the scenes to measure; write to a file of its own");
+      check_not_an_input(output, load_scene(scene));  // its meshes and textures (a broken scene fails here too)
+    }
+  }
   if (!cmd.scaling.empty()) {
     std::string text = bench_scaling_markdown(cmd.threads, cmd.repeat);
     write_text_file(cmd.scaling, text);

@@ -563,6 +563,24 @@ int run_regress(const regress_options& options) {
   if (options.update)
     for (const regress_case& c : cases)
       if (chosen(c) && !c.expect_fail) check_output_path(c.reference);
+  // A test render or report picture written over a reference, a scene or the suite replaced it, and
+  // the case then passed against itself (`--output .` beside ref.exr).
+  if (!options.update && options.measure <= 0)
+    for (const regress_case& c : cases) {
+      if (!chosen(c)) continue;
+      std::vector<std::string> outputs = {(fs::path(out_dir) / (c.name + ".exr")).string()};
+      if (!options.report_dir.empty())
+        for (const char* picture : {".new.png", ".ref.png", ".flip.png"})
+          outputs.push_back((fs::path(options.report_dir) / (c.name + picture)).string());
+      for (const std::string& output : outputs) {
+        check_not_the_same_file(output, options.suite, "would replace the suite file; give --output or --report a folder of its own");
+        for (const regress_case& other : cases)
+          for (const std::string& input : {other.reference, other.scene})
+            check_not_the_same_file(output, input,
+                                    std::string("would replace the ") + (input == other.scene ? "scene" : "reference") +
+                                        " of case '" + other.name + "'; give --output or --report a folder of its own");
+      }
+    }
   for (const regress_case& c : cases) {
     if (!chosen(c)) continue;
     ++selected;

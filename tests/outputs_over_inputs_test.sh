@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # No output may replace one of the run's own inputs: a render over the scene's EXR texture, a baked
-# normal map over the height map it is baked from, bench's JSON over the scene it measures. Each is
+# normal map over the height map it is baked from, bench's JSON over the scene it measures or its
+# textures, regress's test renders over their references. Each is
 # refused before any work, and the input is left as it was. Runs on copies, so that a failure of
 # this test cannot damage the repository's files. Usage: outputs_over_inputs_test.sh RELIEF OUT_DIR
 set -u
@@ -32,6 +33,16 @@ expect_refused() {  # what, then the command
 expect_refused "vector.exr: is one of the scene's inputs" "$relief" render "$work/scene.json" -o "$work/vector.exr" --spp 1 --quiet
 expect_refused "height.png: is one of the scene's inputs" "$relief" bake-normal "$work/scene.json" -o "$work/height.png" --resolution 16 --quiet
 expect_refused "scene.json: is one of the scenes to measure" "$relief" bench "$work/scene.json" --spp 1 --repeat 1 --min-seconds 0 --json "$work/scene.json"
+expect_refused "height.png: is one of the scene's inputs" "$relief" bench "$work/scene.json" --spp 1 --repeat 1 --min-seconds 0 --json "$work/height.png"
+# regress --output (or --report) in the references' folder wrote the test render over the reference,
+# and the case passed against itself.
+"$relief" render "$work/scene.json" -o "$work/plane.exr" --spp 1 --quiet
+echo '{ "relief_suite": 1, "cases": [ { "name": "plane", "scene": "scene.json", "reference": "plane.exr", "spp": 1,
+        "compare": { "metric": "rmse", "fail": 0.01 } } ] }' > "$work/suite.json"
+reference=$(md5sum < "$work/plane.exr")
+expect_refused "plane.exr: would replace the reference of case 'plane'" "$relief" regress "$work/suite.json" --output "$work"
+expect_refused "plane.exr: would replace the reference of case 'plane'" "$relief" regress "$work/suite.json" --report "$work"
+[ "$(md5sum < "$work/plane.exr")" = "$reference" ] || fail "the reference was replaced"
 # An output that is a FIFO (or a device: as root, --json /dev/full made /dev/full a JSON file) is not
 # replaced by a plain file.
 mkfifo "$work/fifo.json"
