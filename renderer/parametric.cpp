@@ -1,12 +1,12 @@
 #include "parametric.h"
 
+#include "read_file.h"
 #include "scene_error.h"
 
 #include <glm/gtc/constants.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -271,8 +271,7 @@ patch_surface object_patches(const scene_data& scene, const object_data& object)
 }
 
 bezier_patch_set load_bpt(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) throw scene_error(path, "", "cannot open the Bezier patch file");
+  std::istringstream file(read_file(path));  // a folder or FIFO says so
   bezier_patch_set set;
   set.source = path;
   std::string line;
@@ -287,11 +286,13 @@ bezier_patch_set load_bpt(const std::string& path) {
       double x;
       while (in >> x) values.push_back(x);
       if (!in.eof() || int(values.size()) != count)
-        throw scene_error(path, "line " + std::to_string(line_number), std::string("expected ") + what);
+        throw scene_error(path, "line " + std::to_string(line_number), std::string("expected ") + what + " (finite numbers)");
       for (double value : values)
-        if (!std::isfinite(value)) throw scene_error(path, "line " + std::to_string(line_number), "a number is not finite");
+        if (!fits_float(value))
+          throw scene_error(path, "line " + std::to_string(line_number), "a number is not finite or does not fit a 32-bit float");
       return values;
     }
+    if (line_number == 0) throw scene_error(path, "", "the file is empty: a Bezier patch file starts with its patch count");
     throw scene_error(path, "line " + std::to_string(line_number), std::string("the file ends where it should have ") + what);
   };
   double count = numbers(1, "the number of patches")[0];
@@ -307,6 +308,14 @@ bezier_patch_set load_bpt(const std::string& path) {
       patch.points[size_t(k)] = vec3(float(xyz[0]), float(xyz[1]), float(xyz[2]));
     }
     set.patches.push_back(patch);
+  }
+  // More than the count says was dropped without a word: a count written wrong, or a file cut and
+  // pasted together.
+  while (std::getline(file, line)) {
+    ++line_number;
+    if (line.find_first_not_of(" \t\r") != std::string::npos)
+      throw scene_error(path, "line " + std::to_string(line_number),
+                        "more data after the " + std::to_string(int(count)) + " patch(es) that the first line counts");
   }
   return set;
 }

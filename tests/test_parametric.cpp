@@ -8,6 +8,7 @@
 #include "embree_scene.h"
 #include "parametric.h"
 #include "render_scene.h"
+#include "scene_error.h"
 #include "scene_loader.h"
 #include "tessellation.h"
 
@@ -15,6 +16,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -346,4 +349,30 @@ TEST(Parametric, BptErrorsNameTheFileAndLine) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("truncated.bpt: line"), std::string::npos) << e.what();
   }
+  // Written files: a patch, then what follows it.
+  namespace fs = std::filesystem;
+  const fs::path written = fs::temp_directory_path() / "relief_bpt_errors.bpt";
+  std::string patch = "3 3\n";
+  for (int k = 0; k < 16; ++k) patch += std::to_string(k % 4) + " " + std::to_string(k / 4) + " 0\n";
+  auto error_of = [&](const std::string& text) {
+    std::ofstream(written) << text;
+    try {
+      load_bpt(written.string());
+    } catch (const scene_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("<no error>");
+  };
+  EXPECT_EQ(error_of("1\n" + patch + "\n  \n"), "<no error>") << "blank lines after the patches are fine";
+  // Data past the count was dropped without a word (a count of 1 for the 32 teapot patches read 1).
+  EXPECT_NE(error_of("1\n" + patch + patch).find("line 19: more data after the 1 patch(es) that the first line counts"),
+            std::string::npos);
+  EXPECT_NE(error_of("1\n" + patch + "garbage here 123\n").find("line 19: more data after"), std::string::npos);
+  // A coordinate past a float's range named no file (the object's "infinite positions" said it).
+  std::string far = patch;
+  far.replace(far.find("\n") + 1, 1, "1e39");
+  EXPECT_NE(error_of("1\n" + far).find("relief_bpt_errors.bpt: line 3: a number is not finite or does not fit a 32-bit float"),
+            std::string::npos) << error_of("1\n" + far);
+  EXPECT_NE(error_of("").find("relief_bpt_errors.bpt: the file is empty"), std::string::npos);
+  fs::remove(written);
 }
