@@ -115,6 +115,10 @@ json scene_json_at_frame(const json& root, int frame, const std::string& path) {
       if (item.key() != "camera" && item.key() != "objects" && item.key() != "materials")
         throw scene_error(path, at + "." + item.key(), "unknown key (a key animates camera, objects and materials)");
       if (!item.value().is_object()) throw scene_error(path, at + "." + item.key(), "expected an object");
+      if (item.key() == "objects")  // keys find objects by name: a renamed one was lost to every later key
+        for (const auto& [name, changed] : item.value().items())
+          if (changed.is_object() && changed.contains("name"))
+            throw scene_error(path, at + ".objects." + name + ".name", "a key animates an object's values, not its name");
       collect_leaves(item.value(), json::json_pointer("/" + item.key()), key_frame, curves);
     }
   }

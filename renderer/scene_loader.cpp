@@ -637,9 +637,81 @@ void read_shape(const json_reader& r, const json& o, const std::string& op, obje
 const std::initializer_list<const char*> object_keys = {"name", "mesh", "material", "transform", "subdivision", "sphere", "torus",
                                                        "cylinder", "bezier_patches", "bspline_curves", "tessellation"};
 
+// One entry of "objects", appended to scene.objects (a glTF file's meshes, an object each). The
+// objects reader and the animation check (a key's objects as they are at its frame) both read here.
+void read_object(const json_reader& r, const json& o, const std::string& op, size_t index,
+                 const std::map<std::string, int>& material_ids, std::map<std::string, int>& obj_meshes, scene_data& scene) {
+  r.check_keys(o, op, object_keys);
+  object_data object;
+  object.name = o.contains("name") ? r.string(o["name"], op + ".name") : "object" + std::to_string(index);
+  if (o.contains("material")) {
+    std::string name = r.string(o["material"], op + ".material");
+    auto it = material_ids.find(name);
+    if (it == material_ids.end()) r.fail(op + ".material", "unknown material '" + name + "'");
+    object.material = it->second;
+  }
+  if (o.contains("transform")) object.world_from_object = read_transform(r, o["transform"], op + ".transform");
+  int shapes = 0;
+  for (const char* key : {"mesh", "sphere", "torus", "cylinder", "bezier_patches", "bspline_curves"}) shapes += o.contains(key);
+  if (shapes > 1) r.fail(op, "give one of mesh, sphere, torus, cylinder, bezier_patches, bspline_curves");
+  if (shapes == 1 && !o.contains("mesh")) {
+    if (o.contains("subdivision")) r.fail(op + ".subdivision", "only meshes are subdivided (shapes take 'tessellation')");
+    read_shape(r, o, op, object, scene);
+    scene.objects.push_back(std::move(object));
+    return;
+  }
+  if (o.contains("tessellation")) r.fail(op + ".tessellation", "meshes take 'subdivision'");
+  if (!o.contains("mesh")) r.fail(op, "missing key 'mesh' (or a shape: sphere, torus, cylinder, bezier_patches, bspline_curves)");
+  const json& mesh_json = o["mesh"];
+  const json empty_block = json::object();
+  const json& subdivision = o.contains("subdivision") ? o["subdivision"] : empty_block;
+
+  if (mesh_json.is_string()) {
+    std::string file = r.resolve(r.string(mesh_json, op + ".mesh"));
+    std::string ext = lowercase_extension(file);
+    if (ext == ".gltf" || ext == ".glb") {
+      gltf_import_options options;
+      options.parent = object.world_from_object;
+      options.material_override = object.material;
+      options.import_camera = false;
+      options.import_lights = false;
+      options.name_prefix = object.name + "/";
+      polygon_mesh no_cage;  // glTF meshes carry no tags; validate indices against each primitive later
+      if (o.contains("subdivision")) {
+        r.check_keys(subdivision, op + ".subdivision", {"scheme", "adaptive", "level", "max_level", "boundary",
+                                                        "crease_method", "triangle_subdivision", "uv_interpolation"});
+        no_cage.positions.resize(1);
+        no_cage.face_sizes.resize(1);
+        read_subdivision(r, subdivision, op + ".subdivision", no_cage, options.subdivision);
+      }
+      require_mesh_file(r, file, op + ".mesh");
+      import_gltf(file, scene, options);
+      return;
+    }
+    if (ext != ".obj") r.fail(op + ".mesh", "unsupported mesh file '" + file + "' (expected .obj, .gltf or .glb)");
+    auto found = obj_meshes.find(file);
+    if (found == obj_meshes.end()) {
+      require_mesh_file(r, file, op + ".mesh");
+      found = obj_meshes.emplace(file, int(scene.meshes.size())).first;
+      scene.meshes.push_back(load_obj(file));
+    }
+    object.mesh = found->second;
+  } else if (mesh_json.is_object()) {
+    object.mesh = int(scene.meshes.size());
+    scene.meshes.push_back(read_inline_mesh(r, mesh_json, op + ".mesh"));
+  } else {
+    r.fail(op + ".mesh", "expected a file name or an inline mesh object");
+  }
+  const polygon_mesh& mesh = scene.meshes[object.mesh];
+  object.subdivision = settings_from_tags(mesh.tags);
+  if (o.contains("subdivision")) read_subdivision(r, subdivision, op + ".subdivision", mesh, object.subdivision);
+  scene.objects.push_back(std::move(object));
+}
+
 // Without --frames the animation is not applied, but its values are checked as --frames would meet
 // them: each key's camera, materials and objects, as they are at the key's frame, go through the
-// readers for those blocks (for objects: their keys, transform and material name). Between two keys a
+// readers for those blocks (for objects changed in more than transform and material, the whole of
+// read_object, meshes loaded; else their keys, transform and material name). Between two keys a
 // number lies between two checked ones, and every range is an interval. Messages name the key.
 void check_animated_values(const json_reader& r, const json& root) {
   std::map<std::string, int> texture_ids;
@@ -658,21 +730,32 @@ void check_animated_values(const json_reader& r, const json& root) {
       material_context context{keyed, texture_ids};
       for (const auto& item : key["materials"].items()) read_material(context, item.key(), at["materials"][item.key()]);
     }
-    if (key.contains("objects"))
+    if (key.contains("objects")) {
+      std::map<std::string, int> material_ids;  // only their names matter here
+      if (at.contains("materials") && at["materials"].is_object())
+        for (const auto& item : at["materials"].items()) material_ids.emplace(item.key(), int(material_ids.size()));
       for (size_t k = 0; k < at["objects"].size(); ++k) {
         const json& o = at["objects"][k];
         if (!o.is_object() || !o.contains("name") || !o["name"].is_string() || !key["objects"].contains(o["name"].get<std::string>()))
           continue;
         std::string op = json_reader::index_path("objects", k);
+        const json& changed = key["objects"][o["name"].get<std::string>()];
         keyed.check_keys(o, op, object_keys);
-        if (o.contains("transform")) read_transform(keyed, o["transform"], op + ".transform");
-        if (o.contains("mesh") && key["objects"][o["name"].get<std::string>()].contains("mesh") && o["mesh"].is_string())
-          require_mesh_file(keyed, keyed.resolve(keyed.string(o["mesh"], op + ".mesh")), op + ".mesh");
-        if (o.contains("material")) {
-          std::string name = keyed.string(o["material"], op + ".material");
-          if (!at.contains("materials") || !at["materials"].contains(name)) keyed.fail(op + ".material", "unknown material '" + name + "'");
+        bool moved_or_recoloured = changed.is_object();  // the usual key: cheap to check
+        for (const auto& item : changed.items()) moved_or_recoloured = moved_or_recoloured && (item.key() == "transform" || item.key() == "material");
+        if (moved_or_recoloured) {
+          if (o.contains("transform")) read_transform(keyed, o["transform"], op + ".transform");
+          if (o.contains("material")) {
+            std::string name = keyed.string(o["material"], op + ".material");
+            if (!material_ids.count(name)) keyed.fail(op + ".material", "unknown material '" + name + "'");
+          }
+        } else {  // its mesh, shape or subdivision: the whole object, as the reader would take it then
+          scene_data scratch;
+          std::map<std::string, int> meshes;
+          read_object(keyed, o, op, k, material_ids, meshes, scratch);
         }
       }
+    }
   }
 }
 
@@ -813,76 +896,13 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
     for (size_t i = 0; i < objects.size(); ++i) {
       std::string op = json_reader::index_path("objects", i);
       const json& o = objects[i];
-      r.check_keys(o, op, object_keys);
-      object_data object;
-      object.name = o.contains("name") ? r.string(o["name"], op + ".name") : "object" + std::to_string(i);
+      read_object(r, o, op, i, material_ids, obj_meshes, scene);
       // Animation keys change objects by name: with two of one name, a key moved both. (An unnamed
       // object's "object<i>" is no name a key can give.)
-      if (o.contains("name") && !object_names.emplace(object.name, i).second)
-        r.fail(op + ".name", "'" + object.name + "' is also the name of objects[" + std::to_string(object_names[object.name]) +
+      if (o.contains("name") && !object_names.emplace(o["name"].get<std::string>(), i).second)
+        r.fail(op + ".name", "'" + o["name"].get<std::string>() + "' is also the name of objects[" +
+                                 std::to_string(object_names[o["name"].get<std::string>()]) +
                                  "]: object names must be unique (animation keys refer to objects by name)");
-      if (o.contains("material")) {
-        std::string name = r.string(o["material"], op + ".material");
-        auto it = material_ids.find(name);
-        if (it == material_ids.end()) r.fail(op + ".material", "unknown material '" + name + "'");
-        object.material = it->second;
-      }
-      if (o.contains("transform")) object.world_from_object = read_transform(r, o["transform"], op + ".transform");
-      int shapes = 0;
-      for (const char* key : {"mesh", "sphere", "torus", "cylinder", "bezier_patches", "bspline_curves"}) shapes += o.contains(key);
-      if (shapes > 1) r.fail(op, "give one of mesh, sphere, torus, cylinder, bezier_patches, bspline_curves");
-      if (shapes == 1 && !o.contains("mesh")) {
-        if (o.contains("subdivision")) r.fail(op + ".subdivision", "only meshes are subdivided (shapes take 'tessellation')");
-        read_shape(r, o, op, object, scene);
-        scene.objects.push_back(std::move(object));
-        continue;
-      }
-      if (o.contains("tessellation")) r.fail(op + ".tessellation", "meshes take 'subdivision'");
-      if (!o.contains("mesh")) r.fail(op, "missing key 'mesh' (or a shape: sphere, torus, cylinder, bezier_patches, bspline_curves)");
-      const json& mesh_json = o["mesh"];
-      const json empty_block = json::object();
-      const json& subdivision = o.contains("subdivision") ? o["subdivision"] : empty_block;
-
-      if (mesh_json.is_string()) {
-        std::string file = r.resolve(r.string(mesh_json, op + ".mesh"));
-        std::string ext = lowercase_extension(file);
-        if (ext == ".gltf" || ext == ".glb") {
-          gltf_import_options options;
-          options.parent = object.world_from_object;
-          options.material_override = object.material;
-          options.import_camera = false;
-          options.import_lights = false;
-          options.name_prefix = object.name + "/";
-          polygon_mesh no_cage;  // glTF meshes carry no tags; validate indices against each primitive later
-          if (o.contains("subdivision")) {
-            r.check_keys(subdivision, op + ".subdivision", {"scheme", "adaptive", "level", "max_level", "boundary",
-                                                            "crease_method", "triangle_subdivision", "uv_interpolation"});
-            no_cage.positions.resize(1);
-            no_cage.face_sizes.resize(1);
-            read_subdivision(r, subdivision, op + ".subdivision", no_cage, options.subdivision);
-          }
-          require_mesh_file(r, file, op + ".mesh");
-          import_gltf(file, scene, options);
-          continue;
-        }
-        if (ext != ".obj") r.fail(op + ".mesh", "unsupported mesh file '" + file + "' (expected .obj, .gltf or .glb)");
-        auto found = obj_meshes.find(file);
-        if (found == obj_meshes.end()) {
-          require_mesh_file(r, file, op + ".mesh");
-          found = obj_meshes.emplace(file, int(scene.meshes.size())).first;
-          scene.meshes.push_back(load_obj(file));
-        }
-        object.mesh = found->second;
-      } else if (mesh_json.is_object()) {
-        object.mesh = int(scene.meshes.size());
-        scene.meshes.push_back(read_inline_mesh(r, mesh_json, op + ".mesh"));
-      } else {
-        r.fail(op + ".mesh", "expected a file name or an inline mesh object");
-      }
-      const polygon_mesh& mesh = scene.meshes[object.mesh];
-      object.subdivision = settings_from_tags(mesh.tags);
-      if (o.contains("subdivision")) read_subdivision(r, subdivision, op + ".subdivision", mesh, object.subdivision);
-      scene.objects.push_back(std::move(object));
     }
   }
 
