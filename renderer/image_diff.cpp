@@ -122,9 +122,18 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
 
   ImageBuf a_file = read_image(path_a), b_file = read_image(path_b);
   // FLIP on 8- or 16-bit files reads them as the sRGB images they are (LDR-FLIP); on float files, as
-  // linear radiance (HDR-FLIP).
-  const bool ldr = a_file.spec().format.basetype != OIIO::TypeDesc::FLOAT && a_file.spec().format.basetype != OIIO::TypeDesc::HALF &&
-                   b_file.spec().format.basetype != OIIO::TypeDesc::FLOAT && b_file.spec().format.basetype != OIIO::TypeDesc::HALF;
+  // linear radiance (HDR-FLIP). One of each holds values of two kinds: a PNG preview against its EXR
+  // differed by 0.28 in the mean, for the same render.
+  // The file's own format: read_image converts every buffer to float (and LDR-FLIP never ran).
+  auto is_float = [](const ImageBuf& image) {
+    const OIIO::TypeDesc::BASETYPE stored = OIIO::TypeDesc::BASETYPE(image.nativespec().format.basetype);
+    return stored == OIIO::TypeDesc::FLOAT || stored == OIIO::TypeDesc::HALF || stored == OIIO::TypeDesc::DOUBLE;
+  };
+  if (is_float(a_file) != is_float(b_file))
+    throw image_error("'" + path_a + "' is " + (is_float(a_file) ? "a float (linear) image" : "an 8- or 16-bit (sRGB) image") + ", '" +
+                      path_b + "' " + (is_float(b_file) ? "a float (linear) one" : "an 8- or 16-bit (sRGB) one") +
+                      ": compare images of one kind (an EXR with an EXR, a PNG with a PNG)");
+  const bool ldr = !is_float(a_file);
   ImageBuf a = select_channels(a_file, path_a, options.channels);
   ImageBuf b = select_channels(b_file, path_b, options.channels);
   OIIO::ImageSpec sa = a.spec();

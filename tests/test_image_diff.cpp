@@ -190,6 +190,45 @@ TEST_F(ImageDiffTest, SizeMismatchThrows) {
   expect_error_mentions([&] { diff_images(a, b, diff_options()); }, "large.exr");
 }
 
+// An 8-bit sRGB PNG against a linear EXR compared values of two kinds (a render's PNG preview was
+// 0.28 off its EXR in the mean): refused, naming both.
+TEST_F(ImageDiffTest, FloatAgainstEightBitThrows) {
+  std::string exr = rgb("linear.exr", ramp);
+  OIIO::ImageBuf png(OIIO::ImageSpec(8, 8, 3, OIIO::TypeDesc::UINT8));
+  const std::string png_path = (dir_ / "preview.png").string();
+  ASSERT_TRUE(png.write(png_path)) << png.geterror();
+  expect_error_mentions([&] { diff_images(png_path, exr, diff_options()); },
+                        "preview.png' is an 8- or 16-bit (sRGB) image, '" + exr + "' a float (linear) one: compare images of one kind");
+  EXPECT_EQ(diff_images(png_path, png_path, diff_options()).verdict, diff_verdict::pass) << "two PNGs still compare";
+}
+
+// FLIP on two 8-bit files is LDR-FLIP, on their sRGB values. (Every file was read into float buffers
+// first, and its format was taken from those: LDR-FLIP never ran.)
+TEST_F(ImageDiffTest, FlipOnEightBitFilesIsLdrFlip) {
+  const int w = 32, h = 32;
+  std::vector<glm::vec3> a(w * h), b(w * h);
+  OIIO::ImageBuf a_png(OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::UINT8)), b_png(OIIO::ImageSpec(w, h, 3, OIIO::TypeDesc::UINT8));
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const float value = float((x * 7 + y * 3) % 256) / 255, brighter = std::min(1.0f, value + (x > 16 ? 40.0f / 255 : 0));
+      a[size_t(y * w + x)] = glm::vec3(value), b[size_t(y * w + x)] = glm::vec3(brighter);
+      const float pa[3] = {value, value, value}, pb[3] = {brighter, brighter, brighter};
+      a_png.setpixel(x, y, pa), b_png.setpixel(x, y, pb);
+    }
+  const std::string pa = (dir_ / "a.png").string(), pb = (dir_ / "b.png").string();
+  ASSERT_TRUE(a_png.write(pa) && b_png.write(pb));
+  auto mean = [](const std::vector<float>& map) {
+    double sum = 0;
+    for (float v : map) sum += v;
+    return sum / double(map.size());
+  };
+  diff_options o;
+  o.metric = relief::parse_diff_metric("flip");
+  const double measured = diff_images(pb, pa, o).flip;  // B is the reference
+  EXPECT_NEAR(measured, mean(relief::ldr_flip(a, b, w, h)), 1e-5);
+  EXPECT_GT(std::abs(measured - mean(relief::hdr_flip(a, b, w, h))), 1e-3) << "the two FLIPs must differ here for the test to mean anything";
+}
+
 TEST_F(ImageDiffTest, MissingFileThrows) {
   std::string a = rgb("a.exr", ramp);
   std::string missing = (dir_ / "does_not_exist.exr").string();
