@@ -151,6 +151,9 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
     };
     throw image_error("data window mismatch: '" + path_a + "' holds pixels " + window(sa) + ", '" + path_b + "' holds " + window(sb));
   }
+  if (options.downsample > std::max(sa.width, sa.height))  // every block past the image: one pixel, said as if many
+    throw image_error("--downsample " + std::to_string(options.downsample) + " is larger than the images (" + std::to_string(sa.width) +
+                      "x" + std::to_string(sa.height) + ")");
   if (options.downsample > 1) {
     a = box_downsample(a, options.downsample);
     b = box_downsample(b, options.downsample);

@@ -554,6 +554,12 @@ int run_diff(const diff_command& cmd) {
     if (comma > start) options.channels.push_back(cmd.channels.substr(start, comma - start));
     start = comma + 1;
   }
+  for (size_t i = 0; i < options.channels.size(); ++i)
+    if (std::count(options.channels.begin(), options.channels.begin() + long(i), options.channels[i]))
+      throw image_error("--channels: " + options.channels[i] + " is given twice");
+  // A per-pixel share without the per-pixel threshold it counts against tested nothing: always PASS.
+  if (cmd.failpercent >= 0 && cmd.fail < 0)
+    throw image_error("--failpercent P counts the pixels whose error exceeds --fail T: give --fail too");
   if (!cmd.out.empty()) {
     try {  // before reading: --out on A or B replaced an input with the difference, and a .png got EXR bytes
       check_output_path(cmd.out, {".exr"}, "--out writes the float image |A-B|: give it an .exr file");

@@ -158,6 +158,11 @@ relief_cli_test(width_not_an_integer 2 "--width: '1.5' is not an integer" info s
 # CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
 relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)
+relief_cli_test(diff_failpercent_without_fail 2 "--failpercent P counts the pixels whose error exceeds --fail T: give --fail too"
+                diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --failpercent 5)
+relief_cli_test(diff_channel_twice 2 "--channels: R is given twice" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --channels R,R)
+relief_cli_test(diff_downsample_past_the_image 2 "--downsample 1024 is larger than the images"
+                diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --downsample 1024)
 relief_cli_test(bad_region 1 "--region 0,0,999,10: expected x0,y0,x1,y1 with 0 <= x0 < x1 <= 160"
                 render scenes/tests/materials.json --region 0,0,999,10 -o ${out}/bad_region.exr)
 # std::filesystem's errors name the path and the reason, not "filesystem error: status: ... [...]".
