@@ -77,6 +77,22 @@ static std::string embree_refusal(const polygon_mesh& cage, const subdivision_se
   return {};
 }
 
+// What Embree 3's surface makes differently from OpenSubdiv's on this cage (README, "Agreement"), or
+// empty: the render then shows Embree's shape, not the one `osd` would.
+static std::string embree_differences(const polygon_mesh& cage, const subdivision_settings& s) {
+  std::vector<std::string> found;
+  if (!s.holes.empty()) found.push_back("holes (Embree drops hole faces from the topology: up to 12% of the shape's size)");
+  bool semi_sharp = false;
+  for (const crease_data& c : s.creases) semi_sharp = semi_sharp || (c.sharpness > 0 && c.sharpness < 10);
+  for (const corner_data& c : s.corners) semi_sharp = semi_sharp || (c.sharpness > 0 && c.sharpness < 10);
+  if (semi_sharp) found.push_back("semi-sharp creases (Embree's rule is neither OpenSubdiv's uniform nor its Chaikin one: up to 5%)");
+  if (s.triangles == triangle_subdivision::smooth && std::count(cage.face_sizes.begin(), cage.face_sizes.end(), 3))
+    found.push_back("triangle_subdivision smooth (Embree has only the Catmull-Clark rule for triangles)");
+  std::string said;
+  for (const std::string& f : found) said += (said.empty() ? "" : "; ") + f;
+  return said;
+}
+
 // The cage as Embree's buffers: the same data the OpenSubdiv path reads, and its edge rates.
 static embree_subdivision_cage make_embree_cage(const polygon_mesh& cage, const subdivision_settings& s, const std::vector<int>& rates) {
   embree_subdivision_cage e;
@@ -271,6 +287,8 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       std::string refusal = embree_refusal(*cage, subdivision, material);
       if (refusal.empty()) ro.embree_subdivision = true;
       else log_warning("object '" + object.name + "': " + refusal + "; it is tessellated by OpenSubdiv instead");
+      if (std::string differences = embree_differences(*cage, subdivision); refusal.empty() && !differences.empty())
+        log_warning("object '" + object.name + "': Embree's subdivision surface differs from OpenSubdiv's here: " + differences);
     }
     ro.displace = displacement.displace;
     ro.smooth_displaced = displacement.normals == displaced_normals::smooth;

@@ -32,6 +32,8 @@ endfunction()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/cli_output)
 set(out ${CMAKE_CURRENT_BINARY_DIR}/cli_output)
 relief_cli_test(version 0 "relief [0-9]+\\.[0-9]+\\.[0-9]+" --version)
+relief_cli_test(embree_differences_warn 0 "object 'sharpness 1': Embree's subdivision surface differs from OpenSubdiv's here: semi-sharp creases"
+                info scenes/tests/subdiv_creases.json --subdivision embree)
 relief_cli_test(unknown_command 2 "unknown command 'frobnicate' \\(the commands: render, info" frobnicate)
 relief_cli_test(unknown_key 1 "unknown_key.json: objects\\[0\\]\\.subdivision\\.sheme: unknown key"
                 render tests/bad_inputs/unknown_key.json -o ${out}/unknown_key.exr --quiet)
