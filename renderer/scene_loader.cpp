@@ -621,6 +621,8 @@ void read_shape(const json_reader& r, const json& o, const std::string& op, obje
           } else {
             curve.radii.assign(points.size(), r.number_in(radius, cp + ".radius", 0, 1e9));
           }
+          if (std::all_of(curve.radii.begin(), curve.radii.end(), [](float radius) { return radius == 0; }))
+            r.warn(cp + ".radius", "0 at every control point: the curve has no thickness and cannot be seen");
           object.curves.push_back(std::move(curve));
         }
         break;

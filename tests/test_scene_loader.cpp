@@ -207,6 +207,15 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
   clear_recorded_warnings();
   parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 10, "max_level": 10 } } ] })", "ok.json");
   EXPECT_TRUE(recorded_warnings().empty());
+  // A curve of radius 0 everywhere cannot be seen (a sphere of radius 0 is an error; a curve may thin to 0 at a point).
+  parse_scene_json(R"({ "relief": 1, "objects": [ { "bspline_curves": { "curves": [
+                         { "points": [[0,0,0],[1,0,0],[2,0,0],[3,0,0]], "radius": 0 },
+                         { "points": [[0,1,0],[1,1,0],[2,1,0],[3,1,0]], "radius": [0, 0.1, 0.1, 0] } ] } } ] })",
+                   "curve.json");
+  warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "curve.json: objects[0].bspline_curves.curves[0].radius: 0 at every control point: the curve has no thickness and cannot be seen");
+  clear_recorded_warnings();
   // A crease or corner given twice: the last sharpness is used (OpenSubdiv's and Embree's rule), and it says so.
   parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline +
                        R"(, "subdivision": { "creases": [[0, 1, 2], [2, 3, 1], [1, 0, 3]], "corners": [[2, 1], [2, 1]] } } ] })",
