@@ -3,6 +3,7 @@
 #include "scene_error.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
@@ -39,7 +40,14 @@ bool numeric(const json& j) {
 }
 
 json lerp(const json& a, const json& b, double t) {
-  if (a.is_number()) return a.get<double>() + (b.get<double>() - a.get<double>()) * t;
+  if (a.is_number()) {
+    const double value = a.get<double>() + (b.get<double>() - a.get<double>()) * t;
+    // A whole value between two integers stays an integer: a subdivision level keyed 1 and 3 at
+    // frames 1 and 3 was 2.0 at frame 2, which the readers of integers refused.
+    if (a.is_number_integer() && b.is_number_integer() && value == std::floor(value) && std::abs(value) < 9e15)
+      return json(std::llround(value));
+    return value;
+  }
   json out = json::array();
   for (size_t i = 0; i < a.size(); ++i) out.push_back(lerp(a[i], b[i], t));
   return out;

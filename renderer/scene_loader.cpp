@@ -89,7 +89,10 @@ struct json_reader {
     return float(v);
   }
   int integer_in(const json& j, const std::string& path, long long lo, long long hi) const {
-    if (!j.is_number_integer()) fail(path, "expected an integer");
+    if (!j.is_number_integer())
+      fail(path, j.is_number() && !context.empty()
+                     ? "value " + j.dump() + " is not a whole number: an integer keyed between frames must be one at every frame"
+                     : std::string("expected an integer"));
     // A value of 2^63 or more read as a long long wraps (2^64 became -1): those compare unsigned.
     bool inside;
     if (j.is_number_unsigned()) {

@@ -46,6 +46,29 @@ TEST(Animation, InterpolatesNumbersLinearlyBetweenKeys) {
   EXPECT_EQ(at15["camera"]["to"], json::parse("[0, 0, 0]"));
 }
 
+// An integer keyed at two frames stays an integer where the line between them is whole (a level 2
+// at frame 15 between 1 and 3 was 2.0, refused as "expected an integer"); where it is not, the frame's
+// error says why.
+TEST(Animation, IntegersStayIntegersBetweenKeys) {
+  const std::string levels = R"({ "keys": [
+    { "frame": 10, "objects": { "cube": { "subdivision": { "level": 1, "adaptive": false } } } },
+    { "frame": 20, "objects": { "cube": { "subdivision": { "level": 3, "adaptive": false } } } } ] })";
+  json at15 = scene_json_at_frame(scene_with(levels), 15, "a.json");
+  EXPECT_TRUE(at15["objects"][0]["subdivision"]["level"].is_number_integer());
+  EXPECT_EQ(at15["objects"][0]["subdivision"]["level"].get<int>(), 2);
+  EXPECT_EQ(parse_scene_json(scene_with(levels).dump(), "a.json", 15).objects[0].subdivision.level, 2);
+  try {
+    parse_scene_json(scene_with(levels).dump(), "a.json", 12);
+    ADD_FAILURE() << "level 1.4 was read";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("a.json: frame 12: objects[0].subdivision.level: value 1.4 is not a whole number"),
+              std::string::npos) << e.what();
+  }
+  // Numbers written as integers still move smoothly where the values they feed are not integers.
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(scene_with(two_keys), 11, "a.json")["camera"]["from"][0].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(scene_json_at_frame(scene_with(two_keys), 13, "a.json")["objects"][0]["transform"]["translate"][1].get<double>(), 1.2);
+}
+
 TEST(Animation, HoldsOutsideTheKeysAndForNonNumbers) {
   json root = scene_with(two_keys);
   EXPECT_DOUBLE_EQ(scene_json_at_frame(root, -3, "a.json")["camera"]["from"][0].get<double>(), 0.0);
