@@ -395,6 +395,19 @@ void write_report(const std::string& dir, const std::string& suite, const std::s
   write_text_file((fs::path(dir) / "index.html").string(), text);
 }
 
+// A file compare_case wrote for case `name`: its "relief:case" names it, and it has a test render's
+// "relief:seed" (a reference has "relief:seeds").
+bool is_test_render_of(const std::string& path, const std::string& name) {
+  auto input = OIIO::ImageInput::open(path);
+  if (!input) {
+    OIIO::geterror();
+    return false;
+  }
+  const OIIO::ImageSpec& spec = input->spec();
+  return spec.get_string_attribute("relief:case") == name && !spec.get_string_attribute("relief:seed").empty() &&
+         spec.get_string_attribute("relief:seeds").empty();
+}
+
 case_result compare_case(const regress_case& c, const film& f, int spp, const std::string& out_dir) {
     case_result r;
     r.name = c.name;
@@ -564,11 +577,15 @@ int run_regress(const regress_options& options) {
     for (const regress_case& c : cases)
       if (chosen(c) && !c.expect_fail) check_output_path(c.reference);
   // A test render or report picture written over a reference, a scene or the suite replaced it, and
-  // the case then passed against itself (`--output .` beside ref.exr).
-  if (!options.update && options.measure <= 0)
+  // the case then passed against itself (`--output .` beside ref.exr). --measure writes them too.
+  if (!options.update && !options.report_dir.empty())
+    check_not_the_same_file((fs::path(options.report_dir) / "index.html").string(), options.suite,
+                            "would replace the suite file; give --report a folder of its own");
+  if (!options.update)
     for (const regress_case& c : cases) {
       if (!chosen(c)) continue;
-      std::vector<std::string> outputs = {(fs::path(out_dir) / (c.name + ".exr")).string()};
+      const std::string test_exr = (fs::path(out_dir) / (c.name + ".exr")).string();
+      std::vector<std::string> outputs = {test_exr};
       if (!options.report_dir.empty())
         for (const char* picture : {".new.png", ".ref.png", ".flip.png"})
           outputs.push_back((fs::path(options.report_dir) / (c.name + picture)).string());
@@ -580,6 +597,10 @@ int run_regress(const regress_options& options) {
                                     std::string("would replace the ") + (input == other.scene ? "scene" : "reference") +
                                         " of case '" + other.name + "'; give --output or --report a folder of its own");
       }
+      // Any other file of that name (a scene's texture beside it) is no earlier test render to replace.
+      if (fs::exists(test_exr) && !is_test_render_of(test_exr, c.name))
+        throw std::runtime_error(test_exr + ": exists and is not a test render of case '" + c.name +
+                                 "' (a scene's own file?); give --output or --report a folder of its own");
     }
   for (const regress_case& c : cases) {
     if (!chosen(c)) continue;

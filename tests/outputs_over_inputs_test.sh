@@ -42,7 +42,12 @@ echo '{ "relief_suite": 1, "cases": [ { "name": "plane", "scene": "scene.json", 
 reference=$(md5sum < "$work/plane.exr")
 expect_refused "plane.exr: would replace the reference of case 'plane'" "$relief" regress "$work/suite.json" --output "$work"
 expect_refused "plane.exr: would replace the reference of case 'plane'" "$relief" regress "$work/suite.json" --report "$work"
+expect_refused "plane.exr: would replace the reference of case 'plane'" "$relief" regress "$work/suite.json" --output "$work" --measure 2
 [ "$(md5sum < "$work/plane.exr")" = "$reference" ] || fail "the reference was replaced"
+# A case named after one of its scene's textures: the test render would replace the texture.
+echo '{ "relief_suite": 1, "cases": [ { "name": "vector", "scene": "scene.json", "reference": "plane.exr", "spp": 1,
+        "compare": { "metric": "rmse", "fail": 0.01 } } ] }' > "$work/texture_suite.json"
+expect_refused "vector.exr: exists and is not a test render of case 'vector'" "$relief" regress "$work/texture_suite.json" --output "$work"
 # An output that is a FIFO (or a device: as root, --json /dev/full made /dev/full a JSON file) is not
 # replaced by a plain file.
 mkfifo "$work/fifo.json"
