@@ -314,6 +314,18 @@ std::vector<scaling_row> dicing_rate_scaling(int threads, int repeat, const std:
   return rows;
 }
 
+// The cages the cage table puts in the cow scene's place.
+static std::string cage_file(const std::string& root, const char* name) {
+  return (std::filesystem::path(root) / "scenes/assets/subdiv/keenan_spot" / name).string();
+}
+static const char* const scaling_cages[] = {"spot_control_mesh.obj", "spot_quadrangulated.obj"};
+
+std::vector<std::string> bench_scaling_inputs(const std::string& root) {
+  std::vector<std::string> files = scene_input_files(load_cow(root));
+  for (const char* cage : scaling_cages) files.push_back(cage_file(root, cage));
+  return files;
+}
+
 std::vector<scaling_row> cage_scaling(int threads, int repeat, const std::string& root) {
   const scene_data cow = load_cow(root);
   std::vector<scaling_row> rows;
@@ -322,14 +334,13 @@ std::vector<scaling_row> cage_scaling(int threads, int repeat, const std::string
     const char* file;
     bool refined;
   };
-  for (const cage_choice& cage : {cage_choice{"spot_control_mesh.obj", false}, {"spot_quadrangulated.obj", false},
-                                  {"spot_quadrangulated.obj", true}}) {
+  for (const cage_choice& cage : {cage_choice{scaling_cages[0], false}, {scaling_cages[1], false}, {scaling_cages[1], true}}) {
     scene_data s = cow;
     size_t faces = 0;
     for (object_data& o : s.objects)
       if (o.name == "spot") {
         polygon_mesh& mesh = s.meshes[size_t(o.mesh)];
-        mesh = load_obj((std::filesystem::path(root) / "scenes/assets/subdiv/keenan_spot" / cage.file).string());
+        mesh = load_obj(cage_file(root, cage.file));
         o.subdivision.creases.clear(), o.subdivision.corners.clear(), o.subdivision.holes.clear();  // the other cage's
         if (cage.refined) mesh = refine_cage(mesh, o.subdivision, 1, o.name);
         faces = mesh.face_sizes.size();

@@ -40,6 +40,8 @@ std::string bench_json(const std::vector<bench_result>& results);
 // cage refined once).
 // The scenes are read from `root` (the repository's top folder; empty: the current folder).
 std::string bench_scaling_markdown(int threads, int repeat, const std::string& root = "");
+// The files those tables read: no output may replace one.
+std::vector<std::string> bench_scaling_inputs(const std::string& root = "");
 
 // One row of those tables: a preparation of the default scene with one thing changed, rendered or not;
 // the timed stages are the fastest of `repeat` runs.

@@ -504,6 +504,11 @@ int run_bench_command(const bench_command& cmd) {
       if (!std::filesystem::exists(scene))
         throw std::runtime_error(scene + ": file not found (the default scenes are the repository's: run relief bench "
                                  "from the repository's root, or name the scenes)");
+  if (!cmd.scaling.empty()) {
+    check_output_path(cmd.scaling);
+    for (const std::string& input : bench_scaling_inputs())
+      check_not_the_same_file(cmd.scaling, input, "is one of the files the scaling tables read; write to a file of its own");
+  }
   for (const std::string& output : {cmd.scaling, cmd.json}) {
     if (output.empty()) continue;
     check_output_path(output);
