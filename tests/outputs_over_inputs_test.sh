@@ -61,7 +61,7 @@ grep -q "texture file not found: /dev/fd/" "$work/piped.log" ||
 mkdir -p "$work/repo" && cp -r "$root/scenes" "$work/repo/"
 cage=scenes/assets/subdiv/keenan_spot/spot_control_mesh.obj
 cage_sum=$(md5sum < "$work/repo/$cage")
-(cd "$work/repo" && expect_refused "spot_control_mesh.obj: is one of the files the scaling tables read" "$relief" bench --scaling $cage --repeat 1)
+(cd "$work/repo" && expect_refused "spot_control_mesh.obj: is one of the files the scaling tables read" "$relief" bench --scaling $cage --repeat 1) || exit 1
 [ "$(md5sum < "$work/repo/$cage")" = "$cage_sum" ] || fail "bench --scaling replaced a cage it reads"
 # compare renders each mode in a process of its own: a pipe would be empty for them.
 expect_refused "cannot read a pipe again: give the scene as a file" "$relief" compare <(cat "$work/scene.json") -o "$work/compare" --spp 1 --quiet
