@@ -130,8 +130,8 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
     return stored == OIIO::TypeDesc::FLOAT || stored == OIIO::TypeDesc::HALF || stored == OIIO::TypeDesc::DOUBLE;
   };
   if (is_float(a_file) != is_float(b_file))
-    throw image_error("'" + path_a + "' is " + (is_float(a_file) ? "a float (linear) image" : "an 8- or 16-bit (sRGB) image") + ", '" +
-                      path_b + "' " + (is_float(b_file) ? "a float (linear) one" : "an 8- or 16-bit (sRGB) one") +
+    throw image_error("'" + path_a + "' is " + (is_float(a_file) ? "a float (linear) image" : "an integer (sRGB) image") + ", '" +
+                      path_b + "' " + (is_float(b_file) ? "a float (linear) one" : "an integer (sRGB) one") +
                       ": compare images of one kind (an EXR with an EXR, a PNG with a PNG)");
   const bool ldr = !is_float(a_file);
   ImageBuf a = select_channels(a_file, path_a, options.channels);
@@ -151,7 +151,7 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
     };
     throw image_error("data window mismatch: '" + path_a + "' holds pixels " + window(sa) + ", '" + path_b + "' holds " + window(sb));
   }
-  if (options.downsample > std::max(sa.width, sa.height))  // every block past the image: one pixel, said as if many
+  if (options.downsample > std::min(sa.width, sa.height))  // a block past a side: one row of pixels or one, said as if many
     throw image_error("--downsample " + std::to_string(options.downsample) + " is larger than the images (" + std::to_string(sa.width) +
                       "x" + std::to_string(sa.height) + ")");
   if (options.downsample > 1) {

@@ -198,7 +198,7 @@ TEST_F(ImageDiffTest, FloatAgainstEightBitThrows) {
   const std::string png_path = (dir_ / "preview.png").string();
   ASSERT_TRUE(png.write(png_path)) << png.geterror();
   expect_error_mentions([&] { diff_images(png_path, exr, diff_options()); },
-                        "preview.png' is an 8- or 16-bit (sRGB) image, '" + exr + "' a float (linear) one: compare images of one kind");
+                        "preview.png' is an integer (sRGB) image, '" + exr + "' a float (linear) one: compare images of one kind");
   EXPECT_EQ(diff_images(png_path, png_path, diff_options()).verdict, diff_verdict::pass) << "two PNGs still compare";
 }
 
