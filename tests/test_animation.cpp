@@ -156,17 +156,16 @@ TEST(Animation, KeyValuesCheckedWithoutFrames) {
   EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "mesh": "/nonexistent/other.obj" } } })")
                 .find("animation.keys[1] (frame 20): objects[0].mesh: mesh file not found: /nonexistent/other.obj"),
             std::string::npos);
-  // So is the rest of a changed object, as --frames would read it (each passed without it).
-  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "subdivision": { "level": 40 } } } })")
-                .find("animation.keys[1] (frame 20): objects[0].subdivision.level: value 40 is outside [0, 12]"),
-            std::string::npos);
-  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "sphere": { "radius": 1 } } } })")
-                .find("animation.keys[1] (frame 20): objects[0]: give one of mesh, sphere"),
-            std::string::npos);
-  // Keys find objects by name: a key renaming one is refused, with or without --frames.
-  EXPECT_NE(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "name": "box" } } })")
-                .find("animation.keys[1].objects.cube.name: a key animates an object's values, not its name"),
-            std::string::npos);
+  // So is the rest of a changed object, as --frames would read it (each passed without it); and keys
+  // find objects by name, so a key renaming one is refused, with or without --frames.
+  const std::pair<const char*, const char*> changed_objects[] = {
+      {R"({ "subdivision": { "level": 40 } })", "animation.keys[1] (frame 20): objects[0].subdivision.level: value 40 is outside [0, 12]"},
+      {R"({ "sphere": { "radius": 1 } })", "animation.keys[1] (frame 20): objects[0]: give one of mesh, sphere"},
+      {R"({ "name": "box" })", "animation.keys[1].objects.cube.name: a key animates an object's values, not its name"}};
+  for (const auto& [cube, message] : changed_objects) {
+    const std::string error = error_without_frames(R"({ "frame": 20, "objects": { "cube": )" + std::string(cube) + " } }");
+    EXPECT_NE(error.find(message), std::string::npos) << error;
+  }
   // Warnings name the key too: a key that scales the object to zero warned as if the scene did.
   clear_recorded_warnings();
   EXPECT_EQ(error_without_frames(R"({ "frame": 20, "objects": { "cube": { "transform": { "scale": [1, 0, 1] } } } })"), "");
