@@ -364,6 +364,11 @@ TEST(Parametric, BptErrorsNameTheFileAndLine) {
     return std::string("<no error>");
   };
   EXPECT_EQ(error_of("1\n" + patch + "\n  \n"), "<no error>") << "blank lines after the patches are fine";
+  std::string lone_crs = "1\n" + patch;
+  for (char& c : lone_crs)
+    if (c == '\n') c = '\r';
+  EXPECT_EQ(error_of(lone_crs), "<no error>") << "lone-CR line ends (classic Mac OS)";
+  EXPECT_EQ(error_of("\xEF\xBB\xBF" "1\n" + patch), "<no error>") << "a UTF-8 byte-order mark";
   // Data past the count was dropped without a word (a count of 1 for the 32 teapot patches read 1).
   EXPECT_NE(error_of("1\n" + patch + patch).find("line 19: more data after the 1 patch(es) that the first line counts"),
             std::string::npos);
