@@ -159,17 +159,9 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
   // no faces.
   if (text.rfind("\xFF\xFE", 0) == 0 || text.rfind("\xFE\xFF", 0) == 0)
     throw scene_error(path, "", "the file is UTF-16 (or UTF-32) text; save the OBJ as UTF-8 or ASCII");
-  // A UTF-8 byte-order mark (some Windows tools write one) made tinyobjloader skip the first line.
-  if (text.rfind("\xEF\xBB\xBF", 0) == 0) return parse_obj(text.substr(3), path);
-  // Lines ended by a lone CR (classic Mac OS): tinyobjloader splits them, the checks did not, and a
-  // file of valid vertices was refused as "'v' is not a finite number". Read them as LF.
-  for (size_t i = text.find('\r'); i != std::string::npos; i = text.find('\r', i + 1))
-    if (i + 1 == text.size() || text[i + 1] != '\n') {
-      std::string unified = text;
-      for (size_t k = 0; k < unified.size(); ++k)
-        if (unified[k] == '\r' && (k + 1 == unified.size() || unified[k + 1] != '\n')) unified[k] = '\n';
-      return parse_obj(unified, path);
-    }
+  // A UTF-8 byte-order mark made tinyobjloader skip the first line; lone CRs it splits as lines, the
+  // checks did not, and a file of valid vertices was refused as "'v' is not a finite number".
+  if (!has_unix_lines(text)) return parse_obj(unix_lines(text), path);
   // tinyobjloader stops a line at a NUL byte, and messages quoting the line were cut there.
   if (size_t nul = text.find('\0'); nul != std::string::npos)
     throw scene_error(path, "line " + std::to_string(1 + std::count(text.begin(), text.begin() + long(nul), '\n')),

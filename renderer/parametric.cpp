@@ -271,12 +271,8 @@ patch_surface object_patches(const scene_data& scene, const object_data& object)
 }
 
 bezier_patch_set load_bpt(const std::string& path) {
-  std::string text = read_file(path);  // a folder or FIFO says so
-  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);  // a UTF-8 byte-order mark is no number
-  // Lines ended by a lone CR (classic Mac OS) read as one line: "expected the number of patches".
-  for (size_t i = 0; i < text.size(); ++i)
-    if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) text[i] = '\n';
-  std::istringstream file(text);
+  // A folder or FIFO says so; a byte-order mark or lone-CR line ends said "expected the number of patches".
+  std::istringstream file(unix_lines(read_file(path)));
   bezier_patch_set set;
   set.source = path;
   std::string line;

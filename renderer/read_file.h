@@ -45,4 +45,20 @@ inline std::string read_file(const std::string& path, bool pipes_too = false) {
   return text;
 }
 
+// Text as the line-based readers (OBJ, Bezier patches) take it: a UTF-8 byte-order mark, which some
+// Windows tools write, is no part of the first line, and a lone CR (classic Mac OS) ends a line as LF
+// does. unix_lines(text) == text exactly when has_unix_lines(text).
+inline bool has_unix_lines(const std::string& text) {
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) return false;
+  for (size_t i = text.find('\r'); i != std::string::npos; i = text.find('\r', i + 1))
+    if (i + 1 == text.size() || text[i + 1] != '\n') return false;
+  return true;
+}
+inline std::string unix_lines(std::string text) {
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) text.erase(0, 3);
+  for (size_t i = 0; i < text.size(); ++i)
+    if (text[i] == '\r' && (i + 1 == text.size() || text[i + 1] != '\n')) text[i] = '\n';
+  return text;
+}
+
 }  // namespace relief
