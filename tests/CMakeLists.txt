@@ -35,6 +35,13 @@ relief_cli_test(version 0 "relief [0-9]+\\.[0-9]+\\.[0-9]+" --version)
 relief_cli_test(embree_differences_warn 0 "object 'sharpness 1': Embree's subdivision surface differs from OpenSubdiv's here: semi-sharp creases"
                 info scenes/tests/subdiv_creases.json --subdivision embree)
 relief_cli_test(unknown_command 2 "unknown command 'frobnicate' \\(the commands: render, info" frobnicate)
+relief_cli_test(option_before_command 2 "'--quiet' is an option of render, .* and goes after the command: relief render --quiet"
+                --quiet render scenes/default.json)
+relief_cli_test(option_before_unknown_command 2 "'--threads' is an option of render, .*: relief render --threads"
+                --threads 2 frobnicate)
+relief_cli_test(unknown_option_without_command 2 "unknown option '--frobnicate': a command comes first \\(the commands: render"
+                --frobnicate)
+relief_cli_test(help 0 "Usage: .*relief \\[OPTIONS\\] SUBCOMMAND" --help)
 relief_cli_test(unknown_key 1 "unknown_key.json: objects\\[0\\]\\.subdivision\\.sheme: unknown key"
                 render tests/bad_inputs/unknown_key.json -o ${out}/unknown_key.exr --quiet)
 relief_cli_test(malformed 1 "malformed.json: line 2, column [0-9]+: malformed JSON"
