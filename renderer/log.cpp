@@ -8,13 +8,19 @@ namespace relief {
 
 static std::mutex log_mutex;
 static std::vector<std::string> warnings;
+static std::vector<std::string> repeat_keys;
 static std::atomic<bool> quiet{false};
 
-void log_warning(const std::string& message) {
+void log_warning(const std::string& message, const std::string& repeat_key) {
   std::lock_guard<std::mutex> lock(log_mutex);
   // The same words twice (a cage read once for the triangle budget, once to tessellate) say nothing new.
   for (const std::string& w : warnings)
     if (w == message) return;
+  if (!repeat_key.empty()) {
+    for (const std::string& k : repeat_keys)
+      if (k == repeat_key) return;
+    repeat_keys.push_back(repeat_key);
+  }
   warnings.push_back(message);
   std::fprintf(stderr, "relief: warning: %s\n", printable_utf8(message).c_str());
 }
@@ -57,6 +63,7 @@ std::vector<std::string> recorded_warnings() {
 void clear_recorded_warnings() {
   std::lock_guard<std::mutex> lock(log_mutex);
   warnings.clear();
+  repeat_keys.clear();
 }
 
 }  // namespace relief

@@ -7,7 +7,9 @@
 
 namespace relief {
 
-void log_warning(const std::string& message);  // a repeat of an earlier warning (until cleared) is dropped
+// A repeat of an earlier warning (until cleared) is dropped; so is one whose `repeat_key` was given
+// before (a scene value read once per animation frame warns once, at the first frame).
+void log_warning(const std::string& message, const std::string& repeat_key = {});
 void log_note(const std::string& message);  // progress-like information; silenced by set_quiet
 void set_quiet(bool quiet);
 bool is_quiet();

@@ -51,8 +51,9 @@ struct json_reader {
   [[noreturn]] void fail(const std::string& path, const std::string& problem) const {
     throw scene_error(file, where(path), problem);
   }
+  // Said once for a path and problem, in whichever context (animation key or frame) came first.
   void warn(const std::string& path, const std::string& problem) const {
-    log_warning(file + ": " + where(path) + ": " + problem);
+    log_warning(file + ": " + where(path) + ": " + problem, file + ": " + path + ": " + problem);
   }
 
   static std::string key_path(const std::string& parent, const std::string& key) {

@@ -179,6 +179,28 @@ TEST(Animation, KeyValuesCheckedWithoutFrames) {
   EXPECT_FLOAT_EQ(s.materials[0].roughness.factor, 0.5f);
 }
 
+// A value that warns in every frame warns once, naming the first frame: an object kept at zero
+// scale through 3 frames warned 3 times with --frames, and once per key without.
+TEST(Animation, RepeatedWarningsSaidOnce) {
+  const char* collapsed = R"({ "keys": [
+    { "frame": 1, "objects": { "cube": { "transform": { "scale": [1, 0, 1] } } } },
+    { "frame": 3, "objects": { "cube": { "transform": { "scale": [2, 0, 1] } } } } ] })";
+  json scene = scene_with(collapsed);
+  scene["objects"][0]["transform"] = json::parse(R"({ "scale": [1, 0, 1] })");
+  clear_recorded_warnings();
+  for (int frame = 1; frame <= 3; ++frame) parse_scene_json(scene.dump(), "s.json", frame);
+  std::vector<std::string> warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("s.json: frame 1: objects[0].transform: the transform collapses the object"), std::string::npos)
+      << warnings[0];
+  clear_recorded_warnings();
+  parse_scene_json(scene.dump(), "s.json", std::nullopt);
+  warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u) << warnings[1];
+  EXPECT_NE(warnings[0].find("objects[0].transform: the transform collapses the object"), std::string::npos) << warnings[0];
+  clear_recorded_warnings();
+}
+
 TEST(Animation, FrameRangesAndOutputNames) {
   EXPECT_EQ(parse_frame_range("3..7").first, 3);
   EXPECT_EQ(parse_frame_range("3..7").last, 7);
