@@ -202,21 +202,64 @@ render_settings read_render(const json_reader& r, const json& j) {
   return s;
 }
 
-texture_colorspace default_colorspace(const std::string& file) {
-  std::string ext = lowercase_extension(file);
-  // Float formats hold linear data; 8-bit formats are sRGB-encoded colour unless told otherwise.
-  return (ext == ".exr" || ext == ".hdr" || ext == ".pfm") ? texture_colorspace::linear : texture_colorspace::srgb;
+// What the materials and the sky read a texture as: colour (base colour, emission, the sky) or data
+// (metallic, roughness, transmission, opacity, height, normal and vector-displacement maps).
+struct texture_use {
+  bool colour = false, data = false;
+};
+
+// The uses of each texture name, from the scene's materials, its animation keys' and its sky, read
+// before the textures are: a texture's default colour space follows its use. Values of the wrong
+// type are skipped here; the readers report them.
+std::map<std::string, texture_use> scan_texture_uses(const json& root) {
+  std::map<std::string, texture_use> uses;
+  auto note = [&](const json& j, const char* key, bool colour) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_string()) return;
+    texture_use& use = uses[j[key].get<std::string>()];
+    (colour ? use.colour : use.data) = true;
+  };
+  auto scan_materials = [&](const json& j, const char* key) {
+    if (!j.is_object() || !j.contains(key) || !j[key].is_object()) return;
+    for (const auto& item : j[key].items()) {
+      const json& m = item.value();
+      for (const char* colour : {"base_color", "emission"}) note(m, colour, true);
+      for (const char* data : {"metallic", "roughness", "transmission", "opacity"}) note(m, data, false);
+      for (const char* map : {"height", "normal_map", "vector_displacement"})
+        if (m.is_object() && m.contains(map)) note(m[map], "texture", false);
+    }
+  };
+  scan_materials(root, "materials");
+  if (root.contains("animation") && root["animation"].is_object() && root["animation"].contains("keys") &&
+      root["animation"]["keys"].is_array())
+    for (const json& key : root["animation"]["keys"]) scan_materials(key, "materials");
+  if (root.contains("environment")) note(root["environment"], "texture", true);
+  return uses;
 }
 
-texture_data read_texture(const json_reader& r, const std::string& name, const json& j) {
+// Linear for float files (they hold linear values) and for textures read only as data, as pbrt
+// and glTF read normal and roughness maps; sRGB for 8- and 16-bit colour, as Blender reads it.
+texture_colorspace default_colorspace(const std::string& file, texture_use use) {
+  std::string ext = lowercase_extension(file);
+  if (ext == ".exr" || ext == ".hdr" || ext == ".pfm") return texture_colorspace::linear;
+  if (use.data && !use.colour) return texture_colorspace::linear;
+  return holds_float_pixels(file) ? texture_colorspace::linear : texture_colorspace::srgb;
+}
+
+texture_data read_texture(const json_reader& r, const std::string& name, const json& j, texture_use use) {
   std::string path = "textures." + name;
   r.check_keys(j, path, {"file", "colorspace", "wrap", "offset", "scale", "rotation"});
   if (!j.contains("file")) r.fail(path, "missing key 'file'");
   texture_data t;
   t.name = name;
   t.file = r.resolve(r.string(j["file"], path + ".file"));
-  t.colorspace = default_colorspace(t.file);
-  if (j.contains("colorspace")) t.colorspace = r.enumeration<texture_colorspace>(j["colorspace"], path + ".colorspace");
+  if (j.contains("colorspace")) {
+    t.colorspace = r.enumeration<texture_colorspace>(j["colorspace"], path + ".colorspace");
+  } else {
+    t.colorspace = default_colorspace(t.file, use);
+    if (use.colour && use.data && t.colorspace == texture_colorspace::srgb)
+      r.warn(path, "read as colour and as data (a map or an amount) without a 'colorspace': decoded as sRGB, "
+                   "which bends a map's values; give \"colorspace\"");
+  }
   if (j.contains("wrap")) t.wrap_u = t.wrap_v = r.enumeration<texture_wrap>(j["wrap"], path + ".wrap");
   if (j.contains("offset")) t.transform.offset = r.vector<2>(j["offset"], path + ".offset");
   if (j.contains("scale")) t.transform.scale = r.vector<2>(j["scale"], path + ".scale");
@@ -880,9 +923,11 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
   std::map<std::string, int> texture_ids;
   if (root.contains("textures")) {
     r.expect_object(root["textures"], "textures");
+    const std::map<std::string, texture_use> uses = scan_texture_uses(root);
     for (const auto& item : root["textures"].items()) {
       texture_ids[item.key()] = int(scene.textures.size());
-      scene.textures.push_back(read_texture(r, item.key(), item.value()));
+      auto use = uses.find(item.key());
+      scene.textures.push_back(read_texture(r, item.key(), item.value(), use != uses.end() ? use->second : texture_use{}));
     }
   }
   std::map<std::string, int> material_ids;

@@ -60,6 +60,19 @@ static std::shared_ptr<texture_image> to_rgba(const float* pixels, int width, in
   return image;
 }
 
+bool holds_float_pixels(const std::string& path) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) return false;
+  auto input = OIIO::ImageInput::open(path);
+  if (!input) {
+    (void)OIIO::geterror();  // reading the file reports it
+    return false;
+  }
+  const OIIO::TypeDesc format = input->spec().format;
+  return format.basetype == OIIO::TypeDesc::FLOAT || format.basetype == OIIO::TypeDesc::HALF ||
+         format.basetype == OIIO::TypeDesc::DOUBLE;
+}
+
 std::shared_ptr<const texture_image> load_texture_image(const std::string& path,
                                                         texture_colorspace colorspace,
                                                         const std::string& referenced_from,

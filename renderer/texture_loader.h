@@ -17,6 +17,10 @@ std::shared_ptr<const texture_image> load_texture_image(const std::string& path,
                                                         const std::string& referenced_from,
                                                         const std::string& where);
 
+// Whether the file stores floating-point pixels (EXR, HDR, float TIFF, ...): such files hold linear
+// values. False when it cannot be opened; reading it reports why.
+bool holds_float_pixels(const std::string& path);
+
 // The folder of MIP-mapped texture copies: $RELIEF_TEXTURE_CACHE, else $XDG_CACHE_HOME/relief/textures,
 // else $HOME/.cache/relief/textures, else <temp>/relief-textures. Created on first use.
 std::string texture_cache_folder();

@@ -3,6 +3,7 @@
 #include "scene_error.h"
 #include "scene_loader.h"
 
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -401,6 +402,60 @@ TEST(SceneLoader, RelativePathsAndTexturesFromTheSceneFolder) {
   } catch (const scene_error& e) {
     EXPECT_NE(std::string(e.what()).find("two.json: object 'faraway': the scene has no camera"), std::string::npos) << e.what();
   }
+  fs::remove_all(dir);
+}
+
+// A texture without "colorspace" is read as its use and its file say: a PNG normal map decoded as
+// sRGB tilted a flat normal by 39 degrees, and a float TIFF height map moved 0.21 for 0.5.
+TEST(SceneLoader, DefaultColourSpaceFollowsTheUseAndTheFile) {
+  namespace fs = std::filesystem;
+  fs::path dir = fs::temp_directory_path() / "relief_colorspace_test";
+  fs::create_directories(dir);
+  auto write = [&](const std::string& name, OIIO::TypeDesc format) {
+    const float grey[4] = {0.5f, 0.5f, 0.5f, 0.5f};
+    auto out = OIIO::ImageOutput::create(name);
+    ASSERT_TRUE(out);
+    OIIO::ImageSpec spec(1, 1, 3, format);
+    ASSERT_TRUE(out->open((dir / name).string(), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, grey));
+    out->close();
+  };
+  write("grey.png", OIIO::TypeDesc::UINT8);
+  write("grey.tif", OIIO::TypeDesc::FLOAT);
+  std::ofstream(dir / "scene.json") << R"({ "relief": 1,
+    "textures": { "colour": { "file": "grey.png" }, "normals": { "file": "grey.png" }, "rough": { "file": "grey.png" },
+                  "height": { "file": "grey.tif" }, "float_colour": { "file": "grey.tif" }, "both": { "file": "grey.png" },
+                  "told": { "file": "grey.png", "colorspace": "srgb" }, "keyed": { "file": "grey.png" } },
+    "materials": { "m": { "base_color": "colour", "roughness": "rough", "normal_map": { "texture": "normals" },
+                          "height": { "texture": "height" }, "emission": "float_colour" },
+                   "n": { "base_color": "both", "metallic": "both", "normal_map": { "texture": "told" } } },
+    "objects": [ { "material": "m", )" + cube_inline + R"( } ],
+    "animation": { "keys": [ { "frame": 1, "materials": { "m": { "metallic": "keyed" } } } ] } })";
+  clear_recorded_warnings();
+  scene_data s = load_scene((dir / "scene.json").string());
+  auto colorspace_of = [&](const std::string& name) {
+    for (const texture_data& t : s.textures)
+      if (t.name == name) return t.colorspace;
+    ADD_FAILURE() << name;
+    return texture_colorspace::srgb;
+  };
+  EXPECT_EQ(colorspace_of("colour"), texture_colorspace::srgb);
+  EXPECT_EQ(colorspace_of("normals"), texture_colorspace::linear);
+  EXPECT_EQ(colorspace_of("rough"), texture_colorspace::linear);
+  EXPECT_EQ(colorspace_of("height"), texture_colorspace::linear);
+  EXPECT_EQ(colorspace_of("float_colour"), texture_colorspace::linear) << "float pixels are linear";
+  EXPECT_EQ(colorspace_of("told"), texture_colorspace::srgb) << "an explicit colorspace wins";
+  EXPECT_EQ(colorspace_of("keyed"), texture_colorspace::linear) << "an animation key's use counts";
+  EXPECT_EQ(colorspace_of("both"), texture_colorspace::srgb);
+  const std::vector<std::string> warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("textures.both: read as colour and as data"), std::string::npos) << warnings[0];
+  for (const texture_data& t : s.textures) {
+    if (t.name == "normals" && t.image) {  // unless cached
+      EXPECT_NEAR(t.image->texels[0].x, 128 / 255.0f, 1e-6f);
+    }
+  }
+  clear_recorded_warnings();
   fs::remove_all(dir);
 }
 
