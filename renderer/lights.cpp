@@ -69,7 +69,10 @@ light_table build_light_table(const render_scene& rs, const light_options& optio
   const environment_data& env = rs.scene->environment;
   environment_light& e = table.environment;
   e.intensity = env.intensity;
-  e.rotation = glm::radians(env.rotation);
+  // A scene turns the sky about +Y as `rotate` turns an object (right-handed, as pbrt and Mitsuba
+  // transform lights: +90 takes the map's centre from -Z to -X), which shrinks the azimuth
+  // atan2(x, -z) that the map's rotation adds to. (It turned the other way, against the objects.)
+  e.rotation = -glm::radians(env.rotation);
   if (env.texture >= 0 && rs.scene->textures[env.texture].image) {
     e.image = rs.scene->textures[env.texture].image.get();
     if (e.image->negative_texels > 0) {  // light is never negative (the scene loader warns)

@@ -256,6 +256,24 @@ TEST(Render, NegativeSkyTexelsEmitNothing) {
   EXPECT_EQ(image->texels[0].r, -100) << "the scene's own image is left as it is";
 }
 
+// environment.rotation turns the sky as transform.rotate's Y turns an object: +90 takes the map's
+// centre (seen towards -Z) to -X. It went to +X, against the objects, pbrt and Mitsuba.
+TEST(Render, EnvironmentRotationTurnsTheSkyAsObjectsTurn) {
+  auto image = std::make_shared<texture_image>();
+  image->width = 16;
+  image->height = 8;
+  for (int i = 0; i < 16 * 8; ++i) image->texels.push_back(i % 16 == 7 || i % 16 == 8 ? glm::vec4(1) : glm::vec4(0, 0, 0, 1));
+  scene_data s = sky_lit_scene(image);
+  s.environment.rotation = 90;
+  auto rs = prepare_render_scene(s, 32, 24);
+  const mat4 turn = glm::rotate(mat4(1), glm::radians(90.0f), vec3(0, 1, 0));  // as transform.rotate [0, 90, 0]
+  const vec3 centre = vec3(turn * glm::vec4(0, 0, -1, 0));
+  EXPECT_NEAR(centre.x, -1, 1e-6f);
+  EXPECT_EQ(escaped_radiance(*rs, centre), vec3(1));
+  EXPECT_EQ(escaped_radiance(*rs, -centre), vec3(0));
+  EXPECT_EQ(escaped_radiance(*rs, vec3(0, 0, -1)), vec3(0));
+}
+
 TEST(Render, EnvironmentImportanceSamplingConvergesFasterToTheSameImage) {
   // A dim sky with a small, bright sun 50 degrees up: where importance sampling matters.
   auto image = std::make_shared<texture_image>();
