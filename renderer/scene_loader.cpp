@@ -560,7 +560,10 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
       l.direction = glm::normalize(l.direction);
       l.intensity = r.nonnegative_vector3(required("intensity"), path + ".intensity");
       if (j.contains("outer_angle")) l.outer_angle = r.number_in(j["outer_angle"], path + ".outer_angle", 0.01, 90);
-      if (j.contains("inner_angle")) l.inner_angle = r.number_in(j["inner_angle"], path + ".inner_angle", 0, l.outer_angle);
+      // The bound as written: the float it is stored in refused an inner angle of 12.2 under an outer 12.2.
+      if (j.contains("inner_angle"))
+        l.inner_angle = r.number_in(j["inner_angle"], path + ".inner_angle", 0,
+                                    j.contains("outer_angle") ? j["outer_angle"].get<double>() : double(l.outer_angle));
       break;
     case light_type::sphere:
       r.check_keys(j, path, {"type", "center", "radius", "radiance"});

@@ -286,6 +286,22 @@ TEST(SceneLoader, HugeAnglesAndLights) {
             std::string::npos);
 }
 
+// A spot light's inner angle may equal its outer one as written: 12.2, 0.7 and 15.2 were refused
+// ("outside [0.0, 12.199999809265137]"), the bound being the outer angle rounded to float.
+TEST(SceneLoader, SpotInnerAngleMayEqualTheOuterOne) {
+  for (const char* angle : {"12.2", "0.7", "15.2", "90"}) {
+    std::string light = std::string(R"({ "type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0], "intensity": [1, 1, 1],
+                                         "outer_angle": )") + angle + R"(, "inner_angle": )" + angle + " }";
+    scene_data s = parse_scene_json(R"({ "relief": 1, "lights": [ )" + light + " ] }", "s.json");
+    ASSERT_EQ(s.lights.size(), 1u);
+    EXPECT_EQ(s.lights[0].inner_angle, s.lights[0].outer_angle) << angle;
+  }
+  EXPECT_NE(error_of(R"({ "relief": 1, "lights": [ { "type": "spot", "position": [0, 1, 0], "direction": [0, -1, 0],
+                          "intensity": [1, 1, 1], "outer_angle": 12.2, "inner_angle": 12.21 } ] })")
+                .find("lights[0].inner_angle"),
+            std::string::npos);
+}
+
 // nlohmann::json ends a document at a NUL byte: what followed went unread, and the file loaded.
 TEST(SceneLoader, NulByteIsNotText) {
   const std::string text("{ \"relief\": 1 }\0{ garbage", 26);
