@@ -74,6 +74,21 @@ json evaluate(const std::vector<keyed_value>& keys, int frame) {
   return lerp(a.value, b.value, double(frame - a.frame) / double(b.frame - a.frame));
 }
 
+// Frame numbers, in the file as on the command line, lie within +-10^6: a key at frame 4294967298
+// was read as frame 2.
+constexpr long long frame_limit = 1000000;
+
+bool is_frame_number(const json& j) {
+  if (j.is_number_unsigned()) return j.get<uint64_t>() <= uint64_t(frame_limit);
+  return j.is_number_integer() && j.get<long long>() >= -frame_limit && j.get<long long>() <= frame_limit;
+}
+
+int frame_number(const json& j, const std::string& path, const std::string& where) {
+  if (!j.is_number_integer()) throw scene_error(path, where, "expected an integer frame");
+  if (!is_frame_number(j)) throw scene_error(path, where, "frame " + j.dump() + " is outside -1000000..1000000");
+  return j.get<int>();
+}
+
 const json& keys_of(const json& root, const std::string& path) {
   const json& animation = root.at("animation");
   if (!animation.is_object()) throw scene_error(path, "animation", "expected an object");
@@ -93,11 +108,11 @@ frame_range animation_frames(const json& root, const std::string& path) {
     const json& f = animation["frames"];
     if (!f.is_array() || f.size() != 2 || !f[0].is_number_integer() || !f[1].is_number_integer() || f[1] < f[0])
       throw scene_error(path, "animation.frames", "expected [first, last] integers with first <= last");
-    return {f[0].get<int>(), f[1].get<int>()};
+    return {frame_number(f[0], path, "animation.frames[0]"), frame_number(f[1], path, "animation.frames[1]")};
   }
   frame_range range{INT32_MAX, INT32_MIN};
   for (const json& key : keys)
-    if (key.is_object() && key.contains("frame") && key["frame"].is_number_integer()) {
+    if (key.is_object() && key.contains("frame") && is_frame_number(key["frame"])) {
       range.first = std::min(range.first, key["frame"].get<int>());
       range.last = std::max(range.last, key["frame"].get<int>());
     }
@@ -114,8 +129,8 @@ json scene_json_at_frame(const json& root, int frame, const std::string& path) {
     const std::string at = "animation.keys[" + std::to_string(i) + "]";
     const json& key = keys[i];
     if (!key.is_object()) throw scene_error(path, at, "expected an object");
-    if (!key.contains("frame") || !key["frame"].is_number_integer()) throw scene_error(path, at + ".frame", "expected an integer frame");
-    int key_frame = key["frame"].get<int>();
+    if (!key.contains("frame")) throw scene_error(path, at + ".frame", "expected an integer frame");
+    int key_frame = frame_number(key["frame"], path, at + ".frame");
     if (std::count(frames.begin(), frames.end(), key_frame)) throw scene_error(path, at + ".frame", "two keys for frame " + std::to_string(key_frame));
     frames.push_back(key_frame);
     for (const auto& item : key.items()) {
@@ -164,14 +179,13 @@ json scene_json_at_frame(const json& root, int frame, const std::string& path) {
 frame_range parse_frame_range(const std::string& text) {
   // Frame numbers within +-10^6: sscanf's %d wrapped 99999999999 to another frame, and a range
   // ending at INT_MAX looped forever.
-  constexpr long long limit = 1000000;
   auto frame = [&](const std::string& part, int& out) {
     char* end = nullptr;
     errno = 0;
     long long value = std::strtoll(part.c_str(), &end, 10);
     if (part.empty() || end != part.c_str() + part.size() || errno == ERANGE || std::isspace((unsigned char)part[0]))
       return false;
-    if (value < -limit || value > limit)
+    if (value < -frame_limit || value > frame_limit)
       throw std::runtime_error("--frames " + text + ": frame numbers must be within -1000000..1000000");
     out = int(value);
     return true;

@@ -106,6 +106,19 @@ TEST(Animation, ErrorsNameTheFileAndTheKey) {
   EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1, "lights": {} } ] })").find("animation.keys[0].lights"), std::string::npos);
   EXPECT_NE(error_of(R"({ "keys": [ { "camera": {} } ] })").find("animation.keys[0].frame"), std::string::npos);
   EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1 }, { "frame": 1 } ] })").find("two keys for frame 1"), std::string::npos);
+  // Key frames past +-10^6 (as --frames) are refused: 4294967298 was read as frame 2, and keys at 1
+  // and 4294967297 were "two keys for frame 1".
+  EXPECT_NE(error_of(R"({ "keys": [ { "frame": 1 }, { "frame": 4294967297 } ] })")
+                .find("animation.keys[1].frame: frame 4294967297 is outside -1000000..1000000"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "keys": [ { "frame": -1000001 } ] })").find("is outside -1000000..1000000"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "keys": [ { "frame": 18446744073709551615 } ] })").find("is outside"), std::string::npos);
+  try {
+    animation_frames(scene_with(R"({ "frames": [1, 4294967298], "keys": [ { "frame": 1 } ] })"), "a.json");
+    ADD_FAILURE() << "animation.frames past 10^6 was read";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("animation.frames[1]: frame 4294967298 is outside"), std::string::npos) << e.what();
+  }
   EXPECT_NE(error_of(R"({ "keys": [] })").find("a.json"), std::string::npos);
   // A frame's errors name the frame: its values may lie between keys, in no line of the file.
   try {
