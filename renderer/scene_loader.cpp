@@ -466,9 +466,16 @@ void read_refinement(const json_reader& r, const json& j, const std::string& pat
   if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
   if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
   if (j.contains("max_level")) s.max_level = r.integer_in(j["max_level"], path + ".max_level", 0, max_subdivision_level);
-  if (!s.adaptive && j.contains("level") && s.level > s.max_level)
-    r.warn(path + ".level", std::to_string(s.level) + " is above max_level " + std::to_string(s.max_level) +
-                ", which caps it: the surface is refined " + std::to_string(s.max_level) + " levels (raise max_level too)");
+  if (!s.adaptive && s.level > s.max_level)
+    r.warn(path + (j.contains("level") ? ".level" : ".max_level"),
+           (j.contains("level") ? "" : "the default level ") + std::to_string(s.level) + " is above max_level " +
+               std::to_string(s.max_level) + ", which caps it: the surface is refined " + std::to_string(s.max_level) +
+               " levels (raise max_level too)");
+  // Adaptive dicing (the default) refines by render.dicing_rate: a level there was ignored without a
+  // word. (The lecture's method steps `level` times either way.)
+  if (s.adaptive && j.contains("level") && s.method != subdivision_method::lecture)
+    r.warn(path + ".level", "used only with \"adaptive\": false; adaptive tessellation refines to render.dicing_rate, "
+                            "up to max_level " + std::to_string(s.max_level));
 }
 
 void read_subdivision(const json_reader& r, const json& j, const std::string& path, const polygon_mesh& mesh,
@@ -524,12 +531,22 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
   }
   if (std::string repeats = repeated_sharpnesses(s.creases, s.corners, file_creases, file_corners); !repeats.empty())
     r.warn(path, "creases or corners given twice with two sharpnesses (the last is used): " + repeats);
+  if ((j.contains("creases") || j.contains("corners")) &&
+      (s.scheme == subdivision_scheme::none || s.scheme == subdivision_scheme::bilinear))
+    r.warn(path + (j.contains("creases") ? ".creases" : ".corners"),
+           std::string("the ") + enum_to_name(s.scheme) + " scheme keeps the cage's flat faces: creases and corners change nothing");
   if (j.contains("holes")) {  // face indices as the mesh file numbers them, before its repair
     const json& holes = r.array(j["holes"], path + ".holes");
     const long long file_faces = (long long)(mesh.face_sizes.size() + mesh.removed_faces.size());
     for (size_t i = 0; i < holes.size(); ++i) {
       int hole = r.integer_in(holes[i], json_reader::index_path(path + ".holes", i), 0, file_faces - 1);
-      if (int repaired = repaired_face_index(mesh, hole); repaired >= 0) s.holes.push_back(repaired);
+      int repaired = repaired_face_index(mesh, hole);
+      if (repaired < 0) continue;
+      if (std::count(s.holes.begin(), s.holes.end(), repaired)) {  // counted twice in info's holes
+        r.warn(json_reader::index_path(path + ".holes", i), "face " + std::to_string(hole) + " is already a hole");
+        continue;
+      }
+      s.holes.push_back(repaired);
     }
     if (std::set<int>(s.holes.begin(), s.holes.end()).size() == mesh.face_sizes.size())
       r.warn(path + ".holes", "every face of the cage is a hole: nothing of the object is left to see");

@@ -226,6 +226,28 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
   EXPECT_EQ(warnings[0], "c.json: objects[0].subdivision: creases or corners given twice with two sharpnesses (the last is used): edge 0-1: "
                          "sharpness 2, then 3");
   clear_recorded_warnings();
+  // Settings that had no effect said nothing: a level under adaptive dicing, creases on flat faces, a hole twice
+  // (info counted it twice), the default level over a lower max_level.
+  const std::pair<const char*, const char*> ignored[] = {
+      {R"("level": 5)", "objects[0].subdivision.level: used only with \"adaptive\": false; adaptive tessellation refines to "
+                        "render.dicing_rate, up to max_level 8"},
+      {R"("scheme": "none", "creases": [[0, 1, 2]])", "objects[0].subdivision.creases: the none scheme keeps the cage's flat faces"},
+      {R"("scheme": "bilinear", "corners": [[0, 2]])", "objects[0].subdivision.corners: the bilinear scheme keeps the cage's flat faces"},
+      {R"("holes": [0, 0])", "objects[0].subdivision.holes[1]: face 0 is already a hole"},
+      {R"("adaptive": false, "max_level": 2)", "objects[0].subdivision.max_level: the default level 3 is above max_level 2"}};
+  for (const auto& [settings, message] : ignored) {
+    clear_recorded_warnings();
+    scene_data s = parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { )" + settings + " } } ] }",
+                                    "i.json");
+    warnings = recorded_warnings();
+    bool said = false;
+    for (const std::string& w : warnings) said = said || w.find(message) != std::string::npos;
+    EXPECT_TRUE(said) << settings << (warnings.empty() ? "" : ": " + warnings[0]);
+    if (std::string(settings).find("holes") != std::string::npos) {
+      EXPECT_EQ(s.objects[0].subdivision.holes.size(), 1u);
+    }
+  }
+  clear_recorded_warnings();
 }
 
 TEST(SceneLoader, TextureThatIsAFolder) {
