@@ -747,6 +747,13 @@ void read_object(const json_reader& r, const json& o, const std::string& op, siz
       options.name_prefix = object.name + "/";
       polygon_mesh no_cage;  // glTF meshes carry no tags; validate indices against each primitive later
       if (o.contains("subdivision")) {
+        // These name a cage's vertices and faces, which a glTF file's several primitives do not share.
+        for (const char* key : {"creases", "corners", "holes", "method"})
+          if (subdivision.is_object() && subdivision.contains(key))
+            r.fail(op + ".subdivision." + key,
+                   std::string(key) == "method" ? "method takes OBJ and inline cages; glTF meshes are subdivided with OpenSubdiv"
+                                                : std::string(key) + " take OBJ and inline cages, not glTF meshes (their "
+                                                  "primitives share no vertex numbering); tag the cage in an OBJ");
         r.check_keys(subdivision, op + ".subdivision", {"scheme", "adaptive", "level", "max_level", "boundary",
                                                         "crease_method", "triangle_subdivision", "uv_interpolation"});
         no_cage.positions.resize(1);

@@ -497,6 +497,17 @@ TEST(SceneLoader, DefaultColourSpaceFollowsTheUseAndTheFile) {
   fs::remove_all(dir);
 }
 
+// A glTF mesh's creases, corners and holes were refused as unknown keys, which the README documents.
+TEST(SceneLoader, GltfMeshesSayWhyTheyTakeNoCageTags) {
+  const std::string box = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/gltf/BoxTextured/BoxTextured.gltf";
+  for (const char* key : {"creases", "corners", "holes"}) {
+    std::string error = error_of(R"({ "relief": 1, "objects": [ { "mesh": ")" + box + R"(", "subdivision": { ")" + key + R"(": [] } } ] })");
+    EXPECT_NE(error.find(std::string("objects[0].subdivision.") + key + ": " + key + " take OBJ and inline cages, not glTF meshes"),
+              std::string::npos)
+        << error;
+  }
+}
+
 TEST(SceneLoader, TheShippedScenesLoad) {
   for (const char* name : {"default.json"}) {
     scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/" + name);
