@@ -1001,6 +1001,12 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
       scene.environment.texture = it->second;
       scene.environment.color = vec3(1);
       texture_data& sky = scene.textures[size_t(it->second)];  // importance sampling reads its texels
+      // The sky maps directions, not UVs: a transform given to the texture changed nothing.
+      const json& written = root["textures"][name];
+      for (const char* key : {"offset", "scale", "rotation", "wrap"})
+        if (written.contains(key))
+          r.warn("environment.texture", "texture '" + name + "' is given '" + key +
+                                            "', which the sky does not use (it maps directions; turn it with environment.rotation)");
       if (!sky.image) sky.image = load_texture_image(sky.file, sky.colorspace, r.file, "textures." + name + ".file");
       if (sky.image->negative_texels > 0)
         r.warn("environment.texture", std::to_string(sky.image->negative_texels) + " texel(s) of " + sky.file +
@@ -1009,6 +1015,8 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
         r.warn("environment.texture", sky.file + " is " + std::to_string(sky.image->width) + "x" + std::to_string(sky.image->height) +
                                           ", not 2:1: an equirectangular map of it is stretched");
     }
+    if (!e.contains("color") && !e.contains("texture"))
+      r.warn("environment", "gives neither 'color' nor 'texture': the environment is black");
     if (e.contains("intensity")) scene.environment.intensity = r.number_in(e["intensity"], "environment.intensity", 0, 1e9);
     // Reduced to one turn in double precision: as a float, 1e10 degrees kept no digit of its angle.
     if (e.contains("rotation")) scene.environment.rotation = float(std::fmod(r.number(e["rotation"], "environment.rotation"), 360.0));

@@ -497,6 +497,27 @@ TEST(SceneLoader, DefaultColourSpaceFollowsTheUseAndTheFile) {
   fs::remove_all(dir);
 }
 
+// An environment that cannot show what it was given says so: no colour nor texture rendered black, and
+// a sky texture's UV transform was ignored.
+TEST(SceneLoader, EnvironmentSettingsThatDoNothingWarn) {
+  clear_recorded_warnings();
+  parse_scene_json(R"({ "relief": 1, "environment": { "intensity": 2 } })", "e.json");
+  std::vector<std::string> warnings = recorded_warnings();
+  EXPECT_NE(std::find(warnings.begin(), warnings.end(), "e.json: environment: gives neither 'color' nor 'texture': the environment is black"),
+            warnings.end());
+  clear_recorded_warnings();
+  const std::string sky = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/envmaps/venice_sunset_1k.hdr";
+  parse_scene_json(R"({ "relief": 1, "textures": { "sky": { "file": ")" + sky + R"(", "offset": [0.5, 0] } },
+                        "environment": { "texture": "sky" } })",
+                   "t.json");
+  warnings = recorded_warnings();
+  EXPECT_NE(std::find(warnings.begin(), warnings.end(),
+                      "t.json: environment.texture: texture 'sky' is given 'offset', which the sky does not use (it maps directions; "
+                      "turn it with environment.rotation)"),
+            warnings.end());
+  clear_recorded_warnings();
+}
+
 // A glTF mesh's creases, corners and holes were refused as unknown keys, which the README documents.
 TEST(SceneLoader, GltfMeshesSayWhyTheyTakeNoCageTags) {
   const std::string box = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/gltf/BoxTextured/BoxTextured.gltf";
