@@ -379,6 +379,20 @@ material_data read_material(const material_context& m, const std::string& name, 
     if (v.contains("space")) mat.vector_displacement.space = r.enumeration<vector_space>(v["space"], vp + ".space");
     if (v.contains("scale")) mat.vector_displacement.scale = float(r.number(v["scale"], vp + ".scale"));
   }
+  // Values the material was given and never uses, which rendered as if absent without a word.
+  if (mat.type == material_type::diffuse) {
+    std::string unused;
+    for (const char* key : {"metallic", "roughness", "transmission", "ior"})
+      if (j.contains(key)) unused += (unused.empty() ? "" : ", ") + std::string(key);
+    if (!unused.empty()) r.warn(path, "a diffuse material is Lambertian and does not use " + unused + " (type \"pbr\" does)");
+  }
+  if (j.contains("alpha_cutoff") && mat.alpha != alpha_mode::mask)
+    r.warn(path + ".alpha_cutoff", "used only with \"alpha_mode\": \"mask\"");
+  if (mat.detail && *mat.detail != detail_mode::none && resolve_detail(mat, detail_mode::scene) == detail_mode::none)
+    r.warn(path + ".detail", std::string("'") + enum_to_name(*mat.detail) + "' has nothing to apply: the material has no " +
+                                 (*mat.detail == detail_mode::bump ? "height map"
+                                  : *mat.detail == detail_mode::normal ? "height or normal map"
+                                                                       : "height or vector displacement map"));
   return mat;
 }
 

@@ -518,6 +518,30 @@ TEST(SceneLoader, EnvironmentSettingsThatDoNothingWarn) {
   clear_recorded_warnings();
 }
 
+// Material values that are never used warn: a diffuse material's metallic and roughness, a cutoff
+// without mask, a detail mode with no map to apply.
+TEST(SceneLoader, MaterialValuesThatDoNothingWarn) {
+  const std::pair<const char*, const char*> unused[] = {
+      {R"("type": "diffuse", "metallic": 1, "roughness": 0.1, "transmission": 1)",
+       "materials.m: a diffuse material is Lambertian and does not use metallic, roughness, transmission (type \"pbr\" does)"},
+      {R"("alpha_cutoff": 0.3)", "materials.m.alpha_cutoff: used only with \"alpha_mode\": \"mask\""},
+      {R"("detail": "displacement")", "materials.m.detail: 'displacement' has nothing to apply: the material has no height or vector"},
+      {R"("detail": "bump")", "materials.m.detail: 'bump' has nothing to apply: the material has no height map"}};
+  for (const auto& [material, message] : unused) {
+    clear_recorded_warnings();
+    parse_scene_json(R"({ "relief": 1, "materials": { "m": { )" + std::string(material) + " } } }", "m.json");
+    const std::vector<std::string> warnings = recorded_warnings();
+    ASSERT_EQ(warnings.size(), 2u) << material;  // and "the scene has no objects"
+    EXPECT_NE(warnings[0].find(std::string("m.json: ") + message), std::string::npos) << warnings[0];
+  }
+  clear_recorded_warnings();
+  parse_scene_json(R"({ "relief": 1, "materials": { "m": { "type": "pbr", "metallic": 1, "alpha_mode": "mask", "alpha_cutoff": 0.3,
+                        "detail": "none" } } })",
+                   "m.json");
+  EXPECT_EQ(recorded_warnings().size(), 1u);
+  clear_recorded_warnings();
+}
+
 // A glTF mesh's creases, corners and holes were refused as unknown keys, which the README documents.
 TEST(SceneLoader, GltfMeshesSayWhyTheyTakeNoCageTags) {
   const std::string box = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/gltf/BoxTextured/BoxTextured.gltf";
