@@ -16,10 +16,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 
@@ -67,20 +69,48 @@ float luminance_at(const rendered& r, size_t i) {
   return 0.2126f * r.rgba[4 * i] + 0.7152f * r.rgba[4 * i + 1] + 0.0722f * r.rgba[4 * i + 2];
 }
 
-// Runs `relief render` for one mode and waits for it.
-void render_mode(const compare_options& options, const std::string& mode, const std::string& exr, long long seed = -1) {
+// Runs `relief render` for one mode and waits for it. Its messages name the file it writes, which is
+// in the private staging folder: they are passed on with the name the user will see (`shown_exr`).
+void render_mode(const compare_options& options, const std::string& mode, const std::string& exr, const std::string& shown_exr,
+                 long long seed = -1) {
   std::string binary = options.relief_binary.empty() ? fs::read_symlink("/proc/self/exe").string() : options.relief_binary;
   std::vector<std::string> args = {binary, "render", options.scene, "--detail", mode, "-o", exr, "--quiet"};
-  args.insert(args.end(), options.render_args.begin(), options.render_args.end());
-  if (seed >= 0) args.push_back("--seed"), args.push_back(std::to_string(seed));  // the last --seed wins
+  for (size_t i = 0; i < options.render_args.size(); ++i) {
+    // The noise render's own seed replaces the one passed on: `render` refuses --seed given twice
+    // (`compare --seed N` rendered every mode, then failed on the noise render).
+    if (seed >= 0 && options.render_args[i] == "--seed" && i + 1 < options.render_args.size()) {
+      ++i;
+      continue;
+    }
+    args.push_back(options.render_args[i]);
+  }
+  if (seed >= 0) args.push_back("--seed"), args.push_back(std::to_string(seed));
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
+  int pipe_ends[2];
+  if (pipe(pipe_ends) != 0) throw std::runtime_error("cannot run " + binary + ": " + std::strerror(errno));
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], STDERR_FILENO);
+  posix_spawn_file_actions_addclose(&actions, pipe_ends[0]);
+  posix_spawn_file_actions_addclose(&actions, pipe_ends[1]);
   pid_t pid;
-  if (posix_spawn(&pid, binary.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error("cannot run " + binary);
+  const int spawned = posix_spawn(&pid, binary.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(pipe_ends[1]);
+  std::string messages;
+  char buffer[4096];
+  for (ssize_t n; spawned == 0 && ((n = read(pipe_ends[0], buffer, sizeof buffer)) > 0 || (n < 0 && errno == EINTR));)
+    if (n > 0) messages.append(buffer, size_t(n));
+  close(pipe_ends[0]);
+  if (spawned != 0) throw std::runtime_error("cannot run " + binary + ": " + std::strerror(spawned));
   int status = 0;
-  waitpid(pid, &status, 0);
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  for (size_t at = messages.find(exr); at != std::string::npos; at = messages.find(exr, at + shown_exr.size()))
+    messages.replace(at, exr.size(), shown_exr);
+  std::fputs(messages.c_str(), stderr);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw std::runtime_error("the " + mode + " render failed (see above)");
 }
@@ -297,14 +327,61 @@ bool modes_differ(const scene_data& scene, const std::vector<detail_mode>& modes
   return false;
 }
 
+std::vector<std::string> compare_output_files(const compare_options& options) {
+  std::vector<std::string> files;
+  const fs::path dir(options.output_dir);
+  size_t reference = options.modes.size() - 1;
+  for (size_t i = 0; i < options.modes.size(); ++i) {
+    files.push_back((dir / (std::string(enum_to_name(options.modes[i])) + ".exr")).string());
+    if (options.modes[i] == detail_mode::displacement) reference = i;
+  }
+  if (options.noise_seed >= 0 && !options.modes.empty())
+    files.push_back((dir / (std::string(enum_to_name(options.modes[reference])) + "_other_seed.exr")).string());
+  for (const char* name : {"sheet.png", "report.json", "report.md"}) files.push_back((dir / name).string());
+  return files;
+}
+
+void check_compare_outputs(const compare_options& options, const std::vector<std::string>& inputs) {
+  const fs::path dir(options.output_dir);
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw std::runtime_error(options.output_dir + ": is a file, not a folder: compare writes a folder of images and reports (-o DIR)");
+  for (const std::string& output : compare_output_files(options)) {
+    // The folder's own files are replaced at the end: a scene or texture named report.json or bump.exr
+    // there was replaced by the report or the render.
+    for (const std::string& input : inputs)
+      check_not_the_same_file(output, input, "is one of the scene's inputs, and compare writes a file of this name: "
+                                             "give -o a folder of its own");
+    if (fs::is_directory(output, ec)) throw std::runtime_error(output + ": is a directory, and compare writes a file of this name");
+    require_replaceable(output);
+  }
+}
+
 compare_report run_compare(const compare_options& options) {
   if (options.modes.empty()) throw std::runtime_error("compare: no modes given");
   for (size_t i = 0; i < options.modes.size(); ++i)  // each mode's files are named after it
     if (std::count(options.modes.begin(), options.modes.begin() + long(i), options.modes[i]))
       throw std::runtime_error(std::string("compare: the mode ") + enum_to_name(options.modes[i]) + " is given twice");
+  if (options.noise_seed > 0x7fffffffLL)  // render --seed's range; said now, not after every mode has rendered
+    throw std::runtime_error("compare: the noise floor's seed " + std::to_string(options.noise_seed) + " is past 2147483647");
+  check_compare_outputs(options, {options.scene});
+  // A folder made here and left empty by a failure is removed again (up to the first that was there).
+  std::vector<fs::path> made;
+  for (fs::path p = fs::absolute(options.output_dir).lexically_normal(); !p.empty() && !fs::exists(p); p = p.parent_path()) {
+    made.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  struct remove_made_on_failure {
+    std::vector<fs::path>* made;
+    ~remove_made_on_failure() {
+      std::error_code ignored;
+      for (const fs::path& p : *made) fs::remove(p, ignored);  // only while empty
+    }
+  } unmake{&made};
   std::error_code ec;
   fs::create_directories(options.output_dir, ec);
-  if (!fs::is_directory(options.output_dir)) throw std::runtime_error(options.output_dir + ": cannot create the output folder");
+  if (!fs::is_directory(options.output_dir))
+    throw std::runtime_error(options.output_dir + ": cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
   // Everything is made in a private folder first and moved into place at the end: a failed mode
   // left the modes before it beside an older run's report.
   const fs::path staging = fs::path(options.output_dir) / (".compare.tmp" + std::to_string(getpid()));
@@ -316,74 +393,93 @@ compare_report run_compare(const compare_options& options) {
     }
   } cleanup{staging};
   fs::create_directories(staging);
-  compare_report report;
-  report.scene = options.scene;
-  size_t reference = options.modes.size() - 1;
-  for (size_t i = 0; i < options.modes.size(); ++i)
-    if (options.modes[i] == detail_mode::displacement) reference = i;
-  report.reference = enum_to_name(options.modes[reference]);
+  // Messages name the files as the user will find them, not their staging copies.
+  const std::string staged = (staging / "").string(), shown = (fs::path(options.output_dir) / "").string();
+  auto as_shown = [&](std::string text) {
+    for (size_t at = text.find(staged); at != std::string::npos; at = text.find(staged, at + shown.size()))
+      text.replace(at, staged.size(), shown);
+    return text;
+  };
+  try {
+    compare_report report;
+    report.scene = options.scene;
+    size_t reference = options.modes.size() - 1;
+    for (size_t i = 0; i < options.modes.size(); ++i)
+      if (options.modes[i] == detail_mode::displacement) reference = i;
+    report.reference = enum_to_name(options.modes[reference]);
 
-  std::vector<rendered> images;
-  for (size_t i = 0; i < options.modes.size(); ++i) {
-    std::string mode = enum_to_name(options.modes[i]);
-    std::string exr = (staging / (mode + ".exr")).string();
-    auto start = std::chrono::steady_clock::now();
-    render_mode(options, mode, exr);
-    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    images.push_back(read_render(exr));
-    const OIIO::ImageSpec& spec = images.back().spec;
-    compare_mode_result m;
-    m.mode = mode;
-    m.exr = (fs::path(options.output_dir) / (mode + ".exr")).string();
-    m.reference = i == reference;
-    m.render_seconds = metadata_number(spec, "render_time_seconds");
-    m.prepare_seconds = metadata_number(spec, "prepare_seconds");
-    m.triangles = metadata_number(spec, "triangles");
-    m.peak_memory_mib = metadata_number(spec, "peak_memory_mib");
-    report.modes.push_back(m);
-    if (!options.quiet)
-      std::fprintf(stderr, "compare: [%zu/%zu] %-12s %.1f s (render %.2f s, %s triangles, %.0f MiB)\n", i + 1,
-                   options.modes.size(), mode.c_str(), seconds, m.render_seconds, format_count(m.triangles).c_str(),
-                   m.peak_memory_mib);
+    std::vector<rendered> images;
+    for (size_t i = 0; i < options.modes.size(); ++i) {
+      std::string mode = enum_to_name(options.modes[i]);
+      std::string exr = (staging / (mode + ".exr")).string();
+      auto start = std::chrono::steady_clock::now();
+      render_mode(options, mode, exr, as_shown(exr));
+      double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      images.push_back(read_render(exr));
+      const OIIO::ImageSpec& spec = images.back().spec;
+      compare_mode_result m;
+      m.mode = mode;
+      m.exr = (fs::path(options.output_dir) / (mode + ".exr")).string();
+      m.reference = i == reference;
+      m.render_seconds = metadata_number(spec, "render_time_seconds");
+      m.prepare_seconds = metadata_number(spec, "prepare_seconds");
+      m.triangles = metadata_number(spec, "triangles");
+      m.peak_memory_mib = metadata_number(spec, "peak_memory_mib");
+      report.modes.push_back(m);
+      if (!options.quiet)
+        std::fprintf(stderr, "compare: [%zu/%zu] %-12s %.1f s (render %.2f s, %s triangles, %.0f MiB)\n", i + 1,
+                     options.modes.size(), mode.c_str(), seconds, m.render_seconds, format_count(m.triangles).c_str(),
+                     m.peak_memory_mib);
+    }
+    const rendered& ref = images[reference];
+    report.width = ref.width, report.height = ref.height;
+    std::vector<std::vector<float>> flip_maps;
+    std::vector<glm::vec3> ref_rgb = rgb_of(ref);
+    for (size_t i = 0; i < images.size(); ++i) {
+      flip_maps.push_back(i == reference ? std::vector<float>(ref_rgb.size(), 0.0f)
+                                         : hdr_flip(ref_rgb, rgb_of(images[i]), ref.width, ref.height));
+      double sum = 0;
+      for (float f : flip_maps.back()) sum += f;
+      report.modes[i].mean_flip = flip_maps.back().empty() ? 0 : sum / double(flip_maps.back().size());
+      image_errors e = errors_against(images[i], ref);
+      report.modes[i].rmse = e.rmse;
+      report.modes[i].mean_relative_error = e.relative;
+      report.modes[i].coverage_changed = e.coverage_changed;
+      report.modes[i].block_rmse = e.block_rmse;
+    }
+    if (options.noise_seed >= 0) {
+      std::string exr = (staging / (report.reference + "_other_seed.exr")).string();
+      render_mode(options, report.reference, exr, as_shown(exr), options.noise_seed);
+      rendered again = read_render(exr);
+      image_errors e = errors_against(again, ref);
+      std::vector<float> flip = hdr_flip(ref_rgb, rgb_of(again), ref.width, ref.height);
+      double sum = 0;
+      for (float f : flip) sum += f;
+      report.noise_flip = flip.empty() ? 0 : sum / double(flip.size());
+      report.has_noise_floor = true;
+      report.noise_rmse = e.rmse;
+      report.noise_relative_error = e.relative;
+      report.noise_block_rmse = e.block_rmse;
+      if (!options.quiet)
+        std::fprintf(stderr, "compare: noise floor (%s, seed %lld): mean FLIP %.4f, RMSE %.4f\n",
+                     report.reference.c_str(), options.noise_seed, report.noise_flip, e.rmse);
+    }
+    write_sheet((staging / "sheet.png").string(), images, flip_maps, report, reference);
+    write_text_file((staging / "report.json").string(), report_json(report));
+    write_text_file((staging / "report.md").string(), report_markdown(report));
+    for (const fs::directory_entry& file : fs::directory_iterator(staging)) {
+      const fs::path target = fs::path(options.output_dir) / file.path().filename();
+      std::error_code renamed;
+      fs::rename(file.path(), target, renamed);
+      if (renamed) throw std::runtime_error(target.string() + ": cannot move into place: " + renamed.message());
+    }
+    made.clear();  // the folder stays
+    return report;
+  } catch (const std::filesystem::filesystem_error& e) {
+    throw std::runtime_error(as_shown(e.path1().string()) + ": " + e.code().message());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(as_shown(e.what()));
   }
-  const rendered& ref = images[reference];
-  report.width = ref.width, report.height = ref.height;
-  std::vector<std::vector<float>> flip_maps;
-  std::vector<glm::vec3> ref_rgb = rgb_of(ref);
-  for (size_t i = 0; i < images.size(); ++i) {
-    flip_maps.push_back(i == reference ? std::vector<float>(ref_rgb.size(), 0.0f)
-                                       : hdr_flip(ref_rgb, rgb_of(images[i]), ref.width, ref.height));
-    double sum = 0;
-    for (float f : flip_maps.back()) sum += f;
-    report.modes[i].mean_flip = flip_maps.back().empty() ? 0 : sum / double(flip_maps.back().size());
-    image_errors e = errors_against(images[i], ref);
-    report.modes[i].rmse = e.rmse;
-    report.modes[i].mean_relative_error = e.relative;
-    report.modes[i].coverage_changed = e.coverage_changed;
-    report.modes[i].block_rmse = e.block_rmse;
-  }
-  if (options.noise_seed >= 0) {
-    std::string exr = (staging / (report.reference + "_other_seed.exr")).string();
-    render_mode(options, report.reference, exr, options.noise_seed);
-    rendered again = read_render(exr);
-    image_errors e = errors_against(again, ref);
-    std::vector<float> flip = hdr_flip(ref_rgb, rgb_of(again), ref.width, ref.height);
-    double sum = 0;
-    for (float f : flip) sum += f;
-    report.noise_flip = flip.empty() ? 0 : sum / double(flip.size());
-    report.has_noise_floor = true;
-    report.noise_rmse = e.rmse;
-    report.noise_relative_error = e.relative;
-    report.noise_block_rmse = e.block_rmse;
-    if (!options.quiet)
-      std::fprintf(stderr, "compare: noise floor (%s, seed %lld): mean FLIP %.4f, RMSE %.4f\n",
-                   report.reference.c_str(), options.noise_seed, report.noise_flip, e.rmse);
-  }
-  write_sheet((staging / "sheet.png").string(), images, flip_maps, report, reference);
-  write_text_file((staging / "report.json").string(), report_json(report));
-  write_text_file((staging / "report.md").string(), report_markdown(report));
-  for (const fs::directory_entry& file : fs::directory_iterator(staging)) fs::rename(file.path(), fs::path(options.output_dir) / file.path().filename());
-  return report;
 }
 
 }  // namespace relief

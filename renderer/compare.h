@@ -45,8 +45,16 @@ struct compare_report {
   double noise_rmse = 0, noise_relative_error = 0, noise_block_rmse = 0, noise_flip = 0;
 };
 
-// Throws std::runtime_error when a render fails or an output cannot be written.
+// Throws std::runtime_error when a render fails or an output cannot be written. Messages name the
+// files as they will be in output_dir (they are made in a staging folder there and moved in at the
+// end); a folder that run_compare made is removed again when it fails.
 compare_report run_compare(const compare_options& options);
+
+// The files run_compare writes into output_dir, and their check before any work: output_dir must be
+// a folder (or not exist yet), and none of its files may be one of `inputs` (the scene's files: a
+// scene named report.json in that folder was replaced by the report) or a folder, FIFO or device.
+std::vector<std::string> compare_output_files(const compare_options& options);
+void check_compare_outputs(const compare_options& options, const std::vector<std::string>& inputs);
 
 // Whether some object of the scene is drawn differently by two of the modes: false when no material
 // has a height, normal or vector displacement map that the modes realise, and every render would be alike.

@@ -16,6 +16,12 @@ namespace relief {
 
 namespace fs = std::filesystem;
 
+std::string lowercase_file_extension(const std::string& path) {
+  std::string extension = fs::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return extension;
+}
+
 void check_output_path(const std::string& path) {
   if (path.empty()) throw std::runtime_error("the output path is empty");
   fs::path folder = fs::path(path).parent_path();
@@ -30,8 +36,7 @@ void check_output_path(const std::string& path) {
 
 void check_output_path(const std::string& path, const std::vector<std::string>& extensions, const std::string& what) {
   check_output_path(path);
-  std::string extension = fs::path(path).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  const std::string extension = lowercase_file_extension(path);
   if (std::find(extensions.begin(), extensions.end(), extension) == extensions.end()) throw std::runtime_error(path + ": " + what);
 }
 
@@ -60,8 +65,7 @@ void write_image_file(const std::string& path, const OIIO::ImageSpec& spec, cons
     if (!out->close()) throw std::runtime_error(path + ": close failed: " + reason(out->geterror()));
     // OpenImageIO's PNG writer reports no failed write (a full disk left a cut-off file and exit 0), so a
     // PNG, small, is read back whole before it replaces anything.
-    std::string extension = fs::path(path).extension().string();
-    if (extension == ".png" || extension == ".PNG") {
+    if (lowercase_file_extension(path) == ".png") {
       auto in = OIIO::ImageInput::open(temporary);
       std::vector<unsigned char> check(in ? in->spec().image_bytes() : 0);
       if (!in || !in->read_image(0, 0, 0, in->spec().nchannels, in->spec().format, check.data()))

@@ -50,6 +50,11 @@ void write_png_preview(const film& f, const std::string& path);
 // The sRGB transfer function of a linear value, clamped to [0, 1].
 float linear_to_srgb(float c);
 
+// A file's extension with its dot, lowercased (".Png" -> ".png"): every test of an output's kind goes
+// through here, so that a check and the writer never disagree on what a file is (a 16-bit `.Png`
+// normal map was written as 8 bits, and a `.Png` cut off by a full disk was not read back).
+std::string lowercase_file_extension(const std::string& path);
+
 // Fails early, before a long render, when the output folder is missing or not writable.
 void check_output_path(const std::string& path);
 // The same, and that the file's extension (any case) is one of `extensions`: what the command

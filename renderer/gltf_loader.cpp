@@ -1346,6 +1346,9 @@ std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx, c
 void import_gltf(const std::string& path, scene_data& scene, const gltf_import_options& options) {
   tinygltf::Model model = load_model(path);
   import_context ctx(path, model, scene, options);
+  for (const tinygltf::Buffer& buffer : model.buffers)  // the vertices a render's hash must cover
+    if (!buffer.uri.empty() && buffer.uri.rfind("data:", 0) != 0)
+      scene.other_inputs.push_back((ctx.base_dir / decode_uri(buffer.uri)).lexically_normal().string());
   check_version(ctx);
   check_required_extensions(ctx);
   const std::vector<int> parent = node_parents(ctx);

@@ -28,6 +28,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -105,10 +106,14 @@ struct scene_options {
     if (!subdivision.empty()) s.render.subdivision = *enum_from_name<subdivision_backend>(subdivision);
     return s;
   }
-  std::unique_ptr<render_scene> prepare(const scene_data& s) const {
+  // How `s` is prepared (tessellated): the scene's settings with these options' overrides.
+  prepare_options options(const scene_data& s) const {
     prepare_options options = scene_prepare_options(s);
     options.dicing.max_level_override = max_level;
-    return prepare_render_scene(s, s.film.width, s.film.height, options);
+    return options;
+  }
+  std::unique_ptr<render_scene> prepare(const scene_data& s) const {
+    return prepare_render_scene(s, s.film.width, s.film.height, options(s));
   }
 };
 
@@ -138,39 +143,64 @@ double peak_memory_mib() {
   return usage.ru_maxrss / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
+// Integers separated by `separator` ("0,0,10,10", "1/4"), exactly `count` of them, each whole and within
+// an int's range: sscanf's %d wrapped 4294967306 to 10, and a region past the image was rendered.
+static bool parse_int_list(const std::string& text, char separator, size_t count, std::vector<int>& values) {
+  values.clear();
+  const char* p = text.data();
+  const char* end = text.data() + text.size();
+  while (values.size() < count) {
+    int value = 0;
+    auto [next, error] = std::from_chars(p, end, value);
+    if (error != std::errc() || next == p) return false;  // not a number, or past an int's range
+    values.push_back(value);
+    p = next;
+    if (values.size() < count) {
+      if (p == end || *p != separator) return false;
+      ++p;
+    }
+  }
+  return p == end;  // anything after the numbers ("0,0,10,10,10", "1/2junk") is an error, not ignored
+}
+
 // --region x0,y0,x1,y1 or --tile K/N (the K-th of N bands of whole rows): the pixels to render.
 pixel_region parse_region(const render_command& cmd, int width, int height) {
   pixel_region r;
-  char tail = 0;  // anything after the numbers ("0,0,10,10,10", "1/2junk") is an error, not ignored
+  std::vector<int> v;
   if (!cmd.region.empty() && !cmd.tile.empty()) throw std::runtime_error("--region and --tile: give one");
   if (!cmd.region.empty()) {
-    if (std::sscanf(cmd.region.c_str(), "%d,%d,%d,%d%c", &r.x0, &r.y0, &r.x1, &r.y1, &tail) != 4 || r.x0 < 0 || r.y0 < 0 ||
-        r.x1 > width || r.y1 > height || r.x1 <= r.x0 || r.y1 <= r.y0)
+    if (!parse_int_list(cmd.region, ',', 4, v) || v[0] < 0 || v[1] < 0 || v[2] > width || v[3] > height || v[2] <= v[0] ||
+        v[3] <= v[1])
       throw std::runtime_error("--region " + cmd.region + ": expected x0,y0,x1,y1 with 0 <= x0 < x1 <= " + std::to_string(width) +
                                " and 0 <= y0 < y1 <= " + std::to_string(height));
+    r = {v[0], v[1], v[2], v[3]};
   }
   if (!cmd.tile.empty()) {
-    int k = -1, n = 0;
-    if (std::sscanf(cmd.tile.c_str(), "%d/%d%c", &k, &n, &tail) != 2 || n < 1 || k < 0 || k >= n || n > height)
+    if (!parse_int_list(cmd.tile, '/', 2, v) || v[1] < 1 || v[0] < 0 || v[0] >= v[1] || v[1] > height)
       throw std::runtime_error("--tile " + cmd.tile + ": expected K/N with 0 <= K < N <= the image height");
+    const int k = v[0], n = v[1];
     r = {0, int(int64_t(height) * k / n), width, int(int64_t(height) * (k + 1) / n)};
   }
   return r;
 }
 
-// What makes two renders the same render: the scene file's bytes and every setting that changes
-// pixels. Tiles carry it, and `relief merge` refuses tiles whose hashes differ.
+// What makes two renders the same render: the bytes of every file the scene reads and every setting
+// that changes pixels (render_options, the film, the tessellation's settings and the CLI overrides
+// of each). Tiles carry it, and `relief merge` refuses tiles whose hashes differ. --threads and
+// --quiet change no pixel (tiles are bit-identical on any thread count) and are left out.
 std::string render_hash(const std::string& path, const scene_data& scene, const render_options& o,
-                        std::optional<int> frame) {
+                        const prepare_options& prepared, std::optional<int> frame) {
   std::string text = scene.file_bytes_hash.empty() ? read_file(path) : scene.file_bytes_hash;
   std::ostringstream settings;
+  settings.precision(9);  // a float's every bit: --dicing-rate 1.0000001 dices otherwise than 1
   settings << RELIEF_VERSION << ' ' << scene.film.width << 'x' << scene.film.height << ' ' << o.spp << ' ' << o.seed << ' '
-           << o.max_bounces << ' ' << int(scene.render.detail) << ' ' << int(scene.render.subdivision) << ' '
-           << scene.render.dicing_rate << ' ' << o.texture_filtering << o.bump_shadowing << o.terminator_offset
-           << o.stochastic_textures;
+           << o.max_bounces << ' ' << int(prepared.detail) << ' ' << int(prepared.backend) << ' '
+           << prepared.dicing.dicing_rate << ' ' << prepared.dicing.offscreen_scale << ' '
+           << prepared.dicing.max_level_override << ' ' << scene.render.max_triangles << ' ' << o.texture_filtering
+           << o.bump_shadowing << o.terminator_offset << o.stochastic_textures;
   if (frame) settings << " frame " << *frame;
-  // And what the scene reads: tiles rendered while a texture or mesh changed merged into one image
-  // of two scenes. A file texture's cache key is already a hash of its bytes.
+  // And what the scene reads: tiles rendered while a texture, mesh or glTF buffer changed merged into
+  // one image of two scenes. A file texture's cache key is already a hash of its bytes.
   for (const std::string& input : scene_input_files(scene)) {
     if (input == scene.path) continue;
     auto texture = std::find_if(scene.textures.begin(), scene.textures.end(), [&](const texture_data& t) { return t.file == input; });
@@ -233,7 +263,7 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
                             {"complete", complete ? "true" : "false"},
                             {"tiles_rendered", std::to_string(stats.tiles_rendered) + "/" + std::to_string(stats.tiles)},
                             {"samples", std::to_string(stats.pixels_rendered * uint64_t(options.spp))},
-                            {"render_hash", render_hash(cmd.scene.scene, scene, options, frame)}};
+                            {"render_hash", render_hash(cmd.scene.scene, scene, options, cmd.scene.options(scene), frame)}};
   if (frame) metadata["frame"] = std::to_string(*frame);
   if (!options.region.whole())
     metadata["region"] = std::to_string(options.region.x0) + "," + std::to_string(options.region.y0) + "," +
@@ -288,10 +318,14 @@ int run_render(const render_command& cmd) {
     return render_one(cmd, std::nullopt, cmd.output, cmd.png);
   }
   frame_range range = parse_frame_range(cmd.frames);
+  // Every frame's outputs before the first render: `fa_#/x.exr` with only fa_1/ there rendered frame 1
+  // and then stopped at frame 2's missing folder.
+  for (int frame = range.first; frame <= range.last; ++frame)
+    check_render_outputs(frame_output_path(cmd.output, frame), cmd.png.empty() ? "" : frame_output_path(cmd.png, frame));
   for (int frame = range.first; frame <= range.last; ++frame) {
     std::string output = frame_output_path(cmd.output, frame);
     std::string png = cmd.png.empty() ? "" : frame_output_path(cmd.png, frame);
-    check_render_outputs(output, png);
+    check_render_outputs(output, png);  // again: a folder may have gone while the frames before rendered
     if (!cmd.quiet && range.last > range.first)
       std::fprintf(stderr, "relief: frame %d (%d of %d)\n", frame, frame - range.first + 1, range.last - range.first + 1);
     int status = render_one(cmd, frame, output, png);
@@ -311,7 +345,8 @@ int run_info(const info_command& cmd) {
   auto start = std::chrono::steady_clock::now();
   auto rs = cmd.scene.prepare(scene);
   double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::string text = cmd.json ? scene_info_json(scene, *rs, seconds) : scene_info_text(scene, *rs, seconds);
+  std::string text = cmd.json ? scene_info_json(scene, *rs, seconds, cmd.scene.max_level)
+                                  : scene_info_text(scene, *rs, seconds, cmd.scene.max_level);
   std::printf("%s", text.c_str());
   return 0;
 }
@@ -328,10 +363,30 @@ int run_tessellate(const tessellate_command& cmd) {
   scene_data scene = cmd.scene.load();
   check_not_an_input(cmd.output, scene);
   auto rs = cmd.scene.prepare(scene);
-  write_render_meshes_obj(*rs, cmd.output);
+  // Embree's subdivision geometry is diced inside Embree while tracing: there is no mesh to write (the
+  // groups were empty, and the summary counted none of it). OpenSubdiv's tessellation of the same
+  // cage, at the same rates, is the closest to what Embree traces that can be written: those objects
+  // are prepared again with it, and the warning says so.
+  std::string embree_objects;
+  for (const render_object& o : rs->objects)
+    if (o.embree_subdivision) embree_objects += (embree_objects.empty() ? "'" : ", '") + o.name + "'";
+  if (!embree_objects.empty()) {
+    log_warning("object(s) " + embree_objects + ": Embree's subdivision geometry (--subdivision embree) is diced while "
+                "tracing and has no mesh to write: the OBJ holds their OpenSubdiv tessellation at the same dicing rate");
+    scene.render.subdivision = subdivision_backend::osd;
+    rs = cmd.scene.prepare(scene);
+  }
+  const obj_write_stats written = write_render_meshes_obj(*rs, cmd.output);
+  std::string skipped;
+  for (const std::string& name : written.skipped) skipped += (skipped.empty() ? "'" : ", '") + name + "'";
+  if (!skipped.empty())
+    log_warning("object(s) " + skipped + ": B-spline curves, traced as Embree's round curves, are not triangles: not written");
+  if (written.zero_normals > 0)
+    log_warning(std::to_string(written.zero_normals) + " vertex normal(s) of zero length (vn 0 0 0 in the input?) have no "
+                "direction to write: the faces using them get their own face normal at those corners");
   if (!cmd.quiet)
-    std::fprintf(stderr, "relief: wrote %s: %zu objects, %zu triangles\n", cmd.output.c_str(), rs->objects.size(),
-                 rs->triangle_count);
+    std::fprintf(stderr, "relief: wrote %s: %zu objects, %zu triangles%s\n", cmd.output.c_str(), written.objects,
+                 written.triangles, written.skipped.empty() ? "" : (" (" + std::to_string(written.skipped.size()) + " curve objects not written)").c_str());
   return 0;
 }
 
@@ -375,7 +430,10 @@ int run_compare_command(const compare_command& cmd) {
     throw scene_error(cmd.scene, "", "compare renders each mode in a process of its own, which cannot read a pipe again: "
                                      "give the scene as a file");
   scene_data scene = load_scene(cmd.scene);  // a broken scene fails here, once, not in every render
-  options.noise_seed = (cmd.seed >= 0 ? cmd.seed : scene.render.seed) + 1;
+  // Seed 2147483647 + 1 is past render --seed's range, which the noise render found only after every
+  // mode had rendered: it wraps to 0 (still another seed).
+  options.noise_seed = ((cmd.seed >= 0 ? cmd.seed : scene.render.seed) + 1) % 0x80000000LL;
+  check_compare_outputs(options, scene_input_files(scene));
   // (One mode, or one given twice, which run_compare refuses, compares nothing.)
   const std::set<detail_mode> distinct(options.modes.begin(), options.modes.end());
   if (distinct.size() > 1 && distinct.size() == options.modes.size() && !modes_differ(scene, options.modes))
@@ -447,6 +505,8 @@ int run_merge(const merge_command& cmd) {
   std::vector<float> pixels;
   std::vector<int> covered;
   OIIO::ImageSpec first;
+  unsigned long long samples = 0, tiles_done = 0, tiles_of = 0;
+  double render_seconds = 0, prepare_seconds = 0, peak_mib = 0;
   for (const std::string& path : cmd.tiles) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) throw image_error(path + ": cannot read: " + OIIO::geterror());
@@ -462,6 +522,15 @@ int run_merge(const merge_command& cmd) {
       throw image_error(path + ": from another render than " + cmd.tiles[0] + " (scene, settings, size or channels differ)");
     }
     if (spec.get_string_attribute("relief:complete") == "false") throw image_error(path + ": an interrupted render (relief:complete = false)");
+    // The counters are each tile's own: the merged image's are their sums (the peak, their largest).
+    auto number = [&](const char* key) { return std::atof(spec.get_string_attribute(key).c_str()); };
+    samples += std::strtoull(spec.get_string_attribute("relief:samples").c_str(), nullptr, 10);
+    unsigned long long done = 0, of = 0;
+    if (std::sscanf(spec.get_string_attribute("relief:tiles_rendered").c_str(), "%llu/%llu", &done, &of) == 2)
+      tiles_done += done, tiles_of += of;
+    render_seconds += number("relief:render_time_seconds");
+    prepare_seconds += number("relief:prepare_seconds");
+    peak_mib = std::max(peak_mib, number("relief:peak_memory_mib"));
     std::vector<float> tile(size_t(spec.width) * spec.height * channels);
     if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, tile.data())) throw image_error(path + ": " + in->geterror());
     for (int y = 0; y < spec.height; ++y)
@@ -481,6 +550,12 @@ int run_merge(const merge_command& cmd) {
   spec.extra_attribs = first.extra_attribs;
   spec.erase_attribute("relief:region");
   spec.attribute("relief:merged_from", std::to_string(cmd.tiles.size()) + " tiles");
+  // Times are summed over the tiles' processes (what the render cost in all, not its wall-clock time).
+  spec.attribute("relief:samples", std::to_string(samples));
+  spec.attribute("relief:tiles_rendered", std::to_string(tiles_done) + "/" + std::to_string(tiles_of));
+  spec.attribute("relief:render_time_seconds", std::to_string(render_seconds));
+  spec.attribute("relief:prepare_seconds", std::to_string(prepare_seconds));
+  spec.attribute("relief:peak_memory_mib", std::to_string(peak_mib));
   write_image_file(cmd.output, spec, pixels.data(), OIIO::TypeDesc::FLOAT);
   std::fprintf(stderr, "relief: merged %zu tiles into %s (%dx%d)\n", cmd.tiles.size(), cmd.output.c_str(), full_w, full_h);
   return 0;

@@ -61,7 +61,33 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
     throw scene_error(cage.source, where, "its UVs cover " + std::to_string(std::llround(std::min(uv_area, 1e18))) +
                                               " unit squares; a bake repeats the map over at most 64");
 
+  // What the bake costs is the texels it scans: every texel of each triangle's bounding box (the loop
+  // below). Thin diagonal UV triangles cover little area but span huge boxes (a quad with UVs from
+  // (0, 0) to (1000, 1000), 0.001 wide, covers one unit square and scanned for an hour): the scan is
+  // counted first, as the loop makes it, and bounded in unit squares of the map, beyond the few texels
+  // any triangle's box takes, however small.
+  constexpr double max_scanned_squares = 1024, texels_any_triangle = 16;
   const int n = settings.resolution;
+  auto texel_box = [n](const vec2 (&uv)[3], int& x0, int& x1, int& y0, int& y1) {
+    // Texel centres are at ((x + 0.5) / n, 1 - (y + 0.5) / n): row 0 is the top, v = 1.
+    vec2 p[3];
+    for (int k = 0; k < 3; ++k) p[k] = {uv[k].x * n - 0.5f, (1 - uv[k].y) * n - 0.5f};
+    x0 = int(std::floor(std::min({p[0].x, p[1].x, p[2].x}))), x1 = int(std::ceil(std::max({p[0].x, p[1].x, p[2].x})));
+    y0 = int(std::floor(std::min({p[0].y, p[1].y, p[2].y}))), y1 = int(std::ceil(std::max({p[0].y, p[1].y, p[2].y})));
+  };
+  double scanned_texels = 0;
+  for (const glm::uvec3& t : base.triangles) {
+    const vec2 uv[3] = {base.uvs[t[0]], base.uvs[t[1]], base.uvs[t[2]]};
+    int x0, x1, y0, y1;
+    texel_box(uv, x0, x1, y0, y1);
+    scanned_texels += (double(x1) - x0 + 1) * (double(y1) - y0 + 1);
+  }
+  const double allowance = max_scanned_squares * n * n + texels_any_triangle * double(base.triangles.size());
+  if (!(scanned_texels <= allowance))
+    throw scene_error(cage.source, where, "its UV triangles' bounding boxes span " +
+                                              std::to_string(std::llround(std::min(scanned_texels / (double(n) * n), 1e18))) +
+                                              " unit squares of the map (thin or stretched UV triangles), which a bake scans "
+                                              "texel by texel; it scans at most " + std::to_string(int(max_scanned_squares)));
   const float texel = 1.0f / n;
   std::vector<glm::vec3> sum(size_t(n) * n, glm::vec3(0));
   std::vector<char> filled(size_t(n) * n, 0);
@@ -80,13 +106,12 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
     vec3 dp_ds, dp_dt, dn_ds, dn_dt;
     solve(base.positions[t[1]] - base.positions[t[0]], base.positions[t[2]] - base.positions[t[0]], dp_ds, dp_dt);
     solve(base.normals[t[1]] - base.normals[t[0]], base.normals[t[2]] - base.normals[t[0]], dn_ds, dn_dt);
-    // Texel centres are at ((x + 0.5) / n, 1 - (y + 0.5) / n): row 0 is the top, v = 1.
     vec2 p[3];
     for (int k = 0; k < 3; ++k) p[k] = {uv[k].x * n - 0.5f, (1 - uv[k].y) * n - 0.5f};
     float area = (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[2].x - p[0].x) * (p[1].y - p[0].y);
     if (!(std::abs(area) > 1e-12f)) continue;
-    int x0 = int(std::floor(std::min({p[0].x, p[1].x, p[2].x}))), x1 = int(std::ceil(std::max({p[0].x, p[1].x, p[2].x})));
-    int y0 = int(std::floor(std::min({p[0].y, p[1].y, p[2].y}))), y1 = int(std::ceil(std::max({p[0].y, p[1].y, p[2].y})));
+    int x0, x1, y0, y1;
+    texel_box(uv, x0, x1, y0, y1);  // as counted above
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
         auto edge = [&](vec2 a, vec2 b) { return ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / area; };
@@ -172,7 +197,7 @@ std::string normal_bake_key(const polygon_mesh& cage, const subdivision_settings
 }
 
 void write_normal_map(const texture_image& image, const std::string& path) {
-  bool png = path.size() > 4 && (path.substr(path.size() - 4) == ".png" || path.substr(path.size() - 4) == ".PNG");
+  const bool png = lowercase_file_extension(path) == ".png";  // as check_output_path reads it: `.Png` too
   OIIO::ImageSpec spec(image.width, image.height, 3, png ? OIIO::TypeDesc::UINT16 : OIIO::TypeDesc::FLOAT);
   std::vector<float> rgb(size_t(image.width) * image.height * 3);
   for (size_t i = 0; i < image.texels.size(); ++i)

@@ -383,8 +383,10 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
         ro.tessellation.min_rate = sorted.front(), ro.tessellation.median_rate = sorted[sorted.size() / 2], ro.tessellation.max_rate = sorted.back();
       rs->embree_grid_triangles += ro.tessellation.triangles;
       ro.tessellation.seconds = measured[i]->seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      ro.tessellation.dicing_rate = dicing[i].dicing_rate;
     } else if (measured[i]) {  // a subdivision cage, a parametric shape or Bezier patches
       ro.mesh = dice(*measured[i], dicing[i], &ro.tessellation);
+      ro.tessellation.dicing_rate = dicing[i].dicing_rate;
       release_tessellation_bookkeeping(ro.mesh);
     } else if (ro.subdivided && subdivision.method == subdivision_method::lecture)
       ro.mesh = subdivide_lecture(*ro.cage, subdivision, object.name);

@@ -310,6 +310,7 @@ struct scene_data {
   std::vector<object_data> objects;
   std::vector<light_data> lights;
   environment_data environment;
+  std::vector<std::string> other_inputs;  // files read besides meshes and textures: glTF buffers (.bin)
 };
 
 }  // namespace relief

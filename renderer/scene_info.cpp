@@ -45,7 +45,7 @@ size_t mesh_bytes(const triangle_mesh& m) {
          bytes(m.triangle_faces) + bytes(m.dpdu) + bytes(m.dpdv) + bytes(m.patch_coords) + bytes(m.point_ids);
 }
 
-static nlohmann::json object_json(const scene_data& scene, const render_object& ro, size_t index) {
+static nlohmann::json object_json(const scene_data& scene, const render_object& ro, size_t index, int max_level_override) {
   const object_data& object = scene.objects[index];
   cage_stats c = object.shape == shape_type::mesh ? compute_cage_stats(scene.meshes[object.mesh], object.subdivision) : cage_stats{};
   nlohmann::json faces = nlohmann::json::object();
@@ -65,8 +65,10 @@ static nlohmann::json object_json(const scene_data& scene, const render_object& 
   if (object.shape == shape_type::bspline_curves) j["curves"] = object.curves.size(), j["curve_segments"] = ro.curve_segments.size();
   if (ro.subdivided) {
     const tessellation_stats& t = ro.tessellation;
+    // --max-level replaces every object's max_level: shown as the cap the rates were diced under.
+    const int max_level = max_level_override >= 0 ? max_level_override : object.subdivision.max_level;
     j["tessellation"] = {{"adaptive", object.subdivision.adaptive}, {"level", object.subdivision.level},
-                         {"max_level", object.subdivision.max_level}, {"min_rate", t.min_rate},
+                         {"max_level", max_level}, {"dicing_rate", t.dicing_rate}, {"min_rate", t.min_rate},
                          {"median_rate", t.median_rate}, {"max_rate", t.max_rate}, {"limit_points", t.points},
                          {"evaluated_vertices", t.evaluated},
                          {"faces_without_surface", t.faces_without_surface}, {"seconds", t.seconds}};
@@ -74,26 +76,28 @@ static nlohmann::json object_json(const scene_data& scene, const render_object& 
   return j;
 }
 
-std::string scene_info_json(const scene_data& scene, const render_scene& rs, double prepare_seconds) {
+std::string scene_info_json(const scene_data& scene, const render_scene& rs, double prepare_seconds, int max_level_override) {
   nlohmann::json objects = nlohmann::json::array();
   size_t vertices = 0, triangles = 0, bytes = 0;
   for (size_t i = 0; i < rs.objects.size(); ++i) {
-    objects.push_back(object_json(scene, rs.objects[i], i));
+    objects.push_back(object_json(scene, rs.objects[i], i, max_level_override));
     vertices += rs.objects[i].mesh.positions.size();
-    triangles += rs.objects[i].mesh.triangles.size();
+    // The objects' own counts (Embree's objects: their grids' estimate), so the total is their sum.
+    triangles += objects.back()["triangles"].get<size_t>();
     bytes += mesh_bytes(rs.objects[i].mesh);
   }
   nlohmann::json j = {{"scene", scene.path},
                       {"film", {{"width", rs.camera.width}, {"height", rs.camera.height}}},
                       {"dicing_rate", scene.render.dicing_rate},
                       {"objects", objects},
-                      {"totals", {{"vertices", vertices}, {"triangles", triangles}, {"memory_bytes", bytes},
+                      {"totals", {{"vertices", vertices}, {"triangles", triangles},
+                                  {"embree_grid_triangles", rs.embree_grid_triangles}, {"memory_bytes", bytes},
                                   {"prepare_seconds", prepare_seconds}}}};
   return j.dump(2) + "\n";
 }
 
-std::string scene_info_text(const scene_data& scene, const render_scene& rs, double prepare_seconds) {
-  nlohmann::json j = nlohmann::json::parse(scene_info_json(scene, rs, prepare_seconds));
+std::string scene_info_text(const scene_data& scene, const render_scene& rs, double prepare_seconds, int max_level_override) {
+  nlohmann::json j = nlohmann::json::parse(scene_info_json(scene, rs, prepare_seconds, max_level_override));
   std::ostringstream out;
   out << scene.path << ": " << rs.camera.width << "x" << rs.camera.height << ", dicing rate "
       << scene.render.dicing_rate << " px\n";
@@ -121,11 +125,16 @@ std::string scene_info_text(const scene_data& scene, const render_scene& rs, dou
                     t["min_rate"].get<int>(), t["median_rate"].get<int>(), t["max_rate"].get<int>(),
                     t["seconds"].get<double>());
       out << line;
+      // The triangle budget coarsens the dicing of the objects that make the excess: said per object.
+      if (t["adaptive"].get<bool>() && t["dicing_rate"].get<float>() != j["dicing_rate"].get<float>())
+        out << "; diced at " << t["dicing_rate"].get<float>() << " px (render.max_triangles)";
     }
     out << "\n";
   }
   const auto& totals = j["totals"];
-  out << "  total: " << totals["vertices"] << " vertices, " << totals["triangles"] << " triangles, "
+  out << "  total: " << totals["vertices"] << " vertices, " << totals["triangles"] << " triangles";
+  if (totals["embree_grid_triangles"] != 0) out << " (~" << totals["embree_grid_triangles"] << " of them in Embree subdivision grids, estimated)";
+  out << ", "
       << totals["memory_bytes"].get<size_t>() / (1024 * 1024) << " MiB of meshes, prepared in "
       << totals["prepare_seconds"].get<double>() << " s\n";
   return out.str();

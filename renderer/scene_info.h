@@ -19,8 +19,10 @@ struct cage_stats {
 
 cage_stats compute_cage_stats(const polygon_mesh& cage, const subdivision_settings& settings);
 
-std::string scene_info_text(const scene_data& scene, const render_scene& rs, double prepare_seconds);
-std::string scene_info_json(const scene_data& scene, const render_scene& rs, double prepare_seconds);
+// `max_level_override` is the one the scene was prepared with (--max-level; -1: none): the levels
+// shown are the ones the tessellation used.
+std::string scene_info_text(const scene_data& scene, const render_scene& rs, double prepare_seconds, int max_level_override = -1);
+std::string scene_info_json(const scene_data& scene, const render_scene& rs, double prepare_seconds, int max_level_override = -1);
 
 // Bytes held by a render mesh's arrays.
 size_t mesh_bytes(const triangle_mesh& mesh);

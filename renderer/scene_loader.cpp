@@ -1100,6 +1100,7 @@ std::vector<std::string> scene_input_files(const scene_data& scene) {
   for (const bezier_patch_set& set : scene.patch_sets) files.push_back(set.source);
   for (const texture_data& t : scene.textures)
     if (t.file.find('#') == std::string::npos || fs::exists(t.file)) files.push_back(t.file);  // not "<file>#image<i>"
+  files.insert(files.end(), scene.other_inputs.begin(), scene.other_inputs.end());
   // Each file once, in the order first met: a glTF's meshes (and inline meshes, the scene) share
   // one, which render_hash would otherwise read and hash once per mesh.
   std::vector<std::string> unique;

@@ -17,8 +17,8 @@ namespace relief {
 // scene as written.
 scene_data load_scene(const std::string& path, std::optional<int> frame = std::nullopt);
 
-// The files the scene was read from: the scene file, its meshes, patch files and textures. No output
-// may replace one of them.
+// The files the scene was read from: the scene file, its meshes, patch files, textures and glTF
+// buffers. No output may replace one of them.
 std::vector<std::string> scene_input_files(const scene_data& scene);
 
 // Makes the MIP-mapped copy of every texture (texture_loader.h) and releases the decoded texels of

@@ -36,6 +36,7 @@ struct tessellation_stats {
   size_t vertices = 0, points = 0, triangles = 0;
   size_t evaluated = 0;  // vertices evaluated; the rest copy their owner's (a smooth shared point)
   int min_rate = 0, median_rate = 0, max_rate = 0;
+  float dicing_rate = 0;  // px, as diced: the scene's, or coarser under render.max_triangles
   double seconds = 0;
 };
 

@@ -8,6 +8,7 @@ packages=(
   libembree-dev libosd-dev libopenimageio-dev openimageio-tools libopenexr-dev
   libtinygltf-dev nlohmann-json3-dev libtinyobjloader-dev libglm-dev libtbb-dev
   libcli11-dev libgtest-dev fonts-dejavu-core
+  jq  # tests/info_consistency_test.sh reads info --json
   slurm-wlm munge  # the Slurm farm test (tests/slurm_test.sh) runs a one-node cluster
 )
 

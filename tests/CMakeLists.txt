@@ -74,6 +74,11 @@ relief_cli_test(bake_normal 0 "baked object 'wall' to .*bake_normal_map.png: 64x
 # UVs over 100 x 100 unit squares: refused at once (every repeat was evaluated: minutes at any resolution).
 relief_cli_test(bake_normal_wide_uvs 1 "object 'wide': its UVs cover 10000 unit squares; a bake repeats the map over at most 64"
                 bake-normal scenes/tests/bake_wide_uvs.json -o ${out}/bake_wide_uvs.png --resolution 16)
+# Thin diagonal UVs (one unit square of area, boxes of thousands): the scan was bounded by the area
+# only, and took about an hour at 1024^2; the bounding boxes it scans are counted first.
+relief_cli_test(bake_normal_thin_uvs 1 "object 'thin': its UV triangles' bounding boxes span [0-9]+ unit squares of the map \\(thin or stretched UV triangles\\)"
+                bake-normal tests/scenes/bake_thin_uvs.json -o ${out}/bake_thin_uvs.png --resolution 16)
+set_tests_properties(cli.bake_normal_thin_uvs PROPERTIES TIMEOUT 30)
 # The count past 2^31 (it printed -2147478710 unit squares).
 relief_cli_test(bake_normal_huge_uvs 1 "object 'wide': its UVs cover 2500000000 unit squares"
                 bake-normal scenes/tests/bake_huge_uvs.json -o ${out}/bake_huge_uvs.png --resolution 16)
@@ -107,6 +112,10 @@ relief_cli_test(regress_case_error 1 "no_reference +rmse +ERROR +cannot read ima
 relief_cli_test(regress_quiet_shows_errors 1 "no_reference +rmse +ERROR +cannot read image"
                 regress tests/bad_inputs/suite_one_broken.json --quiet)
 add_test(NAME cli.tessellate_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tessellate_names_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.tessellate_obj COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tessellate_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.compare_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare_outputs_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.extension_case COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extension_case_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.info_consistency COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/info_consistency_test.sh $<TARGET_FILE:relief> ${out})
 relief_cli_test(regress_update_missing_folder 1 "nowhere/materials.exr: output folder does not exist"
                 regress tests/bad_inputs/suite_update_nowhere.json --update)
 relief_cli_test(regress_bad_version 1 "bad_suite_version.json: relief_suite: expected the suite format version 1"
@@ -182,6 +191,11 @@ relief_cli_test(region_trailing 1 "--region 0,0,10,10,10: expected x0,y0,x1,y1"
                 render scenes/tests/materials.json --region 0,0,10,10,10 -o ${out}/region_trailing.exr)
 relief_cli_test(tile_trailing 1 "--tile 1/2junk: expected K/N"
                 render scenes/tests/materials.json --tile 1/2junk -o ${out}/tile_trailing.exr)
+# Numbers past an int's range are refused, not wrapped (sscanf's %d read 4294967306 as 10).
+relief_cli_test(region_overflow 1 "--region 0,0,4294967306,10: expected x0,y0,x1,y1"
+                render scenes/tests/materials.json --region 0,0,4294967306,10 -o ${out}/region_overflow.exr)
+relief_cli_test(tile_overflow 1 "--tile 4294967297/4294967298: expected K/N"
+                render scenes/tests/materials.json --tile 4294967297/4294967298 -o ${out}/tile_overflow.exr)
 relief_cli_test(bench_runs 0 "bare Embree replay of the same rays" bench scenes/tests/emissive.json --spp 1)
 relief_cli_test(bench_displacement 0 "tessellation [0-9.]+ s \\([0-9.]+ M triangles/s\\), displacement [0-9.]+ s of it \\([0-9]+ shader calls"
                 bench scenes/showcase/wall.json --spp 1 --repeat 1 --min-seconds 0)

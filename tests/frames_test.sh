@@ -29,5 +29,11 @@ fi
 sed "s|\"cube.obj\"|\"$PWD/scenes/tests/cube.obj\"|" $scene > "$out/absolute.json"
 "$relief" render <(cat "$out/absolute.json") --frames 4..5 -o "$out/piped_####.exr" --quiet
 same "$out/piped_0005.exr" "$out/seq_0005.exr" || { echo "frame 5 of a piped scene differs from frame 5"; exit 1; }
+# Every frame's outputs are checked before the first frame renders: with only fa_1/ there, frame 1
+# was rendered and written, and frame 2 failed on its missing folder.
+mkdir -p "$out/fa_1"
+if "$relief" render $scene --frames 1..3 -o "$out/fa_#/x.exr" --quiet 2>"$out/fa.log"; then echo "frames into missing folders rendered"; exit 1; fi
+grep -q "fa_2/x.exr: output folder does not exist" "$out/fa.log" || { cat "$out/fa.log"; exit 1; }
+[ ! -e "$out/fa_1/x.exr" ] || { echo "frame 1 was rendered before frame 2's missing folder was found"; exit 1; }
 echo "8 frames written; a lone frame equals the sequence's bit for bit; tiles of a frame merge exactly; mixed frames refused;"\
-  "a piped scene renders every frame"
+  "a piped scene renders every frame; missing folders of later frames refused before rendering"

@@ -37,6 +37,25 @@ message=$("$relief" bake-normal scenes/showcase/wall.json -o "$disk/normal.png" 
 echo "$message"
 echo "$message" | grep -q "$disk/normal.png: write failed" || fail "bake-normal's message does not name normal.png"
 [ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+# A preview named .Png: read back as a .png is (the check matched only .png and .PNG, and a cut-off
+# PNG exited 0).
+message=$("$relief" render scenes/tests/materials.json -o "$out/full_disk_case.exr" --png "$disk/preview.Png" "${small[@]}" 2>&1) &&
+  fail "render --png .Png exited 0"
+echo "$message" | grep -q "$disk/preview.Png: write failed: the PNG does not read back whole" || fail "--png .Png: $message"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+# tessellate says why (the system's reason).
+message=$("$relief" tessellate scenes/tests/materials.json -o "$disk/mesh.obj" --quiet 2>&1) && fail "tessellate exited 0"
+echo "$message"
+echo "$message" | grep -q "$disk/mesh.obj: write failed: No space left on device" || fail "tessellate's message: $message"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
+# compare names its outputs as the user will find them (not its staging folder), and leaves no
+# folder of its own making behind.
+message=$("$relief" compare scenes/tests/materials.json -o "$disk/compare" --spp 1 --width 16 --height 16 --modes none,bump --quiet 2>&1) &&
+  fail "compare exited 0"
+echo "$message"
+echo "$message" | grep -q "$disk/compare/none.exr: write failed" || fail "compare's message: $message"
+echo "$message" | grep -q '\.compare\.tmp' && fail "compare's message names its staging folder"
+[ -z "$(left_behind)" ] || fail "left behind: $(left_behind)"
 # Standard output on the full disk (printf's buffer reached the file at exit, unchecked), and a JSON report.
 "$relief" info scenes/tests/materials.json > "$disk/info.txt" 2>"$out/full_disk_info.log" && fail "info > full disk exited 0"
 grep -q "cannot write to standard output: No space left on device" "$out/full_disk_info.log" || fail "info: $(cat "$out/full_disk_info.log")"

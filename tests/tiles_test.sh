@@ -21,6 +21,28 @@ expect_refusal "$out"/tile{0,1,2}.exr                    # a gap
 expect_refusal "$out"/tile{0,0,1,2,3}.exr                # an overlap
 "$relief" render $scene -o "$out/other3.exr" --spp 8 --tile 3/4 --quiet
 expect_refusal "$out"/tile{0,1,2}.exr "$out/other3.exr"  # another render (other spp)
+# --max-level changes the tessellation, hence the pixels: it was left out of the hash.
+"$relief" render $scene -o "$out/level3.exr" --spp 4 --tile 3/4 --max-level 1 --quiet
+expect_refusal "$out"/tile{0,1,2}.exr "$out/level3.exr"
+# The merged image's counters are the tiles' sums, not the first tile's.
+attribute() { oiiotool --info -v "$1" | sed -n "s/^ *relief:$2: \"\(.*\)\"$/\1/p"; }
+[ "$(attribute "$out/merged.exr" samples)" = "$(attribute "$out/whole.exr" samples)" ] ||
+  { echo "merged relief:samples $(attribute "$out/merged.exr" samples), the whole render's $(attribute "$out/whole.exr" samples)"; exit 1; }
+tiles=$(for k in 0 1 2 3; do attribute "$out/tile$k.exr" tiles_rendered; done | awk -F/ '{ a += $1; b += $2 } END { print a "/" b }')
+[ "$(attribute "$out/merged.exr" tiles_rendered)" = "$tiles" ] ||
+  { echo "merged relief:tiles_rendered $(attribute "$out/merged.exr" tiles_rendered), the tiles' $tiles"; exit 1; }
+awk -v merged="$(attribute "$out/merged.exr" render_time_seconds)" -v first="$(attribute "$out/tile0.exr" render_time_seconds)" \
+  'BEGIN { exit !(merged > first) }' || { echo "merged render time is the first tile's"; exit 1; }
+# A glTF's external buffer (.bin: its vertices) changed between tiles: another scene (only the .gltf
+# and its textures were hashed).
+mkdir -p "$out/box" && cp scenes/assets/gltf/BoxTextured/* "$out/box/"
+for k in 0 1; do "$relief" render "$out/box/BoxTextured.gltf" -o "$out/box$k.exr" --width 16 --height 16 --spp 1 --tile $k/2 --quiet; done
+"$relief" merge "$out/box0.exr" "$out/box1.exr" -o "$out/box.exr" || { echo "the glTF's tiles did not merge"; exit 1; }
+byte=$(od -An -tu1 -j300 -N1 "$out/box/BoxTextured0.bin" | tr -d ' ')  # the lowest byte of a vertex coordinate
+printf "\\x$(printf %02x $((byte ^ 1)))" | dd of="$out/box/BoxTextured0.bin" bs=1 seek=300 conv=notrunc status=none
+"$relief" render "$out/box/BoxTextured.gltf" -o "$out/box1.exr" --width 16 --height 16 --spp 1 --tile 1/2 --quiet
+expect_refusal "$out/box0.exr" "$out/box1.exr"
+grep -q "box1.exr: from another render" "$out/err" || { cat "$out/err"; exit 1; }
 # A tile rendered after the scene's texture changed is another render too (the hash covered only the
 # scene file and the settings, and the merge was half red, half green).
 mkdir -p "$out/textured"
@@ -45,4 +67,5 @@ expect_refusal "$out/textured0.exr" "$out/textured1.exr"
 if "$relief" diff "$out/left.exr" "$out/right.exr" --fail 1e9 >"$out/diff.log" 2>&1; then echo "diff compared two different tiles"; exit 1; fi
 grep -q "data window mismatch: .*left.exr' holds pixels 0,0 to 16,16, .*right.exr' holds 16,0 to 32,16" "$out/diff.log" \
   || { cat "$out/diff.log"; exit 1; }
-echo "4 tiles merged bit-identical to the whole render; gap, overlap, foreign tile and a tile of a changed texture refused; tiles at other places not compared"
+echo "4 tiles merged bit-identical to the whole render, with the tiles' counters summed; gap, overlap, foreign tile, another --max-level,"\
+  "a tile of a changed texture or glTF buffer refused; tiles at other places not compared"

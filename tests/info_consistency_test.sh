@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# `relief info` agrees with itself: its totals are the sum of its objects (Embree's subdivision objects,
+# "~5856 triangles" each, made a total of 2), and the max_level shown is the one the tessellation used
+# (--max-level 1 showed the scene's 5). Usage: info_consistency_test.sh RELIEF OUT_DIR
+set -u
+relief=$1 out=$2
+cd "$(dirname "$0")/.."
+fail() { echo "FAIL: $*"; exit 1; }
+"$relief" info scenes/tests/subdiv_creases.json --subdivision embree --json > "$out/info_embree.json" || fail "info --subdivision embree"
+sum=$(jq '[.objects[].triangles] | add' "$out/info_embree.json")
+total=$(jq '.totals.triangles' "$out/info_embree.json")
+[ "$sum" = "$total" ] || fail "the objects' triangles add up to $sum, the total says $total"
+[ "$(jq '.totals.embree_grid_triangles > 0' "$out/info_embree.json")" = true ] || fail "no Embree grid triangles in the totals"
+"$relief" info scenes/tests/subdiv_creases.json --subdivision embree | grep -q "total: .* triangles (~[0-9]* of them in Embree subdivision grids, estimated)" ||
+  fail "the text total does not say what is estimated"
+"$relief" info scenes/default.json --max-level 1 --json > "$out/info_level.json" || fail "info --max-level 1"
+[ "$(jq '[.objects[] | select(.tessellation) | .tessellation.max_level] | all(. == 1)' "$out/info_level.json")" = true ] ||
+  fail "max_level is not --max-level's: $(jq -c '[.objects[] | select(.tessellation) | .tessellation.max_level]' "$out/info_level.json")"
+# The triangle budget's coarser dicing rate is the object's, not the scene's "dicing rate 1 px".
+"$relief" info tests/scenes/info_budget.json --json > "$out/info_budget.json" 2>/dev/null || fail "info of the budget scene"
+[ "$(jq '.objects[0].tessellation.dicing_rate > 1.2' "$out/info_budget.json")" = true ] ||
+  fail "the coarsened dicing rate is not shown: $(jq -c '.objects[0].tessellation' "$out/info_budget.json")"
+"$relief" info tests/scenes/info_budget.json 2>/dev/null | grep -q "diced at 1\.[0-9]* px (render.max_triangles)" ||
+  fail "the text does not say the budget coarsened the dicing"
+echo "totals are the objects' sums; max_level is the one used; the budget's dicing rate is shown"
