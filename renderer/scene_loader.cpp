@@ -485,11 +485,6 @@ void read_refinement(const json_reader& r, const json& j, const std::string& pat
            (j.contains("level") ? "" : "the default level ") + std::to_string(s.level) + " is above max_level " +
                std::to_string(s.max_level) + ", which caps it: the surface is refined " + std::to_string(s.max_level) +
                " levels (raise max_level too)");
-  // Adaptive dicing (the default) refines by render.dicing_rate: a level there was ignored without a
-  // word. (The lecture's method steps `level` times either way.)
-  if (s.adaptive && j.contains("level") && s.method != subdivision_method::lecture)
-    r.warn(path + ".level", "used only with \"adaptive\": false; adaptive tessellation refines to render.dicing_rate, "
-                            "up to max_level " + std::to_string(s.max_level));
 }
 
 void read_subdivision(const json_reader& r, const json& j, const std::string& path, const polygon_mesh& mesh,

@@ -226,11 +226,9 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
   EXPECT_EQ(warnings[0], "c.json: objects[0].subdivision: creases or corners given twice with two sharpnesses (the last is used): edge 0-1: "
                          "sharpness 2, then 3");
   clear_recorded_warnings();
-  // Settings that had no effect said nothing: a level under adaptive dicing, creases on flat faces, a hole twice
+  // Settings that had no effect said nothing: creases on flat faces, a hole twice
   // (info counted it twice), the default level over a lower max_level.
   const std::pair<const char*, const char*> ignored[] = {
-      {R"("level": 5)", "objects[0].subdivision.level: used only with \"adaptive\": false; adaptive tessellation refines to "
-                        "render.dicing_rate, up to max_level 8"},
       {R"("scheme": "none", "creases": [[0, 1, 2]])", "objects[0].subdivision.creases: the none scheme keeps the cage's flat faces"},
       {R"("scheme": "bilinear", "corners": [[0, 2]])", "objects[0].subdivision.corners: the bilinear scheme keeps the cage's flat faces"},
       {R"("holes": [0, 0])", "objects[0].subdivision.holes[1]: face 0 is already a hole"},
