@@ -1014,7 +1014,7 @@ material_data import_material(import_context& ctx, int index) {
     fail(ctx, where + ".alphaMode", "\"" + gltf.alphaMode + "\" is not OPAQUE, MASK or BLEND");
   if (gltf.alphaMode == "MASK" || gltf.alphaMode == "BLEND") {
     material.alpha = gltf.alphaMode == "MASK" ? alpha_mode::mask : alpha_mode::blend;
-    material.alpha_cutoff = factor_in(ctx, gltf.alphaCutoff, where + ".alphaCutoff", 0, 1e30);
+    material.alpha_cutoff.factor = factor_in(ctx, gltf.alphaCutoff, where + ".alphaCutoff", 0, 1e30);
     material.opacity = {pbr.baseColorFactor.size() > 3 ? factor_in(ctx, pbr.baseColorFactor[3], pbr_where + ".baseColorFactor[3]", 0, 1) : 1.0f,
                         material.base_color.texture, 3};
   }
@@ -1035,7 +1035,7 @@ material_data import_material(import_context& ctx, int index) {
   auto ior = gltf.extensions.find("KHR_materials_ior");
   if (ior != gltf.extensions.end() && ior->second.IsObject()) {
     double value = 1.5;
-    if (read_number(ior->second, "ior", value) && value >= 1) material.ior = float(value);
+    if (read_number(ior->second, "ior", value) && value >= 1) material.ior.factor = float(value);
     else warn(ctx, where + ".extensions.KHR_materials_ior is malformed; ignored");
   }
 
@@ -1050,7 +1050,7 @@ material_data import_material(import_context& ctx, int index) {
     if (std::abs(scale) > 100)
       warn(ctx, scale_where + ": value " + number_text(normal.scale) +
                     " is outside [-100, 100], far past a normal map's usual strength (about 1); read as given");
-    material.normal_map = {normal_texture, scale, normal_map_convention::opengl};
+    material.normal_map = {normal_texture, {scale, -1, 0}, normal_map_convention::opengl};
     material.detail = detail_mode::normal;
   }
   return material;

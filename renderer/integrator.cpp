@@ -121,7 +121,7 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
       tangent = glm::vec4(sp.dp_du, sign);
     }
     vec3 texel = vec3(lookup_texture(rs.textures[normal_map.texture], sp.uv, at.footprint));
-    vec3 mapped = apply_normal_map(make_tangent_frame(n, tangent), texel, normal_map.strength,
+    vec3 mapped = apply_normal_map(make_tangent_frame(n, tangent), texel, eval_float(normal_map.strength, rs.textures, at),
                                    normal_map.convention == normal_map_convention::directx);
     return glm::dot(mapped, n) > 0 ? mapped : n;  // a mapped normal through the surface is not kept
   }

@@ -180,8 +180,10 @@ std::string normal_bake_key(const polygon_mesh& cage, const subdivision_settings
   k.precision(9);
   k << "normal-bake " << bake_version << ' ' << settings.resolution << ' ' << int(settings.convention) << ' ' << int(s.scheme) << ' '
     << int(s.boundary) << ' ' << int(s.creasing) << ' ' << int(s.triangles) << ' ' << int(s.uv_interp) << ' '
-    << m.height.texture << ' ' << m.height.scale << ' ' << m.height.midlevel << ' ' << m.vector_displacement.texture << ' '
-    << int(m.vector_displacement.space) << ' ' << m.vector_displacement.scale;
+    << m.height.texture << ' ' << m.height.scale.factor << ' ' << m.height.midlevel.factor << ' ' << m.vector_displacement.texture << ' '
+    << int(m.vector_displacement.space) << ' ' << m.vector_displacement.scale.factor;
+  for (const float_param* p : {&m.height.scale, &m.height.midlevel, &m.vector_displacement.scale})  // textured: which
+    if (p->texture >= 0) k << " texture " << p->texture << ' ' << p->channel;
   for (const crease_data& c : s.creases) k << " c" << c.v0 << ',' << c.v1 << ',' << c.sharpness;
   for (const corner_data& c : s.corners) k << " v" << c.vertex << ',' << c.sharpness;
   for (int h : s.holes) k << " h" << h;

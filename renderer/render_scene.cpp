@@ -177,7 +177,9 @@ static normal_map_data baked_normal_map(render_scene& rs, const render_object& r
   normal_bake_settings settings;
   int detail_texels = 256;
   std::vector<std::string> identities;
-  for (int t : {material.height.texture, material.vector_displacement.texture}) {
+  // Every texture the displacement reads: the maps, and the textures giving their scale or midlevel.
+  for (int t : {material.height.texture, material.vector_displacement.texture, material.height.scale.texture,
+                material.height.midlevel.texture, material.vector_displacement.scale.texture}) {
     if (t < 0) continue;
     const texture_binding& b = rs.textures[size_t(t)];
     float repeats = std::max(std::abs(b.transform.scale.x), std::abs(b.transform.scale.y));
@@ -203,7 +205,7 @@ static normal_map_data baked_normal_map(render_scene& rs, const render_object& r
   texture_binding b = bind_texture_file(file);
   b.width = b.height = settings.resolution;
   rs.textures.push_back(b);
-  return {int(rs.textures.size()) - 1, 1, normal_map_convention::opengl};
+  return {int(rs.textures.size()) - 1, {1, -1, 0}, normal_map_convention::opengl};
 }
 
 std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int width, int height,

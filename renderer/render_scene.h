@@ -44,7 +44,7 @@ struct render_object {
   std::vector<glm::vec2> face_micro_step;  // Embree objects: a micro-quad's size on each face's patch (micro_quad_size)
   std::vector<float> face_dicing_px;   // Embree objects: mean micro-quad edge on screen, per face
   // `normal` detail without a normal map: the bake of this object's displaced surface (texture -1: none).
-  normal_map_data baked_normal_map = {-1, 1, normal_map_convention::opengl};
+  normal_map_data baked_normal_map = {-1, {1, -1, 0}, normal_map_convention::opengl};
 };
 
 // Where a ray hit, with everything shading needs, in world space.

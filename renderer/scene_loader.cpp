@@ -223,9 +223,10 @@ std::map<std::string, texture_use> scan_texture_uses(const json& root) {
     for (const auto& item : j[key].items()) {
       const json& m = item.value();
       for (const char* colour : {"base_color", "emission"}) note(m, colour, true);
-      for (const char* data : {"metallic", "roughness", "transmission", "opacity"}) note(m, data, false);
+      for (const char* data : {"metallic", "roughness", "transmission", "opacity", "ior", "alpha_cutoff"}) note(m, data, false);
       for (const char* map : {"height", "normal_map", "vector_displacement"})
-        if (m.is_object() && m.contains(map)) note(m[map], "texture", false);
+        if (m.is_object() && m.contains(map))
+          for (const char* data : {"texture", "strength", "scale", "midlevel"}) note(m[map], data, false);
     }
   };
   scan_materials(root, "materials");
@@ -317,6 +318,11 @@ struct material_context {
     if (j.is_string()) return {1, nonnegative_texture(j, path), 0};
     return {r.number_in(j, path, lo, hi), -1, 0};
   }
+  // Any number, or a texture's values (a displacement's scale and midlevel may be negative).
+  float_param signed_scalar(const json& j, const std::string& path) const {
+    if (j.is_string()) return {1, texture_named(j, path), 0};
+    return {float(r.number(j, path)), -1, 0};
+  }
 };
 
 material_data read_material(const material_context& m, const std::string& name, const json& j) {
@@ -333,22 +339,22 @@ material_data read_material(const material_context& m, const std::string& name, 
   if (j.contains("roughness")) mat.roughness = m.scalar(j["roughness"], path + ".roughness", 0, 1);
   if (j.contains("emission")) mat.emission = m.color(j["emission"], path + ".emission");
   if (j.contains("transmission")) mat.transmission = m.scalar(j["transmission"], path + ".transmission", 0, 1);
-  if (j.contains("ior")) mat.ior = r.number_in(j["ior"], path + ".ior", 1, 5);
+  if (j.contains("ior")) mat.ior = m.scalar(j["ior"], path + ".ior", 1, 5);
   if (j.contains("opacity")) {
     mat.opacity = m.scalar(j["opacity"], path + ".opacity", 0, 1);
     mat.alpha = alpha_mode::blend;
   }
   if (j.contains("alpha_mode")) mat.alpha = r.enumeration<alpha_mode>(j["alpha_mode"], path + ".alpha_mode");
   if (j.contains("microfacet_normals")) mat.microfacet_normals = r.boolean(j["microfacet_normals"], path + ".microfacet_normals");
-  if (j.contains("alpha_cutoff")) mat.alpha_cutoff = r.number_in(j["alpha_cutoff"], path + ".alpha_cutoff", 0, 1);
+  if (j.contains("alpha_cutoff")) mat.alpha_cutoff = m.scalar(j["alpha_cutoff"], path + ".alpha_cutoff", 0, 1);
   if (j.contains("height")) {
     const json& h = j["height"];
     std::string hp = path + ".height";
     r.check_keys(h, hp, {"texture", "scale", "midlevel", "normals"});
     if (!h.contains("texture")) r.fail(hp, "missing key 'texture'");
     mat.height.texture = m.texture_named(h["texture"], hp + ".texture");
-    if (h.contains("scale")) mat.height.scale = float(r.number(h["scale"], hp + ".scale"));
-    if (h.contains("midlevel")) mat.height.midlevel = float(r.number(h["midlevel"], hp + ".midlevel"));
+    if (h.contains("scale")) mat.height.scale = m.signed_scalar(h["scale"], hp + ".scale");
+    if (h.contains("midlevel")) mat.height.midlevel = m.signed_scalar(h["midlevel"], hp + ".midlevel");
     if (h.contains("normals")) {
       std::string normals = r.string(h["normals"], hp + ".normals");
       if (normals != "analytic" && normals != "smooth") r.fail(hp + ".normals", "unknown value '" + normals + "' (expected analytic|smooth)");
@@ -366,7 +372,7 @@ material_data read_material(const material_context& m, const std::string& name, 
     r.check_keys(n, np, {"texture", "strength", "convention"});
     if (!n.contains("texture")) r.fail(np, "missing key 'texture'");
     mat.normal_map.texture = m.texture_named(n["texture"], np + ".texture");
-    if (n.contains("strength")) mat.normal_map.strength = r.number_in(n["strength"], np + ".strength", 0, 100);
+    if (n.contains("strength")) mat.normal_map.strength = m.scalar(n["strength"], np + ".strength", 0, 100);
     if (n.contains("convention"))
       mat.normal_map.convention = r.enumeration<normal_map_convention>(n["convention"], np + ".convention");
   }
@@ -377,7 +383,7 @@ material_data read_material(const material_context& m, const std::string& name, 
     if (!v.contains("texture")) r.fail(vp, "missing key 'texture'");
     mat.vector_displacement.texture = m.texture_named(v["texture"], vp + ".texture");
     if (v.contains("space")) mat.vector_displacement.space = r.enumeration<vector_space>(v["space"], vp + ".space");
-    if (v.contains("scale")) mat.vector_displacement.scale = float(r.number(v["scale"], vp + ".scale"));
+    if (v.contains("scale")) mat.vector_displacement.scale = m.signed_scalar(v["scale"], vp + ".scale");
   }
   // Values the material was given and never uses, which rendered as if absent without a word.
   if (mat.type == material_type::diffuse) {

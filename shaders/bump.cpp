@@ -8,13 +8,21 @@ namespace relief {
 vec3 bump_normal(const material_data& m, const std::vector<texture_binding>& textures, const bump_input& in) {
   if (m.height.texture < 0 || glm::length(glm::cross(in.dpdu, in.dpdv)) <= 0) return in.n;
   const texture_binding& texture = textures[m.height.texture];
-  // Steps: half the footprint's extent along u and v, at least half a texel.
+  // Steps: half the footprint's extent along u and v, at least half a texel of the finest texture
+  // the displacement reads (a textured scale or midlevel may be finer than the height).
   float texel_u = texture.width > 0 ? 0.5f / texture.width : 5e-4f;
   float texel_v = texture.height > 0 ? 0.5f / texture.height : 5e-4f;
+  for (const float_param* p : {&m.height.scale, &m.height.midlevel}) {
+    if (p->texture < 0) continue;
+    const texture_binding& t = textures[size_t(p->texture)];
+    if (t.width > 0) texel_u = std::min(texel_u, 0.5f / t.width);
+    if (t.height > 0) texel_v = std::min(texel_v, 0.5f / t.height);
+  }
   float du = std::max(0.5f * (std::abs(in.footprint.duv_dx.x) + std::abs(in.footprint.duv_dy.x)), texel_u);
   float dv = std::max(0.5f * (std::abs(in.footprint.duv_dx.y) + std::abs(in.footprint.duv_dy.y)), texel_v);
   auto d = [&](vec2 uv) {
-    return m.height.scale * (lookup_texture(texture, uv, in.footprint).x - m.height.midlevel);
+    const shading_uv at{uv, in.footprint, {1, 1, 1, 1}};
+    return eval_float(m.height.scale, textures, at) * (lookup_texture(texture, uv, in.footprint).x - eval_float(m.height.midlevel, textures, at));
   };
   float d0 = d(in.uv);
   float dd_du = (d(in.uv + vec2(du, 0)) - d(in.uv - vec2(du, 0))) / (2 * du);

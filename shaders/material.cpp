@@ -14,6 +14,13 @@ float eval_float(const float_param& param, const std::vector<texture_binding>& t
   return param.factor * lookup_texture(textures[param.texture], at.uv, at.footprint)[param.channel];
 }
 
+texture_gradient eval_float_gradient(const float_param& param, const std::vector<texture_binding>& textures, vec2 uv,
+                                     const texture_footprint& footprint) {
+  if (param.texture < 0) return {param.factor, {0, 0}};
+  texture_gradient g = lookup_texture_gradient(textures[param.texture], uv, footprint, param.channel);
+  return {param.factor * g.value, param.factor * g.d_duv};
+}
+
 bsdf_params eval_bsdf_params(const material_data& material, const std::vector<texture_binding>& textures,
                              const shading_uv& uv) {
   bsdf_params p;
@@ -22,7 +29,7 @@ bsdf_params eval_bsdf_params(const material_data& material, const std::vector<te
   p.metallic = std::clamp(eval_float(material.metallic, textures, uv), 0.0f, 1.0f);
   p.roughness = std::clamp(eval_float(material.roughness, textures, uv), 0.0f, 1.0f);
   p.transmission = std::clamp(eval_float(material.transmission, textures, uv), 0.0f, 1.0f);
-  p.ior = material.ior;
+  p.ior = std::clamp(eval_float(material.ior, textures, uv), 1.0f, 5.0f);  // a texture's, as a constant's range
   return p;
 }
 
@@ -33,7 +40,7 @@ vec3 eval_emission(const material_data& material, const std::vector<texture_bind
 float eval_opacity(const material_data& material, const std::vector<texture_binding>& textures, const shading_uv& at) {
   if (material.alpha == alpha_mode::opaque) return 1;
   float opacity = std::clamp(eval_float(material.opacity, textures, at) * at.vertex_color.w, 0.0f, 1.0f);
-  if (material.alpha == alpha_mode::mask) return opacity >= material.alpha_cutoff ? 1.0f : 0.0f;
+  if (material.alpha == alpha_mode::mask) return opacity >= eval_float(material.alpha_cutoff, textures, at) ? 1.0f : 0.0f;
   return opacity;
 }
 

@@ -35,20 +35,21 @@ struct float_param {
   int channel = 0;
 };
 
+// Displacement d = scale * (height - midlevel); scale and midlevel may be textures too.
 struct height_data {
   int texture = -1;  // -1: no height field
-  float scale = 0.1f;
-  float midlevel = 0;
+  float_param scale = {0.1f, -1, 0};
+  float_param midlevel = {0, -1, 0};
 };
 struct normal_map_data {
   int texture = -1;
-  float strength = 1;
+  float_param strength = {1, -1, 0};
   normal_map_convention convention = normal_map_convention::opengl;
 };
 struct vector_displacement_data {
   int texture = -1;
   vector_space space = vector_space::tangent;
-  float scale = 1;
+  float_param scale = {1, -1, 0};
 };
 
 struct material_data {
@@ -70,12 +71,12 @@ struct material_data {
   // KHR_materials_transmission and KHR_materials_ior: the dielectric base transmits instead of
   // scattering diffusely; glass is transmission 1, metallic 0.
   float_param transmission = {0, -1, 0};
-  float ior = 1.5f;
+  float_param ior = {1.5f, -1, 0};
   // Cut-outs (glTF alphaMode): `mask` drops the surface where opacity < alpha_cutoff; `blend` lets
   // light through with probability 1 - opacity. Opacity is base colour alpha times `opacity`.
   alpha_mode alpha = alpha_mode::opaque;
   float_param opacity = {1, -1, 3};
-  float alpha_cutoff = 0.5f;
+  float_param alpha_cutoff = {0.5f, -1, 0};
   bool double_sided = true;  // glTF doubleSided; Relief shades both sides either way (as Cycles)
   normal_map_data normal_map;
   vector_displacement_data vector_displacement;
@@ -91,6 +92,9 @@ struct shading_uv {
 
 vec3 eval_color(const color_param& param, const std::vector<texture_binding>& textures, const shading_uv& at);
 float eval_float(const float_param& param, const std::vector<texture_binding>& textures, const shading_uv& at);
+// The value and its gradient with respect to (u, v); a constant's gradient is zero.
+texture_gradient eval_float_gradient(const float_param& param, const std::vector<texture_binding>& textures, vec2 uv,
+                                     const texture_footprint& footprint);
 
 bsdf_params eval_bsdf_params(const material_data& material, const std::vector<texture_binding>& textures,
                              const shading_uv& at);

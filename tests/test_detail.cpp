@@ -12,7 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include <OpenImageIO/imageio.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 using namespace relief;
 
@@ -37,7 +41,7 @@ std::shared_ptr<texture_image> sine_height(int width = 2048) {
 material_data sine_material(int texture, float scale) {
   material_data m;
   m.type = material_type::diffuse;
-  m.height = {texture, scale, 0.5f};
+  m.height = {texture, {scale, -1, 0}, {0.5f, -1, 0}};
   return m;
 }
 
@@ -235,7 +239,7 @@ TEST(Detail, BakedNormalMapMatchesBumpOnASubdivisionSurface) {
   sine.width = sine.height = 256;
   s.textures.push_back(sine);
   for (material_data& m : s.materials)
-    if (m.name == "spot") m.height = {int(s.textures.size()) - 1, 0.03f, 0.5f};
+    if (m.name == "spot") m.height = {int(s.textures.size()) - 1, {0.03f, -1, 0}, {0.5f, -1, 0}};
   auto render = [&](detail_mode mode, uint32_t seed) {
     prepare_options options;
     options.dicing = scene_dicing_settings(s);
@@ -431,7 +435,7 @@ TEST(Detail, DirectxConventionWithAFlippedMapMatchesOpengl) {
     scene_data s = sine_scene(0.02f, detail_mode::normal);
     s.textures.push_back(texture_data{});
     s.textures.back().image = image;
-    s.materials[0].normal_map = {1, 1, convention};
+    s.materials[0].normal_map = {1, {1, -1, 0}, convention};
     auto rs = prepare_render_scene(s, 32, 32);
     render_options options;
     options.spp = 4;
@@ -461,7 +465,7 @@ TEST(Detail, DisplacementChangesTheSilhouetteAndBumpDoesNot) {
     texture_data t;
     t.image = sine_height(512);
     s.textures.push_back(t);
-    s.materials[s.objects[0].material].height = {int(s.textures.size()) - 1, 0.15f, 0.5f};
+    s.materials[s.objects[0].material].height = {int(s.textures.size()) - 1, {0.15f, -1, 0}, {0.5f, -1, 0}};
     s.materials[s.objects[0].material].detail = mode;
     s.camera = camera_data{{0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 30};
     auto rs = prepare_render_scene(s, 64, 64);
@@ -533,8 +537,8 @@ TEST(Detail, TheCgbookcaseNormalMapIsDirectX) {
       t.image = load_texture_image(t.file, t.colorspace, "test", file);
       s.textures.push_back(t);
     }
-    s.materials[0].height = {0, 0.02f, 0.5f};
-    s.materials[0].normal_map = {1, 1, convention};
+    s.materials[0].height = {0, {0.02f, -1, 0}, {0.5f, -1, 0}};
+    s.materials[0].normal_map = {1, {1, -1, 0}, convention};
     auto rs = prepare_render_scene(s, 96, 96);
     render_options options;
     options.spp = 4;
@@ -614,7 +618,7 @@ TEST(Detail, VectorDisplacementAndSmoothNormals) {
   std::vector<texture_binding> textures(1);
   textures[0].image = constant.get();
   material_data m;
-  m.vector_displacement = {0, vector_space::object, 2};
+  m.vector_displacement = {0, vector_space::object, {2, -1, 0}};
   displacement_input in;
   in.p = {1, 2, 3};
   in.n = {0, 1, 0};
@@ -661,3 +665,92 @@ TEST(Detail, VectorDisplacementAndSmoothNormals) {
 }
 
 }  // namespace
+
+// The contract: any material parameter that takes a number also takes a texture. ior, alpha_cutoff,
+// a normal map's strength and the displacements' scale and midlevel were numbers only ("expected a number").
+TEST(Detail, IorCutoffAndStrengthTakeTextures) {
+  auto image = std::make_shared<texture_image>();
+  image->width = 2, image->height = 1;
+  image->texels = {glm::vec4(1.2f, 0.3f, 0, 1), glm::vec4(1.8f, 0.7f, 0, 1)};  // u < 0.5 | u > 0.5
+  std::vector<texture_binding> textures(1);
+  textures[0].image = image.get();
+  textures[0].width = 2, textures[0].height = 1;
+  textures[0].wrap_u = textures[0].wrap_v = texture_wrap::clamp;
+  material_data m;
+  m.ior = {1, 0, 0};
+  m.alpha = alpha_mode::mask;
+  m.alpha_cutoff = {1, 0, 1};
+  m.opacity = {0.5f, -1, 0};
+  shading_uv left, right;
+  left.uv = {0.1f, 0.5f}, right.uv = {0.9f, 0.5f};
+  EXPECT_NEAR(eval_bsdf_params(m, textures, left).ior, 1.2f, 1e-5f);
+  EXPECT_NEAR(eval_bsdf_params(m, textures, right).ior, 1.8f, 1e-5f);
+  EXPECT_EQ(eval_opacity(m, textures, left), 1.0f) << "opacity 0.5 over a cutoff of 0.3";
+  EXPECT_EQ(eval_opacity(m, textures, right), 0.0f) << "opacity 0.5 under a cutoff of 0.7";
+  // The scene format reads all three as texture names.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "relief_textured_numbers";
+  fs::create_directories(dir);
+  {
+    auto out = OIIO::ImageOutput::create("t.exr");
+    OIIO::ImageSpec spec(2, 1, 3, OIIO::TypeDesc::FLOAT);
+    const float texels[6] = {1.2f, 0.3f, 0, 1.8f, 0.7f, 0};
+    ASSERT_TRUE(out->open((dir / "t.exr").string(), spec));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, texels));
+    out->close();
+  }
+  std::ofstream(dir / "s.json") << R"({ "relief": 1, "textures": { "t": { "file": "t.exr" } },
+    "materials": { "m": { "ior": "t", "alpha_mode": "mask", "alpha_cutoff": "t", "normal_map": { "texture": "t", "strength": "t" },
+                          "height": { "texture": "t", "scale": "t", "midlevel": "t" },
+                          "vector_displacement": { "texture": "t", "scale": "t" } } } })";
+  scene_data s = load_scene((dir / "s.json").string());
+  ASSERT_EQ(s.materials.size(), 1u);
+  EXPECT_EQ(s.materials[0].ior.texture, 0);
+  EXPECT_EQ(s.materials[0].alpha_cutoff.texture, 0);
+  EXPECT_EQ(s.materials[0].normal_map.strength.texture, 0);
+  EXPECT_EQ(s.materials[0].height.scale.texture, 0);
+  EXPECT_EQ(s.materials[0].height.midlevel.texture, 0);
+  EXPECT_EQ(s.materials[0].vector_displacement.scale.texture, 0);
+  fs::remove_all(dir);
+}
+
+// A height's scale and midlevel, and a vector displacement's scale, may be textures: d = s(uv) *
+// (h(uv) - m(uv)), with its slope by the product rule. A ramp s = u over a constant height of 1 has
+// d = u and dd/du = 1; a ramp midlevel under a constant height of 1, d = 1 - u and dd/du = -1.
+TEST(Detail, DisplacementScaleAndMidlevelTakeTextures) {
+  auto ramp = std::make_shared<texture_image>();   // u across 64 texels (texel centres at (i + 0.5) / 64)
+  auto level = std::make_shared<texture_image>();  // 1 in R, 0.5 in G
+  ramp->width = 64, ramp->height = 1, level->width = level->height = 1;
+  for (int i = 0; i < 64; ++i) ramp->texels.push_back(glm::vec4((i + 0.5f) / 64));
+  level->texels = {glm::vec4(1, 0.5f, 0.5f, 1)};
+  std::vector<texture_binding> textures(2);
+  textures[0].image = ramp.get(), textures[0].width = 64, textures[0].height = 1;
+  textures[1].image = level.get(), textures[1].width = textures[1].height = 1;
+  for (texture_binding& t : textures) t.wrap_u = t.wrap_v = texture_wrap::clamp;
+  auto displaced = [&](const material_data& m, float u) {
+    displacement_input in;
+    in.p = {u, 0, 0}, in.n = {0, 0, 1}, in.dpdu = {1, 0, 0}, in.dpdv = {0, 1, 0}, in.uv = {u, 0.5f};
+    return displace(m, textures, in);
+  };
+  material_data scaled;
+  scaled.height = {1, {1, 0, 0}, {0, -1, 0}};  // h = 1 (R), scale = the ramp
+  material_data shifted;
+  shifted.height = {1, {1, -1, 0}, {1, 0, 0}};  // h = 1, scale 1, midlevel = the ramp
+  for (float u : {0.25f, 0.5f, 0.7f}) {
+    displacement_output a = displaced(scaled, u);
+    EXPECT_NEAR(a.amount, u, 1e-4f);
+    EXPECT_NEAR(a.dpdu.z, 1, 1e-3f) << "the scale's slope";
+    // Height 1 (level's R) less a ramp midlevel: d = 1 - u.
+    displacement_output b = displaced(shifted, u);
+    EXPECT_NEAR(b.amount, 1 - u, 1e-4f);
+    EXPECT_NEAR(b.dpdu.z, -1, 1e-3f) << "the midlevel's slope";
+    // Bump mapping reads the same function: its normal tilts by the slope.
+    bump_input bi;
+    bi.n = {0, 0, 1}, bi.dpdu = {1, 0, 0}, bi.dpdv = {0, 1, 0}, bi.uv = {u, 0.5f};
+    vec3 n = bump_normal(scaled, textures, bi);
+    EXPECT_NEAR(n.x, -1 / std::sqrt(2.0f), 2e-3f);
+  }
+  material_data vector;
+  vector.vector_displacement = {1, vector_space::object, {1, 0, 0}};
+  EXPECT_NEAR(displaced(vector, 0.5f).p.z, 0.5f * 0.5f, 1e-4f) << "level's z = 0.5 times the ramp's 0.5";
+}

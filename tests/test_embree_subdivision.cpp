@@ -213,7 +213,7 @@ TEST(EmbreeSubdivision, RendersAgreeWithOpenSubdiv) {
   // move by more than 0.5% and the image difference doubles (0.045 against a noise of 0.023).
   scene_data spot = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/spot_scratches.json");
   for (material_data& m : spot.materials)
-    if (m.name == "spot") m.height.scale = 0.06f;
+    if (m.name == "spot") m.height.scale = {0.06f, -1, 0};
   expect_agreement("displaced Spot (scratches 0.06 deep)", spot, 160, 120, 8);
   // Bump and normal mapping shade from the limit surface's derivatives and UV-aligned tangents. The
   // image noise hides the bumps (bump vs none: 0.004 against a noise of 0.023), and the two back ends'

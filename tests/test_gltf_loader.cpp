@@ -251,7 +251,7 @@ TEST_F(GltfLoaderTest, NormalTangentMirrorTest) {
   ASSERT_GE(material.normal_map.texture, 0);
   EXPECT_EQ(material.detail, detail_mode::normal);
   EXPECT_EQ(material.normal_map.convention, normal_map_convention::opengl);
-  EXPECT_FLOAT_EQ(material.normal_map.strength, 1);
+  EXPECT_FLOAT_EQ(material.normal_map.strength.factor, 1);
   const texture_data& normal = scene.textures[size_t(material.normal_map.texture)];
   EXPECT_EQ(normal.colorspace, texture_colorspace::linear);
   EXPECT_EQ(normal.file, mirror_path + "#image1");
@@ -748,12 +748,12 @@ TEST_F(GltfLoaderTest, NormalTextureScale) {
   EXPECT_NE(message.find("materials[0].normalTexture.scale: value 1e+39 does not fit a 32-bit float"), std::string::npos) << message;
   scene_data scene;
   import_gltf(with_scale("huge.gltf", "1e30"), scene, {});
-  EXPECT_FLOAT_EQ(scene.materials.at(0).normal_map.strength, 1e30f);  // read as given
+  EXPECT_FLOAT_EQ(scene.materials.at(0).normal_map.strength.factor, 1e30f);  // read as given
   EXPECT_TRUE(any_warning_contains("materials[0].normalTexture.scale: value 1e+30 is outside [-100, 100]"));
   clear_recorded_warnings();
   scene_data usual;
   import_gltf(with_scale("usual.gltf", "-2"), usual, {});
-  EXPECT_FLOAT_EQ(usual.materials.at(0).normal_map.strength, -2);
+  EXPECT_FLOAT_EQ(usual.materials.at(0).normal_map.strength.factor, -2);
   EXPECT_FALSE(any_warning_contains("normalTexture.scale"));
 }
 

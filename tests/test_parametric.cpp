@@ -142,7 +142,7 @@ TEST(Parametric, DetailOnTheSphereHasTheAnalyticNormals) {
   textures[0].height = 4;
   material_data m;
   const float scale = 0.02f, r = 1;
-  m.height = {0, scale, 0.5f};
+  m.height = {0, {scale, -1, 0}, {0.5f, -1, 0}};
   parametric_shape shape;
   shape.radius = r;
   auto exact_normal = [&](float u, float v) {

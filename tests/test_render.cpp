@@ -839,7 +839,7 @@ TEST(Render, GlassFurnace) {
   glass.metallic = {0, -1, 0};
   glass.roughness = {0.3f, -1, 0};
   glass.transmission = {1, -1, 0};
-  glass.ior = 1.5f;
+  glass.ior = {1.5f, -1, 0};
   s.materials.push_back(glass);
   object_data o;
   o.mesh = 0;
