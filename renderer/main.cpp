@@ -843,8 +843,9 @@ int main(int argc, char** argv) {
                    printable_utf8(option).c_str(), names.c_str());
       return 2;
     }
-    int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    // As every other error reads: "relief: error: ...". Exit 2: the command line itself is wrong.
+    std::fprintf(stderr, "relief: error: %s\nRun with --help for more information.\n", printable_utf8(e.what()).c_str());
+    return 2;
   }
 
   // One limit for all parallel work (tessellation included), so --threads 1 means one thread.

@@ -42,6 +42,8 @@ relief_cli_test(option_before_unknown_command 2 "'--threads' is an option of ren
 relief_cli_test(unknown_option_without_command 2 "unknown option '--frobnicate': a command comes first \\(the commands: render"
                 --frobnicate)
 relief_cli_test(help 0 "Usage: .*relief \\[OPTIONS\\] SUBCOMMAND" --help)
+relief_cli_test(option_out_of_range 2 "^relief: error: --spp: Value 0 not in range 1 to 16777216"
+                render scenes/default.json --spp 0 -o ${out}/option_out_of_range.exr)
 relief_cli_test(unknown_key 1 "unknown_key.json: objects\\[0\\]\\.subdivision\\.sheme: unknown key"
                 render tests/bad_inputs/unknown_key.json -o ${out}/unknown_key.exr --quiet)
 relief_cli_test(malformed 1 "malformed.json: line 2, column [0-9]+: malformed JSON"
