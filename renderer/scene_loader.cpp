@@ -90,6 +90,10 @@ struct json_reader {
     return float(v);
   }
   int integer_in(const json& j, const std::string& path, long long lo, long long hi) const {
+    // A whole number past 64 bits reads as a double (1e23): out of range, not "expected an integer".
+    if (j.is_number_float() && context.empty() && std::isfinite(j.get<double>()) && std::abs(j.get<double>()) >= 0x1p63 &&
+        std::floor(j.get<double>()) == j.get<double>())
+      fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
     if (!j.is_number_integer())
       fail(path, j.is_number() && !context.empty()
                      ? "value " + j.dump() + " is not a whole number: an integer keyed between frames must be one at every frame"
@@ -252,6 +256,7 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   if (!j.contains("file")) r.fail(path, "missing key 'file'");
   texture_data t;
   t.name = name;
+  if (r.string(j["file"], path + ".file").empty()) r.fail(path + ".file", "the file name is empty");
   t.file = r.resolve(r.string(j["file"], path + ".file"));
   if (j.contains("colorspace")) {
     t.colorspace = r.enumeration<texture_colorspace>(j["colorspace"], path + ".colorspace");
@@ -302,6 +307,7 @@ struct material_context {
   color_param color(const json& j, const std::string& path) const {
     if (j.is_string()) return {{1, 1, 1}, nonnegative_texture(j, path)};
     if (j.is_number()) return {vec3(r.nonnegative(j, path)), -1};
+    if (!j.is_array()) r.fail(path, "expected a colour [r, g, b], a number (grey) or a texture name");
     return {r.nonnegative_vector3(j, path), -1};
   }
   // A base colour reflects at most all the light: above 1 it was clamped to 1 without a word.
@@ -316,11 +322,13 @@ struct material_context {
   }
   float_param scalar(const json& j, const std::string& path, double lo, double hi) const {
     if (j.is_string()) return {1, nonnegative_texture(j, path), 0};
+    if (!j.is_number()) r.fail(path, "expected a number or a texture name");
     return {r.number_in(j, path, lo, hi), -1, 0};
   }
   // Any number, or a texture's values (a displacement's scale and midlevel may be negative).
   float_param signed_scalar(const json& j, const std::string& path) const {
     if (j.is_string()) return {1, texture_named(j, path), 0};
+    if (!j.is_number()) r.fail(path, "expected a number or a texture name");
     return {float(r.number(j, path)), -1, 0};
   }
 };

@@ -249,10 +249,28 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
 }
 
 TEST(SceneLoader, TextureThatIsAFolder) {
-  EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json")
+  EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "." } } })", "/tmp/t.json")
                 .find("/tmp/t.json: textures.t.file: the texture is a folder, not an image file: /tmp/"),
             std::string::npos)
-      << error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json");
+      << error_of(R"({ "relief": 1, "textures": { "t": { "file": "." } } })", "/tmp/t.json");
+  // An empty name is said to be one (it read as the scene's folder).
+  EXPECT_NE(error_of(R"({ "relief": 1, "textures": { "t": { "file": "" } } })", "/tmp/t.json").find("textures.t.file: the file name is empty"),
+            std::string::npos);
+}
+
+// Values of a type no reader of them takes say what they take; a whole number past 64 bits is out of
+// range ("expected an integer" before).
+TEST(SceneLoader, MessagesSayWhatAValueMayBe) {
+  EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "base_color": null } } })")
+                .find("materials.m.base_color: expected a colour [r, g, b], a number (grey) or a texture name"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "materials": { "m": { "roughness": [0.5] } } })")
+                .find("materials.m.roughness: expected a number or a texture name"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "spp": 99999999999999999999999 } })").find("render.spp: value 9.999999999999999e+22 is outside [1, 16777216]"),
+            std::string::npos)
+      << error_of(R"({ "relief": 1, "render": { "spp": 99999999999999999999999 } })");
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "spp": 2.5 } })").find("render.spp: expected an integer"), std::string::npos);
 }
 
 TEST(SceneLoader, DanglingNamesAndIndices) {
