@@ -115,7 +115,6 @@ relief_cli_test(regress_quiet_shows_errors 1 "no_reference +rmse +ERROR +cannot 
                 regress tests/bad_inputs/suite_one_broken.json --quiet)
 add_test(NAME cli.tessellate_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tessellate_names_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.tessellate_obj COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tessellate_test.sh $<TARGET_FILE:relief> ${out})
-add_test(NAME cli.compare_outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/compare_outputs_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.extension_case COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extension_case_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.info_consistency COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/info_consistency_test.sh $<TARGET_FILE:relief> ${out})
 relief_cli_test(regress_update_missing_folder 1 "nowhere/materials.exr: output folder does not exist"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # No output may replace one of the run's own inputs: a render over the scene's EXR texture, a baked
 # normal map over the height map it is baked from, bench's JSON over the scene it measures or its
-# textures, regress's test renders over their references. Each is
+# textures, regress's test renders over their references, compare's reports over a scene. Each is
 # refused before any work, and the input is left as it was. Runs on copies, so that a failure of
 # this test cannot damage the repository's files. Usage: outputs_over_inputs_test.sh RELIEF OUT_DIR
 set -u
@@ -65,4 +65,28 @@ cage_sum=$(md5sum < "$work/repo/$cage")
 [ "$(md5sum < "$work/repo/$cage")" = "$cage_sum" ] || fail "bench --scaling replaced a cage it reads"
 # compare renders each mode in a process of its own: a pipe would be empty for them.
 expect_refused "cannot read a pipe again: give the scene as a file" "$relief" compare <(cat "$work/scene.json") -o "$work/compare" --spp 1 --quiet
+# compare -o DIR writes DIR/<mode>.exr, sheet.png and report.json/.md: a scene named report.json there
+# was replaced by the report, a texture bump.exr by the bump render. Both are refused before any
+# render, as is a DIR that is a file; the largest --seed (its noise render's seed + 1 is past --seed's
+# range, found after every mode had rendered) wraps, and compares.
+compare_refused() {  # what, then the command
+  local what=$1; shift
+  expect_refused "$what" "$@"
+  echo "$message" | grep -q "compare: \[" && fail "$what: refused only after rendering"
+  return 0
+}
+cp "$work/scene.json" "$work/report.json"
+compare_refused "report.json: is one of the scene's inputs, and compare writes a file of this name" \
+  "$relief" compare "$work/report.json" -o "$work" --spp 1 --modes none,displacement
+sed 's/vector\.exr/bump.exr/' "$work/scene.json" > "$work/bump_scene.json" && cp "$work/vector.exr" "$work/bump.exr"
+bump=$(md5sum < "$work/bump.exr")
+compare_refused "bump.exr: is one of the scene's inputs, and compare writes a file of this name" \
+  "$relief" compare "$work/bump_scene.json" -o "$work" --spp 1
+[ "$(md5sum < "$work/bump.exr")" = "$bump" ] || fail "compare replaced the texture bump.exr"
+touch "$work/whole.exr"
+compare_refused "whole.exr: is a file, not a folder" "$relief" compare "$work/scene.json" -o "$work/whole.exr" --spp 1
+ls -A "$work" | grep -q '^\.compare' && fail "compare left its staging folder behind"
+"$relief" compare "$work/scene.json" -o "$work/seeded" --spp 1 --modes none,displacement --seed 2147483647 --quiet \
+  >"$work/seed.log" 2>&1 || { cat "$work/seed.log"; fail "compare --seed 2147483647 failed"; }
+[ -f "$work/seeded/report.json" ] || fail "no report with --seed 2147483647"
 echo "every output naming an input was refused, and the inputs are unchanged"
