@@ -50,7 +50,7 @@ struct regress_case {
   json patch;                    // a JSON merge patch applied to the scene file
   comparison compare;
   bool expect_fail = false;
-  int reference_spp = 1024, reference_seeds = 8;
+  int reference_spp = 1024;
   uint32_t reference_seed = 1000;
 };
 
@@ -87,7 +87,7 @@ std::vector<regress_case> read_suite(const std::string& suite) {
     const json& j = root["cases"][i];
     std::string where = "cases[" + std::to_string(i) + "]";
     check_keys(path, where, j, {"name", "scene", "reference", "tiers", "spp", "full_spp", "seed", "render", "patch", "compare",
-                                "expect", "measured", "reference_spp", "reference_seeds", "about"});
+                                "expect", "measured", "reference_spp", "about"});
     regress_case c;
     try {
       c.name = j.at("name").get<std::string>();
@@ -109,7 +109,6 @@ std::vector<regress_case> read_suite(const std::string& suite) {
         c.expect_fail = e == "fail";
       }
       if (j.contains("reference_spp")) c.reference_spp = j["reference_spp"].get<int>();
-      if (j.contains("reference_seeds")) c.reference_seeds = j["reference_seeds"].get<int>();
       if (j.contains("compare")) {
         const json& m = j["compare"];
         check_keys(path, where + ".compare", m, {"metric", "downsample", "fail", "failpercent", "hardfail", "alpha", "channels", "mean_within"});
@@ -143,7 +142,6 @@ std::vector<regress_case> read_suite(const std::string& suite) {
     integer_in(j, "spp", where, 1, 1 << 24);
     integer_in(j, "full_spp", where, 1, 1 << 24);
     integer_in(j, "reference_spp", where, 1, 1 << 24);
-    integer_in(j, "reference_seeds", where, 1, 1024);
     integer_in(j, "seed", where, 0, 0x7fffffff);
     integer_in(c.render, "width", where + ".render", 1, 1 << 15);
     integer_in(c.render, "height", where + ".render", 1, 1 << 15);
