@@ -664,7 +664,7 @@ int main(int argc, char** argv) {
   render_command render;
   CLI::App* render_app = app.add_subcommand("render", "Render a scene (.json, .gltf, .glb, .obj) to an EXR");
   render.scene.add_to(render_app);
-  render_app->add_option("-o,--output", render.output, "Output EXR (beauty R,G,B,A + albedo, N, Z)")->capture_default_str();
+  render_app->add_option("-o,--output", render.output, "Output EXR (beauty R,G,B,A and the AOVs: albedo, N, Z, dicing, Ng, displacement)")->capture_default_str();
   render_app->add_option("--png", render.png, "Also write an 8-bit sRGB PNG preview here")->check(not_empty);
   render_app->add_option("--spp", render.spp, "Samples per pixel (overrides render.spp)")->check(integer)->check(CLI::Range(1, 1 << 24));
   render_app->add_option("--seed", render.seed, "Random seed (overrides render.seed)")->check(integer)->check(CLI::Range(0LL, 0x7fffffffLL));
@@ -768,7 +768,7 @@ int main(int argc, char** argv) {
   CLI::App* regress_app = app.add_subcommand(
       "regress", "Run an image regression suite: render each case, compare with its reference, print a line per case; "
                  "exit 1 on any failure");
-  regress_app->add_option("suite", regress.suite, "Suite file (JSON list of cases)")->required();
+  regress_app->add_option("suite", regress.suite, "Suite file ({\"relief_suite\": 1, \"cases\": [...]}), or a folder holding suite.json")->required();
   regress_app->add_flag("--update", regress.update, "Re-render the selected cases' references (and record how)");
   regress_app->add_option("--filter", regress.filter, "Only cases whose name matches this regular expression")->check(not_empty);
   regress_app->add_option("--tier", regress.tier, "quick | full | peer")->capture_default_str()->check(CLI::IsMember({"quick", "full", "peer"}));
@@ -798,7 +798,7 @@ int main(int argc, char** argv) {
   diff_app->add_option("--hardfail", diff.hardfail, "Fail when any single pixel's error exceeds this (idiff's -hardfail)")
       ->check(non_negative);
   diff_app->add_option("--channels", diff.channels, "Channels compared, by name")->capture_default_str();
-  diff_app->add_option("--out", diff.out, "Write |A-B| of the compared channels to this EXR")->check(not_empty);
+  diff_app->add_option("--out", diff.out, "Write the error map to this EXR: |A-B| of the compared channels (rmse, relmse), or the one-channel FLIP map (flip)")->check(not_empty);
   diff_app->add_option("--downsample", diff.downsample,
                        "Average NxN pixel blocks of both images first: noise drops N-fold, bias stays")
       ->check(integer)->check(CLI::Range(1, 1024));

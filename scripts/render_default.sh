@@ -5,4 +5,4 @@ cd "$(dirname "$0")/.."
 bash scripts/build.sh
 mkdir -p out
 ./build/renderer/relief render scenes/default.json -o out/default.exr --png out/default.png
-echo "Relief wrote $(pwd)/out/default.exr (beauty + albedo, N, Z AOVs) and $(pwd)/out/default.png (preview)"
+echo "Relief wrote $(pwd)/out/default.exr (beauty and the AOVs: albedo, N, Z, dicing, Ng, displacement) and $(pwd)/out/default.png (preview)"
