@@ -313,11 +313,12 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where) {
       if (has_normals) normals.resize(first);
       continue;
     }
-    glm::vec3 area(0);
+    // The fan's triangles' own areas: a bowtie's signed halves cancel, yet rays hit both.
+    float area = 0;
     const vec3 p0 = mesh.positions[size_t(vertices[first])];
     for (size_t k = first + 1; k + 1 < vertices.size(); ++k)
-      area += glm::cross(mesh.positions[size_t(vertices[k])] - p0, mesh.positions[size_t(vertices[k + 1])] - p0);
-    zero_area += !(glm::length(area) > 0);
+      area += glm::length(glm::cross(mesh.positions[size_t(vertices[k])] - p0, mesh.positions[size_t(vertices[k + 1])] - p0));
+    zero_area += !(area > 0);
     sizes.push_back(kept);
   }
   mesh.face_sizes = std::move(sizes);

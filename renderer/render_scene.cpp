@@ -65,6 +65,24 @@ static RTCSubdivisionMode embree_uv_mode(uv_interpolation u) {
 }
 
 constexpr int embree_max_face_size = 15;
+constexpr size_t embree_max_valence = 64;  // past it, Embree 3 drops every face around the vertex, silently
+
+// The cage's edges (smaller vertex first): how many faces use each, and the sum of the directions
+// they run it in (+1 from the smaller vertex): two faces wound alike sum to 0.
+struct cage_edge {
+  int faces = 0, direction = 0;
+};
+static std::map<std::pair<int, int>, cage_edge> cage_edges(const polygon_mesh& cage) {
+  std::map<std::pair<int, int>, cage_edge> edges;
+  for (size_t f = 0, first = 0; f < cage.face_sizes.size(); first += size_t(cage.face_sizes[f]), ++f)
+    for (int k = 0; k < cage.face_sizes[f]; ++k) {
+      int a = cage.face_vertices[first + size_t(k)], b = cage.face_vertices[first + size_t((k + 1) % cage.face_sizes[f])];
+      cage_edge& e = edges[{std::min(a, b), std::max(a, b)}];
+      ++e.faces;
+      e.direction += a < b ? 1 : -1;
+    }
+  return edges;
+}
 
 // Why an object cannot go to Embree's subdivision geometry, or empty when it can.
 static std::string embree_refusal(const polygon_mesh& cage, const subdivision_settings& s, const material_data& m) {
@@ -74,6 +92,10 @@ static std::string embree_refusal(const polygon_mesh& cage, const subdivision_se
   if (is_emissive(m)) return "emissive surfaces are sampled as triangles";
   for (int size : cage.face_sizes)
     if (size > embree_max_face_size) return "Embree takes faces of at most 15 vertices, it has one of " + std::to_string(size);
+  std::vector<size_t> valence(cage.positions.size(), 0);
+  for (const auto& [edge, use] : cage_edges(cage)) ++valence[size_t(edge.first)], ++valence[size_t(edge.second)];
+  if (size_t most = valence.empty() ? 0 : *std::max_element(valence.begin(), valence.end()); most > embree_max_valence)
+    return "Embree drops the faces around a vertex of more than 64 edges, it has one of " + std::to_string(most);
   return {};
 }
 
@@ -82,10 +104,23 @@ static std::string embree_refusal(const polygon_mesh& cage, const subdivision_se
 static std::string embree_differences(const polygon_mesh& cage, const subdivision_settings& s) {
   std::vector<std::string> found;
   if (!s.holes.empty()) found.push_back("holes (Embree drops hole faces from the topology: up to 12% of the shape's size)");
-  bool semi_sharp = false;
-  for (const crease_data& c : s.creases) semi_sharp = semi_sharp || (c.sharpness > 0 && c.sharpness < 10);
+  const std::map<std::pair<int, int>, cage_edge> edges = cage_edges(cage);
+  auto on_boundary = [&](const crease_data& c) {
+    auto e = edges.find({std::min(c.v0, c.v1), std::max(c.v0, c.v1)});
+    return e != edges.end() && e->second.faces == 1;
+  };
+  // A boundary edge is sharp already, unless `boundary` is none: a crease there changes nothing then.
+  bool semi_sharp = false, boundary_creases = false;
+  for (const crease_data& c : s.creases) {
+    semi_sharp = semi_sharp || (c.sharpness > 0 && c.sharpness < 10 && !on_boundary(c));
+    boundary_creases = boundary_creases || (c.sharpness > 0 && on_boundary(c));
+  }
   for (const corner_data& c : s.corners) semi_sharp = semi_sharp || (c.sharpness > 0 && c.sharpness < 10);
   if (semi_sharp) found.push_back("semi-sharp creases (Embree's rule is neither OpenSubdiv's uniform nor its Chaikin one: up to 5%)");
+  if (boundary_creases && s.boundary == boundary_interpolation::none)
+    found.push_back("creases on boundary edges under boundary none (Embree drops the boundary faces; OpenSubdiv keeps them)");
+  if (std::any_of(edges.begin(), edges.end(), [](const auto& e) { return e.second.faces > 2 || std::abs(e.second.direction) > 1; }))
+    found.push_back("non-manifold edges or faces wound against their neighbours (the back ends' non-manifold rules differ)");
   if (s.triangles == triangle_subdivision::smooth && std::count(cage.face_sizes.begin(), cage.face_sizes.end(), 3))
     found.push_back("triangle_subdivision smooth (Embree has only the Catmull-Clark rule for triangles)");
   std::string said;

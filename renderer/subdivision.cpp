@@ -120,12 +120,32 @@ std::unique_ptr<Far::TopologyRefiner> build_topology_refiner(const polygon_mesh&
   if (!refiner)
     throw scene_error(cage.source, where, "OpenSubdiv rejects this cage" + (joined.empty() ? std::string() : ": " + joined));
   for (const auto& m : messages) log_warning(cage.source + ": " + where + ": OpenSubdiv: " + m);
+  // OpenSubdiv tags as non-manifold an edge of 3 or more faces, an edge its two faces run the same
+  // way (one face wound against its neighbours), and a vertex where separate fans of faces meet.
+  // Each is subdivided as a crease: a reversed face changed the shape without a word.
   const Far::TopologyLevel& base = refiner->GetLevel(0);
-  int nonmanifold = 0;
-  for (int e = 0; e < base.GetNumEdges(); ++e) nonmanifold += base.GetEdgeFaces(e).size() > 2;
-  if (nonmanifold)
-    log_warning(cage.source + ": " + where + ": " + std::to_string(nonmanifold) +
-                " non-manifold edge(s) (3 or more faces): OpenSubdiv's non-manifold rules treat them as creases");
+  int crowded = 0, reversed = 0, vertices = 0;
+  std::vector<int> reversed_edges(size_t(base.GetNumFaces()), 0);  // the reversed face has most of them
+  for (int e = 0; e < base.GetNumEdges(); ++e) {
+    if (!base.IsEdgeNonManifold(e)) continue;
+    if (base.GetEdgeFaces(e).size() > 2) {
+      ++crowded;
+    } else if (base.GetEdgeFaces(e).size() == 2) {
+      ++reversed;
+      for (int f : base.GetEdgeFaces(e)) ++reversed_edges[size_t(f)];
+    }
+  }
+  const long reversed_face = std::max_element(reversed_edges.begin(), reversed_edges.end()) - reversed_edges.begin();
+  for (int v = 0; v < base.GetNumVertices(); ++v) vertices += base.IsVertexNonManifold(v) && base.GetVertexFaces(v).size() > 0;
+  const std::string at = cage.source + ": " + where + ": ";
+  if (crowded)
+    log_warning(at + std::to_string(crowded) + " non-manifold edge(s) (3 or more faces): OpenSubdiv's non-manifold rules treat them as creases");
+  if (reversed)
+    log_warning(at + std::to_string(reversed) + " edge(s) between faces wound against each other (face " + std::to_string(reversed_face) +
+                ", most likely, is reversed): OpenSubdiv subdivides them as creases; wind the cage's faces one way");
+  if (vertices && !crowded && !reversed)  // (those edges make their vertices non-manifold too)
+    log_warning(at + std::to_string(vertices) + " non-manifold vertex(es) (separate fans of faces meet there): OpenSubdiv's "
+                "non-manifold rules apply there, and the Embree back end's differ");
   return std::unique_ptr<Far::TopologyRefiner>(refiner);
 }
 

@@ -34,6 +34,15 @@ set(out ${CMAKE_CURRENT_BINARY_DIR}/cli_output)
 relief_cli_test(version 0 "relief [0-9]+\\.[0-9]+\\.[0-9]+" --version)
 relief_cli_test(embree_differences_warn 0 "object 'sharpness 1': Embree's subdivision surface differs from OpenSubdiv's here: semi-sharp creases"
                 info scenes/tests/subdiv_creases.json --subdivision embree)
+# Cages the Embree back end would get wrong: it refuses vertices of more than 64 edges (it dropped
+# their faces), and says where its surface differs (boundary creases under boundary none).
+relief_cli_test(embree_valence 0 "object 'cone': Embree drops the faces around a vertex of more than 64 edges, it has one of 65; it is tessellated by OpenSubdiv instead"
+                info tests/scenes/cone65.json --subdivision embree)
+relief_cli_test(embree_boundary_creases 0 "object 'grid': Embree's subdivision surface differs from OpenSubdiv's here: creases on boundary edges under boundary none"
+                info tests/scenes/boundary_creases.json --subdivision embree)
+# A face wound against its neighbours is named (OpenSubdiv creased its edges without a word).
+relief_cli_test(reversed_face 0 "reversed_face.obj: object 'cube': 4 edge\\(s\\) between faces wound against each other \\(face 0, most likely, is reversed\\)"
+                info tests/scenes/reversed_face.json)
 relief_cli_test(unknown_command 2 "unknown command 'frobnicate' \\(the commands: render, info" frobnicate)
 relief_cli_test(option_before_command 2 "'--quiet' is an option of render, .* and goes after the command: relief render --quiet"
                 --quiet render scenes/default.json)

@@ -209,3 +209,15 @@ TEST(ObjLoader, Errors) {
 }
 
 }  // namespace
+
+// A zero-area face is one whose fan triangles all have zero area: a bowtie's signed halves cancel,
+// yet rays hit both, and it was said to be "of zero area".
+TEST(ObjLoader, ABowtieIsNotOfZeroArea) {
+  clear_recorded_warnings();
+  parse_obj("v 0 0 0\nv 1 1 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 4\n", "bowtie.obj");
+  EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings()[0];
+  parse_obj("v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3 4\n", "line.obj");
+  ASSERT_EQ(recorded_warnings().size(), 1u);
+  EXPECT_NE(recorded_warnings()[0].find("line.obj: 1 face(s) have zero area"), std::string::npos) << recorded_warnings()[0];
+  clear_recorded_warnings();
+}
