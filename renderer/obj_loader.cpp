@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <vector>
 
@@ -238,6 +239,11 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
   };
   for (const auto& c : mesh.tags.creases) check_vertex(c.v0, "crease"), check_vertex(c.v1, "crease");
   for (const auto& c : mesh.tags.corners) check_vertex(c.vertex, "corner");
+  // As a scene's crease off the cage is an error (OpenSubdiv's own warning named neither line nor edge).
+  if (long off = crease_off_the_cage(mesh, mesh.tags.creases); off >= 0)
+    throw scene_error(path, "tag 'crease'", "vertices " + std::to_string(mesh.tags.creases[size_t(off)].v0) + " and " +
+                                                std::to_string(mesh.tags.creases[size_t(off)].v1) +
+                                                " are not joined by an edge of the cage");
   std::vector<int> holes;  // a hole on a removed face has nothing left to cut
   for (int h : mesh.tags.holes) {
     if (h < 0 || h >= face_count)
@@ -248,6 +254,18 @@ polygon_mesh parse_obj(const std::string& text, const std::string& path) {
   if (std::string repeats = repeated_sharpnesses(mesh.tags.creases, mesh.tags.corners); !repeats.empty())
     log_warning(path + ": crease or corner tags given twice with two sharpnesses (the last is used): " + repeats);
   return mesh;
+}
+
+long crease_off_the_cage(const polygon_mesh& mesh, const std::vector<crease_data>& creases, size_t first) {
+  std::set<std::pair<int, int>> edges;
+  for (size_t f = 0, start = 0; f < mesh.face_sizes.size(); start += size_t(mesh.face_sizes[f]), ++f)
+    for (int k = 0; k < mesh.face_sizes[f]; ++k) {
+      int a = mesh.face_vertices[start + size_t(k)], b = mesh.face_vertices[start + size_t((k + 1) % mesh.face_sizes[f])];
+      edges.insert({std::min(a, b), std::max(a, b)});
+    }
+  for (size_t i = first; i < creases.size(); ++i)
+    if (!edges.count({std::min(creases[i].v0, creases[i].v1), std::max(creases[i].v0, creases[i].v1)})) return long(i);
+  return -1;
 }
 
 std::string repeated_sharpnesses(const std::vector<crease_data>& creases, const std::vector<corner_data>& corners,

@@ -26,6 +26,10 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where = "");
 // holes name faces as the file numbers them.
 int repaired_face_index(const polygon_mesh& mesh, int file_face);
 
+// The first crease of `creases`, from `first` on, that lies on no edge of the cage (OpenSubdiv would
+// warn and drop it), or -1.
+long crease_off_the_cage(const polygon_mesh& mesh, const std::vector<crease_data>& creases, size_t first = 0);
+
 // The creases from `first_crease` on and the corners from `first_corner` on that repeat one of those
 // with another sharpness, said in a line: "edge 3-4: sharpness 1, then 2; vertex 5: 3 sharpnesses,
 // the last 0" (at most three, then "and N more"); empty when none. The last is used (OpenSubdiv and

@@ -529,18 +529,12 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
       s.creases.push_back({r.integer_in(c[0], cp + "[0]", 0, last_vertex), r.integer_in(c[1], cp + "[1]", 0, last_vertex),
                            r.number_in(c[2], cp + "[2]", 0, 1e6)});
     }
-    // A crease must lie on an edge of the cage (OpenSubdiv would warn and drop it, naming the mesh file).
-    std::set<std::pair<int, int>> edges;
-    for (size_t f = 0, first = 0; f < mesh.face_sizes.size(); first += size_t(mesh.face_sizes[f]), ++f)
-      for (int k = 0; k < mesh.face_sizes[f]; ++k) {
-        int a = mesh.face_vertices[first + size_t(k)], b = mesh.face_vertices[first + size_t((k + 1) % mesh.face_sizes[f])];
-        edges.insert({std::min(a, b), std::max(a, b)});
-      }
-    for (size_t i = 0; i < creases.size(); ++i) {
-      const crease_data& c = s.creases[s.creases.size() - creases.size() + i];
-      if (!edges.count({std::min(c.v0, c.v1), std::max(c.v0, c.v1)}))
-        r.fail(json_reader::index_path(path + ".creases", i),
-               "vertices " + std::to_string(c.v0) + " and " + std::to_string(c.v1) + " are not joined by an edge of the cage");
+    // A crease must lie on an edge of the cage (OpenSubdiv would warn and drop it).
+    const size_t first = s.creases.size() - creases.size();
+    if (long off = crease_off_the_cage(mesh, s.creases, first); off >= 0) {
+      const crease_data& c = s.creases[size_t(off)];
+      r.fail(json_reader::index_path(path + ".creases", size_t(off) - first),
+             "vertices " + std::to_string(c.v0) + " and " + std::to_string(c.v1) + " are not joined by an edge of the cage");
     }
   }
   if (j.contains("corners")) {

@@ -221,3 +221,16 @@ TEST(ObjLoader, ABowtieIsNotOfZeroArea) {
   EXPECT_NE(recorded_warnings()[0].find("line.obj: 1 face(s) have zero area"), std::string::npos) << recorded_warnings()[0];
   clear_recorded_warnings();
 }
+
+// A crease tag on no edge of the cage is an error, as a scene's crease is: OpenSubdiv only warned
+// "Edge 0 specified to be sharp does not exist", naming neither line nor edge, and info counted it.
+TEST(ObjLoader, ACreaseTagOffTheCageIsAnError) {
+  try {
+    parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nt crease 2/1/0 0 2 2\n", "diagonal.obj");
+    ADD_FAILURE() << "a crease across the face's diagonal was read";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("diagonal.obj: tag 'crease': vertices 0 and 2 are not joined by an edge of the cage"),
+              std::string::npos) << e.what();
+  }
+  EXPECT_EQ(parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\nt crease 2/1/0 0 1 2\n", "edge.obj").tags.creases.size(), 1u);
+}
