@@ -2,6 +2,7 @@
 
 #include "atomic_write.h"
 #include "log.h"
+#include "read_file.h"
 #include "scene_error.h"
 
 #include <OpenImageIO/imagebuf.h>
@@ -15,7 +16,6 @@
 #include <cstring>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <vector>
 #include <mutex>
 
@@ -154,12 +154,12 @@ std::string stable_hash(const void* data, size_t size, uint64_t seed) {
 std::string file_texture_key(const std::string& path, texture_colorspace colorspace, const std::string& referenced_from,
                              const std::string& where) {
   require_texture_file(path, referenced_from, where);
-  std::error_code error;
-  const uintmax_t size = std::filesystem::file_size(path, error);
-  std::vector<char> bytes(error ? 0 : size_t(size));
-  std::ifstream file(path, std::ios::binary);
-  if (error || !file.read(bytes.data(), std::streamsize(bytes.size())))
-    throw scene_error(referenced_from, where, "cannot read texture " + path);
+  std::string bytes;
+  try {
+    bytes = read_file(path);  // the one reader of whole input files
+  } catch (const scene_error& e) {
+    throw scene_error(referenced_from, where, "cannot read texture " + path + ": " + e.problem);
+  }
   // The seed names what else the copy depends on: the colourspace it is decoded in, and this
   // scheme's version (raise it when decoding or MIP-map making changes what a file turns into).
   // 2: copies record the source's NaN and infinite texels; 3: colour is read unassociated from alpha,
