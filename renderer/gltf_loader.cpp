@@ -293,8 +293,12 @@ void check_cameras(const std::string& path, const nlohmann::json& gltf) {
       continue;  // an orthographic camera's unused perspective block is not read
     const nlohmann::json& perspective = camera["perspective"];
     const std::string where = indexed("cameras", i) + ".perspective";
+    // tinygltf's message for a missing yfov names an OrthographicCamera: said here as the spec says it.
+    for (const char* required : {"yfov", "znear"})
+      if (!perspective.contains(required))
+        throw scene_error(path, where, std::string("missing '") + required + "', which a perspective camera requires");
     auto check = [&](const char* key, double above, double below, const std::string& rule) {
-      if (!perspective.contains(key)) return;  // yfov and znear are required: tinygltf says so
+      if (!perspective.contains(key)) return;
       const nlohmann::json& value = perspective[key];
       if (!value.is_number() || !(value.get<double>() > above && value.get<double>() < below))
         throw scene_error(path, where + "." + key, "value " + shortened(value.dump()) + " is not " + rule + ", as glTF requires");

@@ -777,7 +777,10 @@ TEST_F(GltfLoaderTest, CameraPerspectiveOutsideTheSpecRefused) {
            bad_camera{R"({"yfov": 0, "znear": 0.1})", "cameras[0].perspective.yfov: value 0 is not between 0 and pi"},
            bad_camera{R"({"yfov": 3.2, "znear": 0.1})", "cameras[0].perspective.yfov: value 3.2 is not between 0 and pi"},
            bad_camera{R"({"yfov": 0.8, "znear": 0})", "cameras[0].perspective.znear: value 0 is not above 0"},
-           bad_camera{R"({"yfov": 0.8, "znear": 0.5, "zfar": 0.2})", "cameras[0].perspective.zfar: value 0.2 is not above znear (0.5)"}}) {
+           bad_camera{R"({"yfov": 0.8, "znear": 0.5, "zfar": 0.2})", "cameras[0].perspective.zfar: value 0.2 is not above znear (0.5)"},
+           // tinygltf's own message named an OrthographicCamera.
+           bad_camera{R"({"znear": 0.1})", "cameras[0].perspective: missing 'yfov', which a perspective camera requires"},
+           bad_camera{R"({"yfov": 0.8})", "cameras[0].perspective: missing 'znear', which a perspective camera requires"}}) {
     std::string message = import_error(with_camera("camera.gltf", bad.perspective));
     EXPECT_NE(message.find(bad.message), std::string::npos) << message;
   }
