@@ -1321,12 +1321,13 @@ void import_node(import_context& ctx, int root, const std::string& where, const 
 std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx, const std::vector<int>& parent) {
   const tinygltf::Model& model = ctx.model;
   std::vector<std::pair<int, std::string>> roots;
-  if (model.defaultScene >= 0) {
-    if (size_t(model.defaultScene) >= model.scenes.size())
-      fail(ctx, "scene", "scene " + std::to_string(model.defaultScene) + " does not exist");
-    const tinygltf::Scene& scene = model.scenes[size_t(model.defaultScene)];
-    std::string where = indexed("scenes", size_t(model.defaultScene)) + ".nodes";
-    // A scene lists root nodes, each once: a child or a repeat here was imported twice.
+  if (model.defaultScene >= 0 && size_t(model.defaultScene) >= model.scenes.size())
+    fail(ctx, "scene", "scene " + std::to_string(model.defaultScene) + " does not exist");
+  // Every scene lists root nodes, each once (a child or a repeat in the default scene was imported
+  // twice, and the file is as wrong when another scene does it); the default scene's are imported.
+  for (size_t s = 0; s < model.scenes.size(); ++s) {
+    const tinygltf::Scene& scene = model.scenes[s];
+    std::string where = indexed("scenes", s) + ".nodes";
     std::set<int> listed;
     for (size_t k = 0; k < scene.nodes.size(); ++k) {
       const int node = scene.nodes[k];
@@ -1336,10 +1337,10 @@ std::vector<std::pair<int, std::string>> root_nodes(const import_context& ctx, c
              indexed("nodes", size_t(node)) + " is a child of " + indexed("nodes", size_t(parent[size_t(node)])) +
                  "; a scene lists root nodes only");
       if (!listed.insert(node).second) fail(ctx, at, indexed("nodes", size_t(node)) + " is listed twice");
-      roots.push_back({node, at});
+      if (int(s) == model.defaultScene) roots.push_back({node, at});
     }
-    return roots;
   }
+  if (model.defaultScene >= 0) return roots;
   for (size_t i = 0; i < model.nodes.size(); ++i)
     if (parent[i] < 0) roots.push_back({int(i), indexed("nodes", i)});
   return roots;

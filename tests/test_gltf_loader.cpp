@@ -840,6 +840,10 @@ TEST_F(GltfLoaderTest, NodeHierarchyMustBeTrees) {
   EXPECT_NE(message.find("scenes[0].nodes[1]: nodes[1] is a child of nodes[0]"), std::string::npos) << message;
   message = import_error(with_nodes("root_twice.gltf", R"("scene": 0, "scenes": [{"nodes": [0, 0]}], "nodes": [{"mesh": 0}])"));
   EXPECT_NE(message.find("scenes[0].nodes[1]: nodes[0] is listed twice"), std::string::npos) << message;
+  // Another scene than the default one is as wrong listing a child (it passed unchecked).
+  message = import_error(with_nodes("other_scene.gltf", R"("scene": 0, "scenes": [{"nodes": [0]}, {"nodes": [1]}],
+                                                          "nodes": [{"children": [1]}, {"mesh": 0}])"));
+  EXPECT_NE(message.find("scenes[1].nodes[0]: nodes[1] is a child of nodes[0]"), std::string::npos) << message;
 }
 
 // A hierarchy as deep as its node count: one frame per level overflowed the stack.
