@@ -1,5 +1,6 @@
 #include "parametric.h"
 
+#include "log.h"
 #include "read_file.h"
 #include "scene_error.h"
 
@@ -318,6 +319,15 @@ bezier_patch_set load_bpt(const std::string& path) {
       throw scene_error(path, "line " + std::to_string(line_number),
                         "more data after the " + std::to_string(int(count)) + " patch(es) that the first line counts");
   }
+  // A patch whose 16 control points coincide is a point: it rendered nothing without a word.
+  size_t points = 0, first_point = 0;
+  for (size_t p = 0; p < set.patches.size(); ++p) {
+    const auto& c = set.patches[p].points;
+    if (std::all_of(c.begin(), c.end(), [&](const vec3& q) { return q == c[0]; }) && points++ == 0) first_point = p;
+  }
+  if (points)
+    log_warning(path + ": " + std::to_string(points) + " patch(es) (the first: patch " + std::to_string(first_point) +
+                ") have all 16 control points at one place: nothing of them can be seen");
   return set;
 }
 

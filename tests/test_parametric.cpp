@@ -6,6 +6,7 @@
 #include "camera.h"
 #include "displacement.h"
 #include "embree_scene.h"
+#include "log.h"
 #include "parametric.h"
 #include "render_scene.h"
 #include "scene_error.h"
@@ -379,5 +380,14 @@ TEST(Parametric, BptErrorsNameTheFileAndLine) {
   EXPECT_NE(error_of("1\n" + far).find("relief_bpt_errors.bpt: line 3: a number is not finite or does not fit a 32-bit float"),
             std::string::npos) << error_of("1\n" + far);
   EXPECT_NE(error_of("").find("relief_bpt_errors.bpt: the file is empty"), std::string::npos);
+  // A patch that is a point renders nothing: it warns, naming the first such patch.
+  std::string point = "3 3\n";
+  for (int k = 0; k < 16; ++k) point += "1 2 3\n";
+  clear_recorded_warnings();
+  EXPECT_EQ(error_of("2\n" + patch + point), "<no error>");
+  ASSERT_EQ(recorded_warnings().size(), 1u);
+  EXPECT_NE(recorded_warnings()[0].find("1 patch(es) (the first: patch 1) have all 16 control points at one place"), std::string::npos)
+      << recorded_warnings()[0];
+  clear_recorded_warnings();
   fs::remove(written);
 }
