@@ -767,7 +767,7 @@ int main(int argc, char** argv) {
   regress_options regress;
   CLI::App* regress_app = app.add_subcommand(
       "regress", "Run an image regression suite: render each case, compare with its reference, print a line per case; "
-                 "exit 1 on any failure");
+                 "exit 1 on any failure, 2 when the suite cannot run");
   regress_app->add_option("suite", regress.suite, "Suite file ({\"relief_suite\": 1, \"cases\": [...]}), or a folder holding suite.json")->required();
   regress_app->add_flag("--update", regress.update, "Re-render the selected cases' references (and record how)");
   regress_app->add_option("--filter", regress.filter, "Only cases whose name matches this regular expression")->check(not_empty);
@@ -862,7 +862,15 @@ int main(int argc, char** argv) {
     if (*bench_app) return run_bench_command(bench);
     if (*compare_app) return run_compare_command(compare);
     if (*bake_app) return run_bake(bake);
-    if (*regress_app) return run_regress(regress);
+    if (*regress_app) {
+      // A suite that cannot run (malformed, or an output over a reference) is not a failing case: 2.
+      try {
+        return run_regress(regress);
+      } catch (const std::exception& e) {
+        print_error(e.what());
+        return 2;
+      }
+    }
     if (*merge_app) return run_merge(merge);
     return 0;
   };

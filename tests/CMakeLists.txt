@@ -103,17 +103,17 @@ relief_cli_test(bake_normal_no_object 1 "no object named 'nobody'"
 # The suite tool's own tests: a malformed suite is an error naming the file, and the HTML report is written.
 relief_cli_test(regress_report 0 "1 cases: 1 passed, 0 failed"
                 regress reference_images/suite.json --filter ^gltf_box$ --report ${CMAKE_CURRENT_BINARY_DIR}/regress_report)
-relief_cli_test(regress_bad_suite 1 "bad_suite.json: case 'broken'.compare.metric: unknown metric 'psnr'"
+relief_cli_test(regress_bad_suite 2 "bad_suite.json: case 'broken'.compare.metric: unknown metric 'psnr'"
                 regress tests/bad_inputs/bad_suite.json)
-relief_cli_test(regress_bad_override 1 "bad_suite_override.json: case 'negative_width'.render.width: expected an integer in \\[1, 32768\\], not -4"
+relief_cli_test(regress_bad_override 2 "bad_suite_override.json: case 'negative_width'.render.width: expected an integer in \\[1, 32768\\], not -4"
                 regress tests/bad_inputs/bad_suite_override.json)
-relief_cli_test(regress_bad_name 1 "bad_suite_name.json: case '../../escaped'.name: a case name must be a non-empty file name, without '/'"
+relief_cli_test(regress_bad_name 2 "bad_suite_name.json: case '../../escaped'.name: a case name must be a non-empty file name, without '/'"
                 regress tests/bad_inputs/bad_suite_name.json)
-relief_cli_test(regress_bad_alpha 1 "bad_suite_alpha.json: case 'never_fails'.compare.alpha: expected a false-alarm rate in \\[1e-12, 0.5\\], not 0"
+relief_cli_test(regress_bad_alpha 2 "bad_suite_alpha.json: case 'never_fails'.compare.alpha: expected a false-alarm rate in \\[1e-12, 0.5\\], not 0"
                 regress tests/bad_inputs/bad_suite_alpha.json)
-relief_cli_test(regress_bad_filter 1 "--filter \\(: Unmatched \\( or" regress reference_images/suite.json --filter "(")
+relief_cli_test(regress_bad_filter 2 "--filter \\(: Unmatched \\( or" regress reference_images/suite.json --filter "(")
 # std::regex backtracked through this for minutes; glibc's POSIX matcher answers at once.
-relief_cli_test(regress_filter_no_backtracking 1 "no case matches '\\(\\.\\*\\)\\*@' in tier quick"
+relief_cli_test(regress_filter_no_backtracking 2 "no case matches '\\(\\.\\*\\)\\*@' in tier quick"
                 regress reference_images/suite.json --filter "(.*)*@")
 set_tests_properties(cli.regress_filter_no_backtracking PROPERTIES TIMEOUT 30)
 # A case that cannot run fails alone and names itself; the suite goes on (it stopped at the first).
@@ -126,9 +126,9 @@ add_test(NAME cli.tessellate_names COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tess
 add_test(NAME cli.tessellate_obj COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tessellate_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.extension_case COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/extension_case_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.info_consistency COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/info_consistency_test.sh $<TARGET_FILE:relief> ${out})
-relief_cli_test(regress_update_missing_folder 1 "nowhere/materials.exr: output folder does not exist"
+relief_cli_test(regress_update_missing_folder 2 "nowhere/materials.exr: output folder does not exist"
                 regress tests/bad_inputs/suite_update_nowhere.json --update)
-relief_cli_test(regress_bad_version 1 "bad_suite_version.json: relief_suite: expected the suite format version 1"
+relief_cli_test(regress_bad_version 2 "bad_suite_version.json: relief_suite: expected the suite format version 1"
                 regress tests/bad_inputs/bad_suite_version.json)
 
 # Start-up: the libraries linked first for the dynamic loader's sake (CMakeLists.txt) come first.
