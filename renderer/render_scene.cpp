@@ -85,7 +85,8 @@ static std::map<std::pair<int, int>, cage_edge> cage_edges(const polygon_mesh& c
 }
 
 // Why an object cannot go to Embree's subdivision geometry, or empty when it can.
-static std::string embree_refusal(const polygon_mesh& cage, const subdivision_settings& s, const material_data& m) {
+static std::string embree_refusal(const polygon_mesh& cage, const std::map<std::pair<int, int>, cage_edge>& edges,
+                                  const subdivision_settings& s, const material_data& m) {
   if (s.scheme != subdivision_scheme::catmull_clark)
     return std::string("Embree's subdivision geometry is Catmull-Clark only, this object is ") + enum_to_name(s.scheme);
   if (s.method == subdivision_method::lecture) return "the lecture's method is its own tessellation";
@@ -93,7 +94,7 @@ static std::string embree_refusal(const polygon_mesh& cage, const subdivision_se
   for (int size : cage.face_sizes)
     if (size > embree_max_face_size) return "Embree takes faces of at most 15 vertices, it has one of " + std::to_string(size);
   std::vector<size_t> valence(cage.positions.size(), 0);
-  for (const auto& [edge, use] : cage_edges(cage)) ++valence[size_t(edge.first)], ++valence[size_t(edge.second)];
+  for (const auto& [edge, use] : edges) ++valence[size_t(edge.first)], ++valence[size_t(edge.second)];
   if (size_t most = valence.empty() ? 0 : *std::max_element(valence.begin(), valence.end()); most > embree_max_valence)
     return "Embree drops the faces around a vertex of more than 64 edges, it has one of " + std::to_string(most);
   return {};
@@ -101,10 +102,10 @@ static std::string embree_refusal(const polygon_mesh& cage, const subdivision_se
 
 // What Embree 3's surface makes differently from OpenSubdiv's on this cage (README, "Agreement"), or
 // empty: the render then shows Embree's shape, not the one `osd` would.
-static std::string embree_differences(const polygon_mesh& cage, const subdivision_settings& s) {
+static std::string embree_differences(const polygon_mesh& cage, const std::map<std::pair<int, int>, cage_edge>& edges,
+                                      const subdivision_settings& s) {
   std::vector<std::string> found;
   if (!s.holes.empty()) found.push_back("holes (Embree drops hole faces from the topology: up to 12% of the shape's size)");
-  const std::map<std::pair<int, int>, cage_edge> edges = cage_edges(cage);
   auto on_boundary = [&](const crease_data& c) {
     auto e = edges.find({std::min(c.v0, c.v1), std::max(c.v0, c.v1)});
     return e != edges.end() && e->second.faces == 1;
@@ -321,10 +322,11 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     bool wants_embree = ro.cage && ro.subdivided && object.subdivision.scheme != subdivision_scheme::none &&
                         options.backend == subdivision_backend::embree;
     if (wants_embree) {
-      std::string refusal = embree_refusal(*cage, subdivision, material);
+      const std::map<std::pair<int, int>, cage_edge> edges = cage_edges(*cage);
+      std::string refusal = embree_refusal(*cage, edges, subdivision, material);
       if (refusal.empty()) ro.embree_subdivision = true;
       else log_warning("object '" + object.name + "': " + refusal + "; it is tessellated by OpenSubdiv instead");
-      if (std::string differences = embree_differences(*cage, subdivision); refusal.empty() && !differences.empty())
+      if (std::string differences = refusal.empty() ? embree_differences(*cage, edges, subdivision) : ""; !differences.empty())
         log_warning("object '" + object.name + "': Embree's subdivision surface differs from OpenSubdiv's here: " + differences);
     }
     ro.displace = displacement.displace;
