@@ -404,14 +404,19 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       ro.embree_cage = make_embree_cage(cage, subdivision, rates);
       size_t corner = 0;
       double grid_triangles = 0;
-      for (int size : cage.face_sizes) {
+      std::vector<char> hole(cage.face_sizes.size(), 0);  // Embree dices no grid there
+      for (int h : subdivision.holes)
+        if (h >= 0 && size_t(h) < hole.size()) hole[size_t(h)] = 1;
+      for (size_t face = 0; face < cage.face_sizes.size(); ++face) {
+        const int size = cage.face_sizes[face];
         float mean_rate = 0, dicing_px = 0;
         for (int k = 0; k < size; ++k) mean_rate += float(rates[corner + k]) / size, dicing_px += corner_px[corner + k] / rates[corner + k] / size;
         ro.face_micro_step.push_back(micro_quad_size(&rates[corner], size, true));
         ro.face_dicing_px.push_back(dicing_px);
         // Embree dices a quad into a grid of about rate x rate quads, another face into `size` quads
         // of half the rate.
-        grid_triangles += size == 4 ? 2.0 * mean_rate * mean_rate : size * 2.0 * std::max(1.0f, mean_rate / 2) * std::max(1.0f, mean_rate / 2);
+        if (!hole[face])
+          grid_triangles += size == 4 ? 2.0 * mean_rate * mean_rate : size * 2.0 * std::max(1.0f, mean_rate / 2) * std::max(1.0f, mean_rate / 2);
         corner += size;
       }
       std::vector<int> sorted(rates.begin(), rates.end());

@@ -22,4 +22,10 @@ total=$(jq '.totals.triangles' "$out/info_embree.json")
   fail "the coarsened dicing rate is not shown: $(jq -c '.objects[0].tessellation' "$out/info_budget.json")"
 "$relief" info tests/scenes/info_budget.json 2>/dev/null | grep -q "diced at 1\.[0-9]* px (render.max_triangles)" ||
   fail "the text does not say the budget coarsened the dicing"
-echo "totals are the objects' sums; max_level is the one used; the budget's dicing rate is shown"
+# Embree's estimate counts no grid on hole faces (a cube of six holes was ~12 triangles).
+cat > "$out/info_holes.json" <<JSON
+{ "relief": 1, "objects": [ { "mesh": "$PWD/scenes/tests/cube.obj", "subdivision": { "scheme": "catmull-clark", "holes": [0, 1, 2, 3, 4, 5] } } ] }
+JSON
+[ "$("$relief" info "$out/info_holes.json" --subdivision embree --json 2>/dev/null | jq '.totals.embree_grid_triangles')" = 0 ] ||
+  fail "Embree's estimate counts hole faces"
+echo "totals are the objects' sums; max_level is the one used; the budget's dicing rate is shown; holes make no grid"
