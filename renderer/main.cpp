@@ -654,6 +654,43 @@ int run_diff(const diff_command& cmd) {
   return result.verdict == diff_verdict::fail ? 1 : 0;
 }
 
+// A command line CLI11 refused, said as Relief says it; exit 2 (0 for --help and --version). CLI11
+// reads a misspelt command as a missing one ("A subcommand is required"), and an option before the
+// command as unexpected: those say which.
+int explain_parse_error(CLI::App& app, int argc, char** argv, const CLI::ParseError& e) {
+  if (e.get_exit_code() == 0) return app.exit(e);
+  auto refuse = [](const std::string& message) {
+    std::fprintf(stderr, "relief: %s\nRun with --help for more information.\n", message.c_str());
+    return 2;
+  };
+  std::string names;
+  for (const CLI::App* command : app.get_subcommands({})) names += (names.empty() ? "" : ", ") + command->get_name();
+  auto is_command = [&](const char* word) {
+    for (const CLI::App* command : app.get_subcommands({}))
+      if (command->get_name() == word) return true;
+    return false;
+  };
+  if (argc > 1 && argv[1][0] != '-' && !is_command(argv[1]))
+    return refuse("unknown command '" + printable_utf8(argv[1]) + "' (the commands: " + names + ")");
+  // relief's own options are --help and --version, which parse: another one belongs to a command.
+  const std::string option = argc > 1 ? std::string(argv[1]).substr(0, std::string(argv[1]).find('=')) : "";
+  const bool is_option = option.size() > 1 && option[0] == '-';
+  std::string commands_with_it;
+  for (CLI::App* command : app.get_subcommands({}))
+    if (is_option && command->get_option_no_throw(option)) commands_with_it += (commands_with_it.empty() ? "" : ", ") + command->get_name();
+  if (!commands_with_it.empty()) {
+    std::string command;
+    for (int i = 2; i < argc && command.empty(); ++i)
+      if (is_command(argv[i])) command = argv[i];
+    if (command.empty()) command = commands_with_it.substr(0, commands_with_it.find(','));
+    return refuse("'" + printable_utf8(option) + "' is an option of " + commands_with_it + " and goes after the command: relief " +
+                  command + " " + printable_utf8(argv[1]) + " ...");
+  }
+  if (is_option && app.get_subcommands().empty())
+    return refuse("unknown option '" + printable_utf8(option) + "': a command comes first (the commands: " + names + ")");
+  return refuse("error: " + printable_utf8(e.what()));  // as every other error reads
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -806,46 +843,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    // CLI11 reads a misspelt command as a missing one ("A subcommand is required"), and an option
-    // before the command as unexpected: say which.
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::string names;
-    for (const CLI::App* command : app.get_subcommands({})) names += (names.empty() ? "" : ", ") + command->get_name();
-    auto is_command = [&](const char* word) {
-      for (const CLI::App* command : app.get_subcommands({}))
-        if (command->get_name() == word) return true;
-      return false;
-    };
-    if (argc > 1 && argv[1][0] != '-' && !is_command(argv[1])) {
-      std::fprintf(stderr, "relief: unknown command '%s' (the commands: %s)\nRun with --help for more information.\n",
-                   printable_utf8(argv[1]).c_str(), names.c_str());
-      return 2;
-    }
-    // relief's own options are --help and --version, which parse: another one belongs to a command.
-    std::string option = argc > 1 ? std::string(argv[1]).substr(0, std::string(argv[1]).find('=')) : "";
-    std::string commands_with_it;
-    for (CLI::App* command : app.get_subcommands({}))
-      if (option.size() > 1 && option[0] == '-' && command->get_option_no_throw(option))
-        commands_with_it += (commands_with_it.empty() ? "" : ", ") + command->get_name();
-    if (!commands_with_it.empty()) {
-      std::string command;
-      for (int i = 2; i < argc && command.empty(); ++i)
-        if (is_command(argv[i])) command = argv[i];
-      if (command.empty()) command = commands_with_it.substr(0, commands_with_it.find(','));
-      std::fprintf(stderr, "relief: '%s' is an option of %s and goes after the command: relief %s %s ...\n"
-                           "Run with --help for more information.\n",
-                   printable_utf8(option).c_str(), commands_with_it.c_str(), command.c_str(), printable_utf8(argv[1]).c_str());
-      return 2;
-    }
-    if (option.size() > 1 && option[0] == '-' && app.get_subcommands().empty()) {
-      std::fprintf(stderr, "relief: unknown option '%s': a command comes first (the commands: %s)\n"
-                           "Run with --help for more information.\n",
-                   printable_utf8(option).c_str(), names.c_str());
-      return 2;
-    }
-    // As every other error reads: "relief: error: ...". Exit 2: the command line itself is wrong.
-    std::fprintf(stderr, "relief: error: %s\nRun with --help for more information.\n", printable_utf8(e.what()).c_str());
-    return 2;
+    return explain_parse_error(app, argc, argv, e);
   }
 
   // One limit for all parallel work (tessellation included), so --threads 1 means one thread.

@@ -256,8 +256,9 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
   if (!j.contains("file")) r.fail(path, "missing key 'file'");
   texture_data t;
   t.name = name;
-  if (r.string(j["file"], path + ".file").empty()) r.fail(path + ".file", "the file name is empty");
-  t.file = r.resolve(r.string(j["file"], path + ".file"));
+  const std::string file = r.string(j["file"], path + ".file");
+  if (file.empty()) r.fail(path + ".file", "the file name is empty");
+  t.file = r.resolve(file);
   if (j.contains("colorspace")) {
     t.colorspace = r.enumeration<texture_colorspace>(j["colorspace"], path + ".colorspace");
   } else {
