@@ -437,7 +437,6 @@ bsdf_context make_context(const bsdf_params& p, glm::vec3 wo) {
   c.transmission = std::clamp(p.transmission, 0.0f, 1.0f);
   c.transmissive = (1 - c.metallic) * c.transmission;
   if (c.transmissive > 0) c.glass_scale = 1 / std::max(lookup_glass(p.roughness, c.wo.z, c.eta), 0.05f);
-  if (c.inside) return c;
 
   albedo ao = lookup_albedo(p.roughness, c.wo.z);
   albedo avg = lookup_average(p.roughness);
@@ -461,14 +460,23 @@ bsdf_context make_context(const bsdf_params& p, glm::vec3 wo) {
   return c;
 }
 
+// The dielectric Fresnel terms at a microfacet with cos_h = wo.h. The glass sees the interface from
+// the side wo is on (inverted eta inside, with total internal reflection); the opaque plastic is
+// two-sided, as Cycles' Principled BSDF and pbrt's diffuse are, so it sees the same F from either side.
+struct facet_fresnel {
+  float glass, plastic;
+};
+facet_fresnel fresnel_at(const bsdf_context& c, float cos_h) {
+  float glass = fresnel_dielectric(cos_h, c.eta, c.f0);
+  return {glass, c.inside ? schlick(c.f0, cos_h) : glass};
+}
+
 // Within the GGX lobes, the chance that the microfacet h reflects rather than refracts, from the
-// reflected and transmitted fractions there. cos_h = wo.h, f the dielectric Fresnel term there.
-float reflect_probability(const bsdf_context& c, const bsdf_params& p, float cos_h, float f) {
-  float transmitted = (1 - f) * luminance(p.base_color);
-  if (c.inside) return f + transmitted > 0 ? f / (f + transmitted) : 1;
+// reflected and transmitted fractions there.
+float reflect_probability(const bsdf_context& c, const bsdf_params& p, float cos_h, facet_fresnel f) {
   float reflected = c.metallic * luminance(schlick(p.base_color, cos_h)) +
-                    (1 - c.metallic) * f * (1 - c.transmission + c.transmission * c.glass_scale);
-  transmitted *= c.transmissive * c.glass_scale;
+                    (1 - c.metallic) * ((1 - c.transmission) * f.plastic + c.transmission * c.glass_scale * f.glass);
+  float transmitted = (1 - f.glass) * luminance(p.base_color) * c.transmissive * c.glass_scale;
   return reflected + transmitted > 0 ? reflected / (reflected + transmitted) : 1;
 }
 
@@ -485,28 +493,24 @@ bsdf_value evaluate_context(const bsdf_context& c, const bsdf_params& p, glm::ve
   bsdf_value v;
   const glm::vec3 wo = c.wo;
   const float ps = c.microfacet_probability;
-  const bool want_pdf = want_any_pdf && !(c.inside && c.transmissive <= 0);
+  const bool want_pdf = want_any_pdf;
   if (wi.z > 0) {
     glm::vec3 h = glm::normalize(wo + wi);
     float cos_h = glm::dot(wo, h);
     float d = ggx_d(h, c.alpha);
-    float f_dielectric = fresnel_dielectric(cos_h, c.eta, c.f0);
+    const facet_fresnel fresnel = fresnel_at(c, cos_h);
     if (want_pdf) {
-      if (!c.inside) v.pdf += (1 - ps) * cosine_hemisphere_pdf(wi.z);
-      v.pdf += ps * reflect_probability(c, p, cos_h, f_dielectric) * visible_normal_pdf(wo, h, d, c.lambda_o) / (4 * cos_h);
+      v.pdf += (1 - ps) * cosine_hemisphere_pdf(wi.z);
+      v.pdf += ps * reflect_probability(c, p, cos_h, fresnel) * visible_normal_pdf(wo, h, d, c.lambda_o) / (4 * cos_h);
     }
     if constexpr (!want_f) return v;
     float specular = ggx_reflection(wo, wi, d, c.alpha, c.lambda_o);
-    float glass = c.glass_scale * f_dielectric * specular;
-    if (c.inside) {
-      v.f = glm::vec3(c.transmissive * glass);
-      return v;
-    }
+    float glass = c.glass_scale * fresnel.glass * specular;
     albedo ai = lookup_albedo(p.roughness, wi.z);
     float ms = energy_lobe(c.e_o, ai.e, c.e_avg);
     glm::vec3 metal = schlick(p.base_color, cos_h) * specular + c.metal_ms_tint * ms;
     glm::vec3 diffuse = p.base_color * energy_lobe(c.layer_o, layer_albedo(c, ai), c.layer_avg);
-    glm::vec3 plastic = glm::vec3(f_dielectric * specular + c.dielectric_ms_tint * ms) + diffuse;
+    glm::vec3 plastic = glm::vec3(fresnel.plastic * specular + c.dielectric_ms_tint * ms) + diffuse;
     v.f = c.metallic * metal + (1 - c.metallic) * ((1 - c.transmission) * plastic + glm::vec3(c.transmission * glass));
     return v;
   }
@@ -515,13 +519,13 @@ bsdf_value evaluate_context(const bsdf_context& c, const bsdf_params& p, glm::ve
   if (!want_pdf && c.transmissive <= 0) return v;
   if (wi.z == 0 || !refraction_half_vector(wo, wi, c.eta, h)) return v;
   float cos_h = glm::dot(wo, h);
-  float f = fresnel_dielectric(cos_h, c.eta, c.f0);
+  const facet_fresnel fresnel = fresnel_at(c, cos_h);
   float d = ggx_d(h, c.alpha);
   if (want_pdf)
-    v.pdf += ps * (1 - reflect_probability(c, p, cos_h, f)) * visible_normal_pdf(wo, h, d, c.lambda_o) *
+    v.pdf += ps * (1 - reflect_probability(c, p, cos_h, fresnel)) * visible_normal_pdf(wo, h, d, c.lambda_o) *
              refraction_jacobian(wo, wi, h, c.eta);
   if (want_f && c.transmissive > 0)
-    v.f = p.base_color * (c.transmissive * c.glass_scale * (1 - f) * ggx_transmission(wo, wi, h, c.eta, d, c.alpha, c.lambda_o));
+    v.f = p.base_color * (c.transmissive * c.glass_scale * (1 - fresnel.glass) * ggx_transmission(wo, wi, h, c.eta, d, c.alpha, c.lambda_o));
   return v;
 }
 
@@ -579,7 +583,7 @@ bsdf_sample sample_bsdf(const bsdf_closure& b, float u_lobe, glm::vec2 u) {
     float cos_h = glm::dot(c.wo, h);
     if (!(cos_h > 0)) return s;
     // u_lobe is uniform in [0, microfacet_probability) here: reuse it to choose reflect or refract.
-    if (u_lobe < c.microfacet_probability * reflect_probability(c, p, cos_h, fresnel_dielectric(cos_h, c.eta, c.f0))) {
+    if (u_lobe < c.microfacet_probability * reflect_probability(c, p, cos_h, fresnel_at(c, cos_h))) {
       wi = glm::reflect(-c.wo, h);
       if (wi.z <= 0) return s;  // reflected below the surface
     } else {

@@ -8,8 +8,10 @@
 //
 // Transmission treats the surface as the boundary of a solid of index `ior` in vacuum: wo.z > 0 means
 // the ray arrives from outside, wo.z < 0 from inside. wi may then lie on either side. Seen from inside,
-// only the transmitting fraction (1 - metallic) * transmission is a dielectric interface; the rest of
-// the light is absorbed by the opaque base. Non-transmitting BSDFs are zero unless wo.z > 0 and wi.z > 0.
+// the transmitting fraction (1 - metallic) * transmission is the interface with eta inverted, and the
+// opaque rest (metal, plastic) reflects back inside as it does outside: two-sided, as Cycles' Principled
+// BSDF on a back face and pbrt's mixes, so a white mix loses nothing either way. Non-transmitting BSDFs
+// are zero unless wo.z > 0 and wi.z > 0.
 #pragma once
 
 #include <glm/glm.hpp>
@@ -47,7 +49,7 @@ struct bsdf_context {
   float metallic = 0, transmission = 0;
   float transmissive = 0;  // (1 - metallic) transmission: the glass part
   float glass_scale = 1;   // 1 / E_glass(wo)
-  // Energy compensation of reflection, outside only.
+  // Energy compensation of reflection (the opaque lobes', on either side).
   float e_o = 1, e_avg = 1;           // F = 1 single-scattering albedo at wo, and its average
   glm::vec3 metal_ms_tint{0};
   float dielectric_ms_tint = 0;

@@ -148,7 +148,9 @@ TEST(Bsdf, NothingReturnsMoreThanItReceives) {
         for (int k = 0; k < 3; ++k)
           EXPECT_LE(e[k], 1.015f) << "metallic " << m.metallic << " transmission " << m.transmission
                                   << " roughness " << roughness << " cos " << c;
-        if (m.color == glm::vec3(1) && m.metallic != 0.5f) {
+        // White loses nothing, from inside too: the opaque part of a partly transmitting mix reflects
+        // back into the solid (it absorbed half the light at metallic 0.5, transmission 0.5).
+        if (m.color == glm::vec3(1)) {
           EXPECT_GT(e.x, 0.97f) << "metallic " << m.metallic << " roughness " << roughness << " cos " << c;
         }
       }
