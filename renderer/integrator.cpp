@@ -145,16 +145,13 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     camera_hit = nullptr;  // only the first ray was traced by the caller
     rays.trace(origin, direction, infinity, camera && crossings == 0 ? ray_kind::camera : ray_kind::bounce, false);
     // Rect and sphere lights are not in the Embree scene and are invisible to camera rays, as in Cycles.
-    if (!camera && rs.lights.has_area_lights) {
-      area_light_hit lamp = intersect_area_lights(rs, origin, direction, hit.object >= 0 ? hit.t : infinity, crossed);
-      if (lamp.pdf > 0) radiance += throughput * lamp.radiance * power_heuristic(previous_pdf, lamp.pdf);
-    }
+    if (!camera && rs.lights.has_area_lights)
+      radiance += throughput * area_lights_along(rs, origin, direction, hit.object >= 0 ? hit.t : infinity, crossed, previous_pdf);
     if (hit.object < 0) {
       if (camera) {
         radiance += throughput * (rs.lights.environment.present() ? environment_radiance(rs.lights.environment, direction) : vec3(0));
       } else {
-        float light_pdf = escaped_light_pdf(rs, previous_normal, direction);
-        radiance += throughput * escaped_radiance(rs, direction) * power_heuristic(previous_pdf, light_pdf);
+        radiance += throughput * escaped_light(rs, previous_normal, direction, previous_pdf);
       }
       break;
     }
@@ -204,7 +201,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       // In world units: the scale along the displaced normal, where the height went along the base one
       // (the same under a uniform scale).
       aov.displacement = sp.displacement * object_height_scale(rs.objects[sp.object], sp.shading_normal);
-      aov.depth = hit.t * glm::dot(direction, rs.camera.forward);
+      aov.depth = (crossed + hit.t) * glm::dot(direction, rs.camera.forward);  // from the camera, through cut-outs
       aov.object = hit.object, aov.triangle = hit.triangle;
     }
     if (depth > max_bounces) break;

@@ -1,5 +1,6 @@
 #include "lights.h"
 
+#include "log.h"
 #include "render_scene.h"
 #include "scene_loader.h"
 #include "sampling.h"
@@ -93,6 +94,10 @@ light_table build_light_table(const render_scene& rs, const light_options& optio
     const render_object& object = rs.objects[o];
     if (!is_emissive(rs.materials[object.material])) continue;
     const triangle_mesh& mesh = object.mesh;
+    // (Emissive subdivision objects stay with OpenSubdiv's triangles; curves have none.)
+    if (!object.curve_segments.empty())
+      log_warning("object '" + object.name +
+                  "': emissive curves are not sampled as lights: only rays that hit them find their light, so it is noisier");
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
       emissive_triangle tri;
       tri.object = int(o);
@@ -283,38 +288,29 @@ light_sample sample_light(const render_scene& rs, vec3 position, vec3 normal, fl
   return s;
 }
 
-vec3 escaped_radiance(const render_scene& rs, vec3 direction) {
+vec3 escaped_light(const render_scene& rs, vec3 normal, vec3 direction, float bsdf_pdf) {
   const light_table& table = rs.lights;
-  vec3 radiance = table.environment.present() ? environment_radiance(table.environment, direction) : vec3(0);
-  for (size_t i = 0; i < table.analytic.size(); ++i) {
-    const light_data& l = table.analytic[i];
-    if (l.type == light_type::directional && l.angle > 0 && glm::dot(direction, -l.direction) >= table.shapes[i].cos_max)
-      radiance += table.shapes[i].disc_radiance;
-  }
-  return radiance;
-}
-
-float escaped_light_pdf(const render_scene& rs, vec3 normal, vec3 direction) {
-  const light_table& table = rs.lights;
-  float pdf = 0;
+  vec3 radiance(0);
   if (table.environment_entry >= 0) {
     const environment_light& env = table.environment;
     float p = env.image && env.importance_sampled ? environment_pdf(env.distribution, direction)
                                                    : cosine_hemisphere_pdf(glm::dot(normal, direction));
-    pdf += table.entry_pdf[table.environment_entry] * p;
+    radiance += environment_radiance(env, direction) * power_heuristic(bsdf_pdf, table.entry_pdf[table.environment_entry] * p);
   }
   for (size_t i = 0; i < table.analytic.size(); ++i) {
     const light_data& l = table.analytic[i];
     if (l.type == light_type::directional && l.angle > 0 && glm::dot(direction, -l.direction) >= table.shapes[i].cos_max)
-      pdf += table.entry_pdf[i] * table.shapes[i].cone_pdf;
+      radiance += table.shapes[i].disc_radiance * power_heuristic(bsdf_pdf, table.entry_pdf[i] * table.shapes[i].cone_pdf);
   }
-  return pdf;
+  return radiance;
 }
 
 float emitter_hit_pdf(const render_scene& rs, int object, int triangle, vec3 direction, float distance) {
   const light_table& table = rs.lights;
-  if (table.emitter_entry < 0) return 0;
   const render_object& o = rs.objects[object];
+  // Curves have no triangles and are not in the emitter set: no light sample finds them, so a BSDF
+  // ray that does takes all of their light.
+  if (table.emitter_entry < 0 || size_t(triangle) >= o.mesh.triangles.size()) return 0;
   const glm::uvec3& tri = o.mesh.triangles[triangle];
   vec3 p0 = o.mesh.positions[tri[0]], p1 = o.mesh.positions[tri[1]], p2 = o.mesh.positions[tri[2]];  // world space
   vec3 cross = glm::cross(p1 - p0, p2 - p0);
@@ -326,26 +322,24 @@ float emitter_hit_pdf(const render_scene& rs, int object, int triangle, vec3 dir
   return table.entry_pdf[table.emitter_entry] * tri_pdf * distance * distance / (cos_light * area);
 }
 
-area_light_hit intersect_area_lights(const render_scene& rs, vec3 origin, vec3 direction, float tmax, float before) {
-  area_light_hit best;
-  float best_t = tmax;
+vec3 area_lights_along(const render_scene& rs, vec3 origin, vec3 direction, float tmax, float before, float bsdf_pdf) {
+  vec3 radiance(0);
   const light_table& table = rs.lights;
   for (size_t i = 0; i < table.analytic.size(); ++i) {
     const light_data& l = table.analytic[i];
+    float pdf = 0;
     if (l.type == light_type::rect) {
       const vec3& n = table.shapes[i].normal;
       float denom = glm::dot(n, direction);
       if (denom >= 0) continue;  // parallel, or seen from behind: rect lights emit from one side only
       float t = glm::dot(l.center - origin, n) / denom;
-      if (!(t > 0) || t >= best_t) continue;
+      if (!(t > 0) || t >= tmax) continue;
       vec3 local = origin + direction * t - l.center;
       float a = glm::dot(local, l.u) / glm::dot(l.u, l.u);
       float b = glm::dot(local, l.v) / glm::dot(l.v, l.v);
       if (std::abs(a) > 1 || std::abs(b) > 1) continue;
-      best_t = t;
-      best.radiance = l.radiance;
       float distance = before + t;
-      best.pdf = table.entry_pdf[i] * distance * distance / (-denom * table.shapes[i].area);
+      pdf = table.entry_pdf[i] * distance * distance / (-denom * table.shapes[i].area);
     } else if (l.type == light_type::sphere) {
       vec3 to = l.center - origin;
       float d2 = glm::dot(to, to);
@@ -354,14 +348,15 @@ area_light_hit intersect_area_lights(const render_scene& rs, vec3 origin, vec3 d
       float disc = b * b - (d2 - l.radius * l.radius);
       if (disc < 0) continue;
       float t = b - std::sqrt(disc);
-      if (!(t > 0) || t >= best_t) continue;
-      best_t = t;
-      best.radiance = l.radiance;
+      if (!(t > 0) || t >= tmax) continue;
       vec3 from_vertex = l.center - (origin - direction * before);  // as the light sampler saw it
-      best.pdf = table.entry_pdf[i] * uniform_cone_pdf_sin2(l.radius * l.radius / glm::dot(from_vertex, from_vertex));
+      pdf = table.entry_pdf[i] * uniform_cone_pdf_sin2(l.radius * l.radius / glm::dot(from_vertex, from_vertex));
+    } else {
+      continue;
     }
+    if (pdf > 0) radiance += l.radiance * power_heuristic(bsdf_pdf, pdf);
   }
-  return best;
+  return radiance;
 }
 
 }  // namespace relief

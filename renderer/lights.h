@@ -75,21 +75,19 @@ light_table build_light_table(const render_scene& rs, const light_options& optio
 // `normal` is the shading normal facing the outgoing direction (cosine sampling of a constant sky).
 light_sample sample_light(const render_scene& rs, vec3 position, vec3 normal, float u_select, glm::vec2 u);
 
-// Radiance reaching a ray that escapes the scene, and the light-sampling pdf of that direction.
-vec3 escaped_radiance(const render_scene& rs, vec3 direction);
-float escaped_light_pdf(const render_scene& rs, vec3 normal, vec3 direction);
+// A BSDF-sampled ray (solid-angle pdf `bsdf_pdf`; infinity: no MIS) that escapes the scene: the
+// environment and every sun disc it sees, each weighted by MIS against its own light-sampling pdf, as
+// pbrt-v4 weighs each light it finds. (Weighting their sum by the sum of their pdfs does not: where a
+// sun overlaps the sky, its weights and the sky's no longer sum to 1.) `normal` as sample_light's.
+vec3 escaped_light(const render_scene& rs, vec3 normal, vec3 direction, float bsdf_pdf);
 
 // A BSDF-sampled ray that hits an emissive triangle at `distance`: the light-sampling pdf.
 float emitter_hit_pdf(const render_scene& rs, int object, int triangle, vec3 direction, float distance);
 
-// Rect and sphere lights along a ray closer than `tmax`: the nearest one's radiance and
-// light-sampling pdf; radiance 0 when none is hit from its emitting side.
-struct area_light_hit {
-  vec3 radiance = {0, 0, 0};
-  float pdf = 0;
-};
-// `before` is the distance already travelled from the last scattering vertex (through cut-outs).
-area_light_hit intersect_area_lights(const render_scene& rs, vec3 origin, vec3 direction, float tmax, float before = 0);
+// Rect and sphere lights along a BSDF-sampled ray, closer than `tmax`: every one it passes (they block
+// nothing, not even each other), each weighted by MIS against its own light-sampling pdf. `before` is
+// the distance already travelled from the last scattering vertex (through cut-outs).
+vec3 area_lights_along(const render_scene& rs, vec3 origin, vec3 direction, float tmax, float before, float bsdf_pdf);
 
 vec3 environment_radiance(const environment_light& env, vec3 direction);
 

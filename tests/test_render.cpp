@@ -6,6 +6,7 @@
 #include "obj_loader.h"
 #include "obj_writer.h"
 #include "integrator.h"
+#include "log.h"
 #include "render_scene.h"
 #include "scene_error.h"
 #include "sampler.h"
@@ -157,7 +158,8 @@ TEST(Render, DiffusePlaneUnderPointLight) {
 // alone, direct light only: the mean radiance of the image.
 scene_data lit_scene();
 
-double plane_radiance_under(const light_data& light, float rho, float camera_height = 3) {
+double plane_radiance_under(const std::vector<light_data>& lights, float rho, float camera_height = 3,
+                            vec3 sky = vec3(0), int spp = 64) {
   scene_data s;
   s.meshes.push_back(ground_quad(20));
   s.materials.push_back(diffuse(vec3(rho)));
@@ -165,15 +167,19 @@ double plane_radiance_under(const light_data& light, float rho, float camera_hei
   o.mesh = 0;
   o.material = 0;
   s.objects.push_back(o);
-  s.lights.push_back(light);
+  s.lights = lights;
+  s.environment.color = sky;
   s.camera = camera_data{{0, camera_height, 0}, {0, 0, 0}, {0, 0, -1}, 1};
   auto rs = prepare_render_scene(s, 8, 8);
   render_options options;
-  options.spp = 64;
+  options.spp = spp;
   options.max_bounces = 0;
   options.quiet = true;
   render_stats stats;
   return mean_color(render_image(*rs, options, stats));
+}
+double plane_radiance_under(const light_data& light, float rho, float camera_height = 3) {
+  return plane_radiance_under(std::vector<light_data>{light}, rho, camera_height);
 }
 
 TEST(Render, AnalyticIrradianceFromRectSphereAndSpotLights) {
@@ -223,6 +229,75 @@ TEST(Render, AnalyticIrradianceFromRectSphereAndSpotLights) {
   EXPECT_NEAR(plane_radiance_under(spot, rho), point_expected * t * t, 0.01 * point_expected * t * t);
 }
 
+TEST(Render, OverlappingLightsAddUp) {
+  // Lamps block nothing, not even each other, and each is weighted by MIS against its own light
+  // sampling: a BSDF ray that passes through two lamps takes both (it took only the nearer, and the
+  // farther one's weights no longer summed to 1: 12% low here).
+  const float rho = 0.5f;
+  light_data small, large;
+  small.type = large.type = light_type::rect;
+  small.center = {0, 1.2f, 0}, small.u = {0.4f, 0, 0}, small.v = {0, 0, 0.4f}, small.radiance = vec3(1);
+  large.center = {0, 1.6f, 0}, large.u = {1.5f, 0, 0}, large.v = {0, 0, 1.5f}, large.radiance = vec3(1);
+  light_data sphere;
+  sphere.type = light_type::sphere, sphere.center = {0, 1.0f, 0}, sphere.radius = 0.3f, sphere.radiance = vec3(1);
+  auto with = [&](std::vector<light_data> lights) { return plane_radiance_under(lights, rho, 3, vec3(0)); };
+  // 1 bounce off the plane would add nothing here: max_bounces 0, and the plane sees only the lamps.
+  const double a = with({small}), b = with({large}), c = with({sphere});
+  const double ab = with({small, large}), cb = with({sphere, large});
+  std::printf("stacked lamps: %.5f + %.5f = %.5f, rendered together %.5f; sphere %.5f + %.5f, together %.5f\n", a, b,
+              a + b, ab, c, b, cb);
+  EXPECT_NEAR(ab, a + b, 0.01 * (a + b));
+  EXPECT_NEAR(cb, c + b, 0.01 * (c + b));
+}
+
+TEST(Render, SunDiscAndSkyAddUp) {
+  // A sun of angular size in a constant sky: where the disc overlaps the sky, a BSDF ray sees both,
+  // each weighted against its own light sampling. Weighting their sum by the sum of their pdfs lost
+  // 22% for a 90 degree sun. E = 3 (sun, straight down) + pi (sky) on a plane of albedo rho.
+  const float rho = 0.5f;
+  for (float angle : {30.0f, 90.0f}) {
+    light_data sun;
+    sun.type = light_type::directional;
+    sun.direction = {0, -1, 0};
+    sun.irradiance = vec3(3);
+    sun.angle = angle;
+    const double expected = rho / M_PI * 3 + rho * 1;
+    const double rendered = plane_radiance_under(std::vector<light_data>{sun}, rho, 3, vec3(1), 1024);  // 0.1% noise
+    std::printf("sun of %.0f degrees in a sky of 1: %.5f (expected %.5f)\n", angle, rendered, expected);
+    EXPECT_NEAR(rendered, expected, 0.005 * expected) << "angle " << angle;
+  }
+}
+
+TEST(Render, EmissiveCurvesAndTrianglesTogether) {
+  // An emissive curve beside an emissive quad: curves are not in the emitter set (their hits have no
+  // triangle), so their light comes from BSDF rays alone. Looking up a curve hit as a triangle crashed.
+  scene_data s = parse_scene_json(R"({ "relief": 1,
+    "camera": { "from": [0, 3, 1], "to": [0, 0, 0], "up": [0, 1, 0], "yfov": 60 },
+    "materials": { "plane": { "type": "diffuse", "base_color": [0.5, 0.5, 0.5] },
+                   "emit": { "type": "diffuse", "base_color": [0, 0, 0], "emission": [4, 4, 4] } },
+    "objects": [
+      { "name": "plane", "material": "plane",
+        "mesh": { "positions": [[-10, 0, 10], [10, 0, 10], [10, 0, -10], [-10, 0, -10]], "faces": [[0, 1, 2, 3]] } },
+      { "name": "lamp", "material": "emit",
+        "mesh": { "positions": [[-0.3, 2, -0.3], [0.3, 2, -0.3], [0.3, 2, 0.3], [-0.3, 2, 0.3]], "faces": [[0, 1, 2, 3]] } },
+      { "name": "tube", "material": "emit",
+        "bspline_curves": { "curves": [ { "points": [[-2, 0.5, 0], [-1, 0.5, 0], [0, 0.5, 0], [1, 0.5, 0], [2, 0.5, 0]], "radius": 0.1 } ] } } ] })",
+                                  std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/x.json");
+  clear_recorded_warnings();
+  auto rs = prepare_render_scene(s, 16, 16);
+  bool warned = false;
+  for (const std::string& w : recorded_warnings()) warned = warned || w.find("emissive curves are not sampled") != std::string::npos;
+  EXPECT_TRUE(warned);
+  render_options options;
+  options.spp = 16;
+  options.max_bounces = 1;
+  options.quiet = true;
+  render_stats stats;
+  film f = render_image(*rs, options, stats);
+  EXPECT_GT(mean_color(f), 0);
+  EXPECT_EQ(stats.nonfinite_samples, 0u);
+}
+
 // A sky map's negative texels emit nothing: they rendered negative pixels (-100 where the map said so).
 // lit_scene lit by `image` alone, as its environment map.
 scene_data sky_lit_scene(const std::shared_ptr<texture_image>& image) {
@@ -269,9 +344,10 @@ TEST(Render, EnvironmentRotationTurnsTheSkyAsObjectsTurn) {
   const mat4 turn = glm::rotate(mat4(1), glm::radians(90.0f), vec3(0, 1, 0));  // as transform.rotate [0, 90, 0]
   const vec3 centre = vec3(turn * glm::vec4(0, 0, -1, 0));
   EXPECT_NEAR(centre.x, -1, 1e-6f);
-  EXPECT_EQ(escaped_radiance(*rs, centre), vec3(1));
-  EXPECT_EQ(escaped_radiance(*rs, -centre), vec3(0));
-  EXPECT_EQ(escaped_radiance(*rs, vec3(0, 0, -1)), vec3(0));
+  const float no_mis = std::numeric_limits<float>::infinity();  // a BSDF pdf that gives every light weight 1
+  EXPECT_EQ(escaped_light(*rs, vec3(0, 1, 0), centre, no_mis), vec3(1));
+  EXPECT_EQ(escaped_light(*rs, vec3(0, 1, 0), -centre, no_mis), vec3(0));
+  EXPECT_EQ(escaped_light(*rs, vec3(0, 1, 0), vec3(0, 0, -1), no_mis), vec3(0));
 }
 
 TEST(Render, EnvironmentImportanceSamplingConvergesFasterToTheSameImage) {
@@ -855,31 +931,38 @@ TEST(Render, EveryOpenSubdivShapeRenders) {
 
 TEST(Render, GlassFurnace) {
   // A white rough glass cube under a uniform white sky: nothing absorbs, so every pixel is 1 (the
-  // BSDF's energy scaling keeps rough refraction from losing light).
-  scene_data s;
-  s.meshes.push_back(unit_cube());
-  material_data glass;
-  glass.base_color = {vec3(1), -1};
-  glass.metallic = {0, -1, 0};
-  glass.roughness = {0.3f, -1, 0};
-  glass.transmission = {1, -1, 0};
-  glass.ior = {1.5f, -1, 0};
-  s.materials.push_back(glass);
-  object_data o;
-  o.mesh = 0;
-  o.material = 0;
-  s.objects.push_back(o);
-  s.environment.color = vec3(1);
-  s.camera = camera_data{{1.5f, 1.2f, 2}, {0, 0, 0}, {0, 1, 0}, 40};
-  auto rs = prepare_render_scene(s, 32, 32);
-  render_options options;
-  options.spp = 64;
-  options.max_bounces = 64;
-  options.quiet = true;
-  render_stats stats;
-  film f = render_image(*rs, options, stats);
-  std::printf("glass furnace: mean %.4f\n", mean_color(f));
-  EXPECT_NEAR(mean_color(f), 1, 0.02);
+  // BSDF's energy scaling keeps rough refraction from losing light). So too for white mixes that
+  // transmit in part: seen from inside, their opaque part reflects back in (it absorbed: 0.745).
+  struct mix {
+    float metallic, transmission, roughness;
+  };
+  for (mix m : {mix{0, 1, 0.3f}, mix{0, 0.5f, 0.5f}, mix{0.5f, 1, 0.5f}, mix{0, 0.5f, 0}}) {
+    scene_data s;
+    s.meshes.push_back(unit_cube());
+    material_data glass;
+    glass.base_color = {vec3(1), -1};
+    glass.metallic = {m.metallic, -1, 0};
+    glass.roughness = {m.roughness, -1, 0};
+    glass.transmission = {m.transmission, -1, 0};
+    glass.ior = {1.5f, -1, 0};
+    s.materials.push_back(glass);
+    object_data o;
+    o.mesh = 0;
+    o.material = 0;
+    s.objects.push_back(o);
+    s.environment.color = vec3(1);
+    s.camera = camera_data{{1.5f, 1.2f, 2}, {0, 0, 0}, {0, 1, 0}, 40};
+    auto rs = prepare_render_scene(s, 32, 32);
+    render_options options;
+    options.spp = 64;
+    options.max_bounces = 64;
+    options.quiet = true;
+    render_stats stats;
+    film f = render_image(*rs, options, stats);
+    std::printf("furnace, metallic %.1f transmission %.1f roughness %.1f: mean %.4f\n", m.metallic, m.transmission,
+                m.roughness, mean_color(f));
+    EXPECT_NEAR(mean_color(f), 1, 0.02) << "metallic " << m.metallic << " transmission " << m.transmission;
+  }
 }
 
 TEST(Render, CutoutsLetLightAndViewThrough) {
@@ -937,6 +1020,10 @@ TEST(Render, CutoutsLetLightAndViewThrough) {
   EXPECT_NEAR(mean_albedo(render(alpha_mode::opaque, 1, false, 3)), 1.0, 1e-6);
   EXPECT_NEAR(mean_albedo(render(alpha_mode::mask, 1, true, 3)), 0.5 + 0.5 * 0.5, 0.02);
   EXPECT_NEAR(mean_albedo(render(alpha_mode::blend, 0.3f, false, 3)), 0.3 + 0.7 * 0.5, 0.02);
+  // Z is the floor's depth from the camera through a cover that lets every ray by (it was measured
+  // from the cover: 2.5).
+  film through = render(alpha_mode::blend, 0, false, 3);
+  EXPECT_NEAR(through.depth[16 * 32 + 16], 3, 1e-3);
   // Seen from under the cover, the floor gets the light the cover lets through.
   double lit = 0.5 / M_PI * 3 * std::abs(glm::normalize(vec3(0.3f, -1, 0.2f)).y);
   double opaque = mean_color(render(alpha_mode::opaque, 1, false, 0.25f));
