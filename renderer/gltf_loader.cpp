@@ -1,6 +1,7 @@
 #include "gltf_loader.h"
 
 #include "log.h"
+#include "obj_loader.h"
 #include "read_file.h"
 #include "scene_error.h"
 #include "texture_loader.h"
@@ -884,6 +885,31 @@ const char* mode_name(int mode) {
   return "unknown";
 }
 
+// glTF splits a vertex wherever its UV or normal changes (a textured box has 24 vertices, not 8): as a
+// subdivision cage it falls apart into separate patches with slits along every seam. A cage therefore
+// merges the vertices at equal positions, as an OBJ shares one `v` among faces with their own `vt`:
+// UVs, normals and tangents keep the file's vertex numbers as their face-varying indices, so the seams
+// stay UV seams. Colours stay indexed like positions, the first merged vertex's (a subdivided surface
+// carries no vertex colours).
+void weld_positions(polygon_mesh& mesh) {
+  std::map<std::tuple<float, float, float>, int> welded;  // exact equality (NaN was refused; -0 meets +0)
+  std::vector<int> welded_from(mesh.positions.size());
+  std::vector<vec3> positions;
+  std::vector<vec4> colors;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    const vec3 p = mesh.positions[i];
+    auto [it, inserted] = welded.try_emplace({p.x, p.y, p.z}, int(positions.size()));
+    if (inserted) {
+      positions.push_back(p);
+      if (!mesh.colors.empty()) colors.push_back(mesh.colors[i]);
+    }
+    welded_from[i] = it->second;
+  }
+  for (int& v : mesh.face_vertices) v = welded_from[size_t(v)];
+  mesh.positions = std::move(positions);
+  if (!mesh.colors.empty()) mesh.colors = std::move(colors);
+}
+
 // One polygon_mesh per (mesh, primitive, morph weights), shared by every node that instances the
 // mesh with those weights (none: all zero). Returns the scene mesh index, or -1 for a primitive that
 // is skipped (points, lines).
@@ -1053,6 +1079,17 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index, c
     for (size_t i = 0; i < vertex_count; ++i)
       mesh.colors[i] = {colors[components * i], colors[components * i + 1], colors[components * i + 2],
                         components == 4 ? colors[components * i + 3] : 1.0f};
+  }
+
+  // Only a cage is welded (after morphing): a plain mesh is traced with the file's vertices as they are.
+  if (ctx.options.subdivision.scheme != subdivision_scheme::none) {
+    weld_positions(mesh);
+    // A triangle with two corners at one point (or a strip's joining triangle) repeats a cage vertex.
+    repair_polygon_faces(mesh, where + " (welded by position as a subdivision cage)");
+    if (mesh.face_sizes.empty()) {
+      warn(ctx, where + ": every triangle collapses when its vertices are welded by position; skipped");
+      return -1;
+    }
   }
 
   ctx.scene.meshes.push_back(std::move(mesh));

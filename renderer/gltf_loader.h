@@ -1,7 +1,8 @@
 // Imports a glTF 2.0 file (.gltf or .glb, through tinygltf) into the authored scene: triangle meshes
 // with UVs, normals and tangents (morphed by their default weights), metallic-roughness materials and
 // their textures, the default scene's node hierarchy as object transforms, the first perspective
-// camera and KHR_lights_punctual lights.
+// camera and KHR_lights_punctual lights. A mesh imported as a subdivision cage has its vertices welded
+// by position (glTF splits them at UV and normal seams), its UVs and normals kept per corner.
 // Not imported: animation, skins, points and lines, occlusion, texture sets other than TEXCOORD_0.
 #pragma once
 
@@ -16,7 +17,7 @@ struct gltf_import_options {
   int material_override = -1;        // >= 0: every imported object uses this scene material
   bool import_camera = true;         // set scene.camera from the first camera node if scene.camera is unset
   bool import_lights = true;
-  subdivision_settings subdivision;  // copied onto every imported object
+  subdivision_settings subdivision;  // copied onto every imported object; a scheme welds the cages
   std::string name_prefix;           // prefix for object names
 };
 

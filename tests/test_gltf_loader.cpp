@@ -2,6 +2,7 @@
 
 #include "log.h"
 #include "scene_error.h"
+#include "scene_info.h"
 
 #include <gtest/gtest.h>
 
@@ -1225,6 +1226,111 @@ TEST_F(GltfLoaderTest, ImageErrorsNameTheFileAndOnlyUsedImagesAreRefused) {
   EXPECT_TRUE(any_warning_contains("missing_unused.gltf: images[0].uri: image file not found: " + (dir_ / "nope.png").string() +
                                    "; skipped, as nothing imported uses it"));
   EXPECT_EQ(recorded_warnings().size(), 1u);
+}
+
+// ---- subdivision cages ----
+
+// glTF splits vertices at UV and normal seams (BoxTextured: 24 for a cube). Taken as a Catmull-Clark
+// cage unwelded, it was six separate quads with 24 boundary edges, and the surface fell apart at the
+// box's edges. A cage is welded by position; the UVs and normals keep their corners.
+TEST_F(GltfLoaderTest, SubdivisionCageIsWeldedByPosition) {
+  scene_data plain;
+  import_gltf(box_path, plain, {});
+  gltf_import_options options;
+  options.subdivision.scheme = subdivision_scheme::catmull_clark;
+  scene_data subdivided;
+  import_gltf(box_path, subdivided, options);
+  EXPECT_TRUE(recorded_warnings().empty());
+  ASSERT_EQ(plain.meshes.size(), 1u);
+  ASSERT_EQ(subdivided.meshes.size(), 1u);
+  const polygon_mesh& split = plain.meshes[0];
+  const polygon_mesh& cage = subdivided.meshes[0];
+
+  EXPECT_EQ(split.positions.size(), 24u);  // a plain mesh stays as the file has it
+  EXPECT_EQ(compute_cage_stats(split, {}).boundary_edges, 24u);
+  EXPECT_EQ(cage.positions.size(), 8u);
+  const cage_stats stats = compute_cage_stats(cage, options.subdivision);
+  EXPECT_EQ(stats.boundary_edges, 0u);
+  EXPECT_EQ(stats.edges, 18u);  // a cube's 12 and one diagonal on each face
+  EXPECT_EQ(cage.face_sizes, split.face_sizes);
+  // Every corner keeps its position, UV, normal and tangent; only the position's index changed.
+  EXPECT_EQ(cage.uvs, split.uvs);
+  EXPECT_EQ(cage.face_uvs, split.face_vertices);
+  EXPECT_EQ(cage.normals, split.normals);
+  EXPECT_EQ(cage.face_normals, split.face_vertices);
+  ASSERT_EQ(cage.face_vertices.size(), split.face_vertices.size());
+  for (size_t c = 0; c < cage.face_vertices.size(); ++c)
+    EXPECT_EQ(cage.positions[size_t(cage.face_vertices[c])], split.positions[size_t(split.face_vertices[c])]) << c;
+}
+
+// A triangle with two corners (or their morphed positions) at one point: POSITION (9 vertices, at 0),
+// a morph target moving vertex 3 onto vertex 1 (at 108), TEXCOORD_0 (at 216), COLOR_0 (at 288) and
+// indices 0 1 2, 3 4 5, 0 1 6 (at 432); vertex 5 repeats vertex 2 and vertex 6 vertex 0.
+std::string seam_gltf(const std::string& nodes) {
+  std::vector<unsigned char> bytes;
+  append(bytes, std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 0, -1, 1, 1, 0, 0, 1, 0, 0, 0, 0, 5, 5, 5, 6, 6, 6});
+  append(bytes, std::vector<float>{0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0});
+  std::vector<float> uvs, colors;
+  for (int i = 0; i < 9; ++i) uvs.insert(uvs.end(), {0.1f * float(i), 0}), colors.insert(colors.end(), {float(i), 0, 0, 1});
+  append(bytes, uvs);
+  append(bytes, colors);
+  append(bytes, std::vector<uint16_t>{0, 1, 2, 3, 4, 5, 0, 1, 6});
+  return buffer_gltf(bytes, R"("bufferViews": [{"buffer": 0, "byteLength": 108}, {"buffer": 0, "byteOffset": 108, "byteLength": 108},
+      {"buffer": 0, "byteOffset": 216, "byteLength": 72}, {"buffer": 0, "byteOffset": 288, "byteLength": 144},
+      {"buffer": 0, "byteOffset": 432, "byteLength": 18}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 9, "type": "VEC3"},
+                  {"bufferView": 1, "componentType": 5126, "count": 9, "type": "VEC3"},
+                  {"bufferView": 2, "componentType": 5126, "count": 9, "type": "VEC2"},
+                  {"bufferView": 3, "componentType": 5126, "count": 9, "type": "VEC4"},
+                  {"bufferView": 4, "componentType": 5123, "count": 9, "type": "SCALAR"},
+                  {"bufferView": 4, "byteOffset": 12, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 2, "COLOR_0": 3}, "indices": 4,
+                                "targets": [{"POSITION": 1}]}], "weights": [1]},
+               {"primitives": [{"attributes": {"POSITION": 0}, "indices": 5}]}],
+    )" + nodes);
+}
+
+// Welding follows the morph, colours stay indexed like positions, and a triangle that the weld
+// collapses is removed with a warning naming the primitive (OpenSubdiv takes no repeated vertex).
+TEST_F(GltfLoaderTest, WeldedCageMorphsFirstAndDropsCollapsedTriangles) {
+  const std::string path = write("seam.gltf", seam_gltf(R"("nodes": [{"mesh": 0}, {"mesh": 0, "weights": [0]}])"));
+  scene_data plain;
+  import_gltf(path, plain, {});
+  EXPECT_TRUE(recorded_warnings().empty());
+  ASSERT_EQ(plain.meshes.size(), 2u);
+  EXPECT_EQ(plain.meshes[0].positions.size(), 9u);
+  EXPECT_EQ(plain.meshes[0].face_sizes.size(), 3u);
+
+  gltf_import_options options;
+  options.subdivision.scheme = subdivision_scheme::catmull_clark;
+  scene_data scene;
+  import_gltf(path, scene, options);
+  ASSERT_EQ(scene.objects.size(), 2u);
+  const polygon_mesh& morphed = scene.meshes[size_t(scene.objects[0].mesh)];
+  // Vertices 1 and 3 (moved onto it), 2 and 5, 0 and 6 meet; 7 and 8 are used by no face, but kept.
+  EXPECT_EQ(morphed.positions.size(), 6u);
+  EXPECT_EQ(morphed.face_sizes, (std::vector<int>{3, 3}));
+  EXPECT_EQ(morphed.face_vertices, (std::vector<int>{0, 1, 2, 1, 3, 2}));
+  EXPECT_EQ(morphed.face_uvs, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(morphed.uvs.size(), 9u);
+  EXPECT_EQ(morphed.removed_faces, (std::vector<int>{2}));
+  ASSERT_EQ(morphed.colors.size(), morphed.positions.size());
+  EXPECT_EQ(morphed.colors[1], vec4(1, 0, 0, 1));  // vertex 1's, the first of the two
+  EXPECT_EQ(morphed.colors[3], vec4(4, 0, 0, 1));
+  const polygon_mesh& unmorphed = scene.meshes[size_t(scene.objects[1].mesh)];
+  EXPECT_EQ(unmorphed.positions.size(), 7u);  // vertex 3 stays apart from vertex 1
+  EXPECT_EQ(unmorphed.face_vertices, (std::vector<int>{0, 1, 2, 3, 4, 2}));
+  EXPECT_TRUE(any_warning_contains("seam.gltf: meshes[0].primitives[0] (welded by position as a subdivision cage): "
+                                   "1 face(s) repeat a vertex: the repeats are dropped, and 1 face(s) left with fewer "
+                                   "than 3 vertices are removed"));
+
+  // A primitive of collapsed triangles only is skipped as one without triangles is.
+  clear_recorded_warnings();
+  scene_data collapsed;
+  import_gltf(write("collapsed.gltf", seam_gltf(R"("nodes": [{"mesh": 1}])")), collapsed, options);
+  EXPECT_TRUE(collapsed.objects.empty());
+  EXPECT_TRUE(any_warning_contains("collapsed.gltf: meshes[1].primitives[0]: every triangle collapses when its vertices "
+                                   "are welded by position; skipped"));
 }
 
 }  // namespace
