@@ -84,6 +84,17 @@ static std::map<std::pair<int, int>, cage_edge> cage_edges(const polygon_mesh& c
   return edges;
 }
 
+// The cage's vertices: how many edges each has, and how many of those are on the boundary (one face).
+struct cage_vertex {
+  size_t edges = 0, boundary_edges = 0;
+};
+static std::vector<cage_vertex> cage_vertices(const polygon_mesh& cage, const std::map<std::pair<int, int>, cage_edge>& edges) {
+  std::vector<cage_vertex> vertices(cage.positions.size());
+  for (const auto& [edge, use] : edges)
+    for (int v : {edge.first, edge.second}) ++vertices[size_t(v)].edges, vertices[size_t(v)].boundary_edges += use.faces == 1;
+  return vertices;
+}
+
 // Why an object cannot go to Embree's subdivision geometry, or empty when it can.
 static std::string embree_refusal(const polygon_mesh& cage, const std::map<std::pair<int, int>, cage_edge>& edges,
                                   const subdivision_settings& s, const material_data& m) {
@@ -93,9 +104,9 @@ static std::string embree_refusal(const polygon_mesh& cage, const std::map<std::
   if (is_emissive(m)) return "emissive surfaces are sampled as triangles";
   for (int size : cage.face_sizes)
     if (size > embree_max_face_size) return "Embree takes faces of at most 15 vertices, it has one of " + std::to_string(size);
-  std::vector<size_t> valence(cage.positions.size(), 0);
-  for (const auto& [edge, use] : edges) ++valence[size_t(edge.first)], ++valence[size_t(edge.second)];
-  if (size_t most = valence.empty() ? 0 : *std::max_element(valence.begin(), valence.end()); most > embree_max_valence)
+  size_t most = 0;
+  for (const cage_vertex& v : cage_vertices(cage, edges)) most = std::max(most, v.edges);
+  if (most > embree_max_valence)
     return "Embree drops the faces around a vertex of more than 64 edges, it has one of " + std::to_string(most);
   return {};
 }
@@ -118,6 +129,16 @@ static std::string embree_differences(const polygon_mesh& cage, const std::map<s
   }
   for (const corner_data& c : s.corners) semi_sharp = semi_sharp || (c.sharpness > 0 && c.sharpness < 10);
   if (semi_sharp) found.push_back("semi-sharp creases (Embree's rule is neither OpenSubdiv's uniform nor its Chaikin one: up to 5%)");
+  // Under edge-only, a corner of the boundary (two edges, both on it) is smoothed by Embree's own
+  // rule, unless an infinitely sharp corner pins it (measured with bare Embree: not Relief's mapping).
+  std::vector<cage_vertex> vertices = cage_vertices(cage, edges);
+  std::vector<char> pinned(vertices.size(), 0);
+  for (const corner_data& c : s.corners) pinned[size_t(c.vertex)] = pinned[size_t(c.vertex)] || c.sharpness >= 10;
+  bool smoothed_corner = false;
+  for (size_t v = 0; v < vertices.size(); ++v)
+    smoothed_corner = smoothed_corner || (vertices[v].edges == 2 && vertices[v].boundary_edges == 2 && !pinned[v]);
+  if (smoothed_corner && s.boundary == boundary_interpolation::edge_only)
+    found.push_back("boundary edge-only at corners of the boundary (Embree's smooth boundary rounds them differently: 0.15% of the shape's size)");
   if (boundary_creases && s.boundary == boundary_interpolation::none)
     found.push_back("creases on boundary edges under boundary none (Embree drops the boundary faces; OpenSubdiv keeps them)");
   if (std::any_of(edges.begin(), edges.end(), [](const auto& e) { return e.second.faces > 2 || std::abs(e.second.direction) > 1; }))
@@ -135,9 +156,14 @@ static embree_subdivision_cage make_embree_cage(const polygon_mesh& cage, const 
   e.face_sizes.assign(cage.face_sizes.begin(), cage.face_sizes.end());
   e.indices.assign(cage.face_vertices.begin(), cage.face_vertices.end());
   e.positions = cage.positions;
-  if (!cage.face_uvs.empty()) {
-    e.uv_indices.assign(cage.face_uvs.begin(), cage.face_uvs.end());
-    e.uvs = cage.uvs;
+  // Embree builds the UV topology from its index buffer alone, so a `vt` index reused at other vertices
+  // (cube.obj's six faces share vt 1..4) would glue faces that are not neighbours. OpenSubdiv's
+  // face-varying topology is relative to the vertices: one UV index per (vertex, uv) pair matches it.
+  std::map<std::pair<int, int>, uint32_t> uv_index;
+  for (size_t i = 0; i < cage.face_uvs.size(); ++i) {
+    auto [it, added] = uv_index.emplace(std::make_pair(cage.face_vertices[i], cage.face_uvs[i]), uint32_t(e.uvs.size()));
+    if (added) e.uvs.push_back(cage.uvs[size_t(cage.face_uvs[i])]);
+    e.uv_indices.push_back(it->second);
   }
   e.levels.assign(rates.begin(), rates.end());
   // Sharpness 10 is OpenSubdiv's "infinitely sharp"; an edge given twice keeps its last sharpness.

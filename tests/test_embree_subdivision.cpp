@@ -3,7 +3,8 @@
 // the shape and the size of the difference); renders of creased cubes, an extraordinary-vertex shape and
 // a displaced object agree within the seed-to-seed noise, and their depth AOVs within 0.5% on 99% of
 // covered pixels; the level buffer holds the OpenSubdiv path's edge rates, equal on both halves of every
-// edge; Loop and bilinear objects fall back to OpenSubdiv with a warning naming them.
+// edge; Loop and bilinear objects fall back to OpenSubdiv with a warning naming them; a cage reusing `vt`
+// indices at other vertices gets OpenSubdiv's UVs; edge-only boundary corners, which differ, warn.
 #include "integrator.h"
 #include "log.h"
 #include "obj_loader.h"
@@ -28,10 +29,15 @@ subdivision_settings catmark_settings(const polygon_mesh& cage) {
   return s;
 }
 
-// The largest distance, relative to the bounding-box diagonal, between OpenSubdiv's limit points (its
-// tessellation's vertices at patch coordinates) and Embree's limit surface at the same (face, u, v).
-// Quads only: Embree encodes other faces' (u, v) by sub-patch.
-double worst_limit_difference(const polygon_mesh& cage, const subdivision_settings& settings) {
+struct limit_difference {
+  double position = 0;  // relative to the bounding-box diagonal
+  double uv = 0;        // in UV units
+};
+
+// The largest differences between OpenSubdiv's limit points (its tessellation's vertices at patch
+// coordinates) and Embree's limit surface at the same (face, u, v): in position, relative to the
+// bounding-box diagonal, and in UV. Quads only: Embree encodes other faces' (u, v) by sub-patch.
+limit_difference worst_limit_difference(const polygon_mesh& cage, const subdivision_settings& settings) {
   subdivision_settings uniform = settings;
   uniform.adaptive = false;
   uniform.level = 2;
@@ -51,7 +57,8 @@ double worst_limit_difference(const polygon_mesh& cage, const subdivision_settin
   EXPECT_TRUE(rs->objects[0].embree_subdivision);
   vec3 lo(1e30f), hi(-1e30f);
   for (const vec3& p : cage.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
-  double diagonal = glm::length(hi - lo), worst = 0;
+  double diagonal = glm::length(hi - lo);
+  limit_difference worst;
   std::vector<int> face_size(cage.face_sizes.begin(), cage.face_sizes.end());
   for (size_t t = 0; t < osd.triangles.size(); ++t) {
     int face = osd.triangle_faces[t];
@@ -59,7 +66,8 @@ double worst_limit_difference(const polygon_mesh& cage, const subdivision_settin
     for (int k = 0; k < 3; ++k) {
       uint32_t v = osd.triangles[t][k];
       subdivision_point q = rs->embree->evaluate_subdivision(0, unsigned(face), osd.patch_coords[v].x, osd.patch_coords[v].y);
-      worst = std::max(worst, double(glm::length(q.p - osd.positions[v])) / diagonal);
+      worst.position = std::max(worst.position, double(glm::length(q.p - osd.positions[v])) / diagonal);
+      if (q.has_uv && !osd.uvs.empty()) worst.uv = std::max(worst.uv, double(glm::length(q.uv - osd.uvs[v])));
     }
   }
   return worst;
@@ -80,7 +88,7 @@ TEST(EmbreeSubdivision, LimitSurfaceAgreesWithOpenSubdivOnTheRegressionShapes) {
       {"catmark_edgeonly.obj", {2.0e-3, "semi-sharp creases on a boundary"}},
       {"catmark_helmet.obj", {2.4e-4, "semi-sharp creases"}},
       {"catmark_inf_crease0.obj", {2.7e-4, "infinitely sharp creases at an extraordinary vertex: Embree approximates"}},
-      {"catmark_gregory_test6.obj", {1.6e-3, "infinitely sharp creases at an extraordinary vertex: Embree approximates"}},
+      {"catmark_gregory_test6.obj", {1.6e-3, "boundary edge-only at corners of the boundary: Embree's smooth boundary rounds them"}},
       {"catmark_hole_test1.obj", {1.24e-1, "holes: Embree removes hole faces from the topology, OpenSubdiv keeps them as neighbours"}},
       {"catmark_hole_test2.obj", {5.8e-2, "holes"}},
       {"catmark_fan.obj", {4.5e-2, "non-manifold edges"}},
@@ -98,7 +106,7 @@ TEST(EmbreeSubdivision, LimitSurfaceAgreesWithOpenSubdivOnTheRegressionShapes) {
     bool quads = false;
     for (int size : cage.face_sizes) quads = quads || size == 4;
     if (!quads) continue;
-    double worst = worst_limit_difference(cage, catmark_settings(cage));
+    double worst = worst_limit_difference(cage, catmark_settings(cage)).position;
     auto it = known.find(name);
     std::printf("  %-30s worst %.2e%s%s\n", name.c_str(), worst, it != known.end() ? "  known: " : "",
                 it != known.end() ? it->second.second : "");
@@ -395,4 +403,71 @@ TEST(EmbreeSubdivision, HitAttributesMatchOpenSubdivs) {
   EXPECT_LT(sum_dpdu / n, 0.02);
   EXPECT_LT(sum_dndu / n, 0.05);
   EXPECT_LT(sum_bump, 0.3 * sum_bump_effect);
+}
+
+TEST(EmbreeSubdivision, UvsFollowTheVertexTopologyWhereVtIndicesAreShared) {
+  // cube.obj's six faces reuse vt 1..4: OpenSubdiv's face-varying topology is relative to the
+  // vertices, so each face is its own UV chart; Embree's is read from the UV indices alone, and given
+  // them verbatim it glued faces that are not neighbours (measured: UVs off by up to 0.33).
+  polygon_mesh cage = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/cube.obj");
+  limit_difference d = worst_limit_difference(cage, catmark_settings(cage));
+  std::printf("  cube.obj (vt shared across faces): worst position %.2e, worst uv %.2e\n", d.position, d.uv);
+  EXPECT_LT(d.position, 1e-5);
+  EXPECT_LT(d.uv, 1e-5);
+}
+
+namespace {
+
+// An n x n grid of unit quads in z = 0, with a bump so that its limit surface is not a plane.
+polygon_mesh bumpy_grid(int n) {
+  polygon_mesh cage;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) cage.positions.push_back({float(i), float(j), 0.3f * float((i * 7 + j * 3) % 5) / 4});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      int v = j * (n + 1) + i;
+      cage.face_sizes.push_back(4);
+      for (int k : {v, v + 1, v + n + 2, v + n + 1}) cage.face_vertices.push_back(k);
+    }
+  return cage;
+}
+
+// The limit difference and the warnings that preparing the cage for Embree gave.
+std::pair<limit_difference, std::vector<std::string>> embree_on(const polygon_mesh& cage, const subdivision_settings& s) {
+  clear_recorded_warnings();
+  limit_difference d = worst_limit_difference(cage, s);
+  return {d, recorded_warnings()};
+}
+
+}  // namespace
+
+TEST(EmbreeSubdivision, WarnsWhereEdgeOnlyCornersDiffer) {
+  // Measured with bare Embree against OpenSubdiv's exact limit: under edge-only, Embree's
+  // SMOOTH_BOUNDARY (the closest of its modes) rounds a corner of the boundary by a rule of its own;
+  // an infinitely sharp corner pins it, and both agree again.
+  polygon_mesh grid = bumpy_grid(4);
+  subdivision_settings s;
+  s.scheme = subdivision_scheme::catmull_clark;
+  s.boundary = boundary_interpolation::edge_only;
+  auto [rounded, warned] = embree_on(grid, s);
+  std::printf("  4x4 grid, edge-only: worst %.2e\n", rounded.position);
+  EXPECT_GT(rounded.position, 3e-4);
+  EXPECT_LT(rounded.position, 3e-3);
+  ASSERT_EQ(warned.size(), 1u);
+  EXPECT_NE(warned[0].find("differs from OpenSubdiv's here: boundary edge-only at corners of the boundary"), std::string::npos) << warned[0];
+
+  for (int corner : {0, 4, 20, 24}) s.corners.push_back({corner, 10});
+  auto [pinned, quiet] = embree_on(grid, s);
+  std::printf("  4x4 grid, edge-only, corners pinned: worst %.2e\n", pinned.position);
+  EXPECT_LT(pinned.position, 1e-5);
+  EXPECT_TRUE(quiet.empty()) << quiet[0];
+
+  // Edge-and-corner, with infinitely sharp corners inside and on the boundary: Embree takes
+  // sharpness infinity exactly (a large finite weight such as 1e30 would be off by about 1e-4).
+  s.boundary = boundary_interpolation::edge_and_corner;
+  s.corners = {{12, 10}, {2, 10}};
+  auto [sharp, none] = embree_on(grid, s);
+  std::printf("  4x4 grid, infinitely sharp corners: worst %.2e\n", sharp.position);
+  EXPECT_LT(sharp.position, 1e-5);
+  EXPECT_TRUE(none.empty()) << none[0];
 }
