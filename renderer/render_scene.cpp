@@ -336,8 +336,10 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
           }
           return shade(in);
         };
-      // A vector displacement's derivatives are not modelled, so its normals come from the displaced
-      // triangles whatever the material asks.
+      // A vector displacement tears at UV seams, where each face's own frame and texels move a shared
+      // point differently (its one owner places it): a neighbour's analytic normal there belongs to
+      // another surface (dark streaks along the seams, measured). Normals from the displaced triangles
+      // follow the geometry as placed.
       displacement.normals = material.smooth_displaced_normals || material.vector_displacement.texture >= 0
                                  ? displaced_normals::smooth
                                  : displaced_normals::analytic;

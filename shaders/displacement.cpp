@@ -1,5 +1,7 @@
 #include "displacement.h"
 
+#include "tangents.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -40,20 +42,53 @@ displacement_output displace(const material_data& m, const std::vector<texture_b
     out.amount = d;
   }
   if (m.vector_displacement.texture >= 0) {
-    const float scale = eval_float(m.vector_displacement.scale, textures, shading_uv{in.uv, in.footprint, {1, 1, 1, 1}});
-    vec3 v = vec3(lookup_texture(textures[m.vector_displacement.texture], in.uv, in.footprint)) * scale;
-    vec3 offset = v;
-    if (m.vector_displacement.space == vector_space::tangent) {
-      // Tangent frame: T along dP/du, B = N x T, as the normal-map convention (x = u, y = v, z = N).
-      vec3 t = in.dpdu - in.n * glm::dot(in.n, in.dpdu);
-      t = glm::length(t) > 0 ? glm::normalize(t) : vec3(1, 0, 0);
-      vec3 b = glm::cross(in.n, t);
-      if (glm::dot(b, in.dpdv) < 0) b = -b;
-      offset = v.x * t + v.y * b + v.z * in.n;
+    // offset = s V(uv), in object space or in the frame (T, B, N), with its derivatives by the chain
+    // rule through the texture coordinates, as the height's: dV/du = (dV/duv) duv/du per channel.
+    const vector_displacement_data& vd = m.vector_displacement;
+    const texture_binding& map = textures[vd.texture];
+    const vec3 v = vec3(lookup_texture(map, in.uv, in.footprint));
+    vec3 dv_du(0), dv_dv(0);
+    for (int c = 0; c < 3; ++c) {
+      const vec2 d_duv = lookup_texture_gradient(map, in.uv, in.footprint, c).d_duv;
+      dv_du[c] = glm::dot(d_duv, in.duv_du);
+      dv_dv[c] = glm::dot(d_duv, in.duv_dv);
+    }
+    // A textured scale by the product rule: d(s V)/du = s dV/du + (ds/du) V.
+    const texture_gradient s = eval_float_gradient(vd.scale, textures, in.uv, in.footprint);
+    vec3 offset = s.value * v;
+    vec3 doffset_du = s.value * dv_du + glm::dot(s.d_duv, in.duv_du) * v;
+    vec3 doffset_dv = s.value * dv_dv + glm::dot(s.d_duv, in.duv_dv) * v;
+    if (vd.space == vector_space::tangent) {
+      // The frame of normal mapping (and of Cycles' tangent-space vector displacement): T along
+      // increasing texture u, B = w N x T along increasing v, N the normal. Without usable UVs, T
+      // along dP/du and B on dP/dv's side.
+      const glm::vec4 tangent = uv_aligned_tangent(in.n, in.dpdu, in.dpdv, in.duv_du, in.duv_dv);
+      vec3 t = vec3(tangent), b;
+      if (tangent.w != 0) {
+        b = tangent.w * glm::cross(in.n, t);
+      } else {
+        t = in.dpdu - in.n * glm::dot(in.n, in.dpdu);
+        t = glm::length(t) > 0 ? glm::normalize(t) : vec3(1, 0, 0);
+        b = glm::cross(in.n, t);
+        if (glm::dot(b, in.dpdv) < 0) b = -b;
+      }
+      // d(V.x T + V.y B + V.z N)/du: the frame turns with the surface, N by dN/du, and T and B, which
+      // stay orthogonal to N, by -(T . dN/du) N and -(B . dN/du) N (from d(T . N) = 0). Their turning
+      // within the tangent plane (the UV directions rotating along the surface) is neglected: zero on
+      // a flat patch with affine UVs and on a cylinder; largest near the poles of a sphere's UV grid.
+      const vec3 scaled = offset;
+      offset = scaled.x * t + scaled.y * b + scaled.z * in.n;
+      auto frame_derivative = [&](vec3 dv, vec3 dn) {
+        return dv.x * t + dv.y * b + dv.z * in.n + scaled.z * dn -
+               (scaled.x * glm::dot(t, dn) + scaled.y * glm::dot(b, dn)) * in.n;
+      };
+      doffset_du = frame_derivative(doffset_du, in.dndu);
+      doffset_dv = frame_derivative(doffset_dv, in.dndv);
     }
     out.p += offset;
+    out.dpdu += doffset_du;
+    out.dpdv += doffset_dv;
     out.amount += glm::dot(offset, in.n);
-    // Derivatives of a vector displacement are not modelled: normals come from the displaced mesh.
   }
   return out;
 }

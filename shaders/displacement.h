@@ -1,7 +1,8 @@
 // True displacement, run at each tessellated vertex: the scalar height field `height` (displaced
-// distance scale * (h - midlevel) along the limit normal) and the vector displacement map (tangent or
-// object space), with the displaced surface's derivatives for analytic normals:
-// dP'/du = dP/du + (dd/du) N + d dN/du, likewise v (the lecture's formula). It knows nothing of meshes.
+// distance scale * (h - midlevel) along the limit normal) and the vector displacement map (object
+// space, or tangent space: x along increasing texture u, y along v, z along N, as normal maps), with
+// the displaced surface's derivatives for analytic normals: dP'/du = dP/du + (dd/du) N + d dN/du,
+// likewise v (the lecture's formula), plus d(offset)/du for a vector. It knows nothing of meshes.
 #pragma once
 
 #include "material.h"

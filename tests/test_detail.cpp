@@ -760,6 +760,103 @@ TEST(Detail, DisplacementScaleAndMidlevelTakeTextures) {
   EXPECT_NEAR(displaced(vector, 0.5f).p.z, 0.5f * 0.5f, 1e-4f) << "level's z = 0.5 times the ramp's 0.5";
 }
 
+// A tangent-space vector displacement's x runs along increasing texture u and y along v, whatever the
+// patch's own (u, v) (the README's frame, as normal maps and Cycles): on a plane with UVs rotated by 90
+// degrees (texture u along -z) or mirrored (u along -x), (0.1, 0, 0) moved 0.1 along dP/du, +x, in both.
+TEST(Detail, TangentVectorDisplacementFollowsTheUVs) {
+  texture_image constant;
+  constant.width = constant.height = 2;
+  std::vector<texture_binding> textures(1);
+  textures[0].image = &constant, textures[0].width = textures[0].height = 2;
+  material_data m;
+  m.vector_displacement = {0, vector_space::tangent, {1, -1, 0}};
+  struct placement {
+    const char* name;
+    vec2 duv_du, duv_dv;  // the patch runs along +x (u) and -z (v)
+    vec3 along_u, along_v;
+  };
+  for (placement p : {placement{"plain", {1, 0}, {0, 1}, {1, 0, 0}, {0, 0, -1}},
+                      placement{"rotated", {0, -1}, {1, 0}, {0, 0, -1}, {-1, 0, 0}},
+                      placement{"mirrored", {-1, 0}, {0, 1}, {-1, 0, 0}, {0, 0, -1}}}) {
+    displacement_input in;
+    in.p = {0, 0, 0}, in.n = {0, 1, 0}, in.dpdu = {1, 0, 0}, in.dpdv = {0, 0, -1};
+    in.uv = {0.5f, 0.5f}, in.duv_du = p.duv_du, in.duv_dv = p.duv_dv;
+    constant.texels.assign(4, glm::vec4(0.1f, 0, 0, 1));
+    EXPECT_NEAR(glm::length(displace(m, textures, in).p - 0.1f * p.along_u), 0, 1e-6f) << p.name << ": x along u";
+    constant.texels.assign(4, glm::vec4(0, 0.1f, 0, 1));
+    EXPECT_NEAR(glm::length(displace(m, textures, in).p - 0.1f * p.along_v), 0, 1e-6f) << p.name << ": y along v";
+    constant.texels.assign(4, glm::vec4(0, 0, 0.1f, 1));
+    displacement_output up = displace(m, textures, in);
+    EXPECT_NEAR(glm::length(up.p - vec3(0, 0.1f, 0)), 0, 1e-6f) << p.name << ": z along N";
+    EXPECT_NEAR(up.amount, 0.1f, 1e-6f) << p.name;
+  }
+}
+
+// A vector displacement's slope enters the displaced derivatives, so the analytic normal sees it (the
+// Embree back end and the normal bake shade with it): V = (0, 0, a u) on a plane is the height ramp
+// h = u of scale a, normal (-a, 0, 1) / |.|, in either space. A ramp along x stretches dP/du by 1 + a
+// and one along y shears it. Before, dP/du and dP/dv stayed the plane's: the normal (0, 0, 1).
+TEST(Detail, VectorDisplacementSlopeEntersTheNormal) {
+  // Texture 0, the vector: channel c holds u (texel centres at (i + 0.5) / 64) times `along`'s c.
+  // Texture 1, the height: u in every channel.
+  texture_image ramp, height_ramp;
+  ramp.width = height_ramp.width = 64, ramp.height = height_ramp.height = 1;
+  std::vector<texture_binding> textures(2);
+  textures[0].image = &ramp, textures[1].image = &height_ramp;
+  for (texture_binding& t : textures) t.width = 64, t.height = 1, t.wrap_u = t.wrap_v = texture_wrap::clamp;
+  auto fill = [&](vec3 along) {
+    ramp.texels.clear();
+    for (int i = 0; i < 64; ++i) ramp.texels.push_back(glm::vec4(along * ((i + 0.5f) / 64), 1));
+  };
+  for (int i = 0; i < 64; ++i) height_ramp.texels.push_back(glm::vec4((i + 0.5f) / 64));
+  const float a = 0.5f;
+  auto at = [](float u) {
+    displacement_input in;
+    in.p = {u, 0.5f, 0}, in.n = {0, 0, 1}, in.dpdu = {1, 0, 0}, in.dpdv = {0, 1, 0}, in.uv = {u, 0.5f};
+    return in;
+  };
+  auto normal = [](const displacement_output& out) { return glm::normalize(glm::cross(out.dpdu, out.dpdv)); };
+  material_data height;
+  height.height = {1, {a, -1, 0}, {0, -1, 0}};
+  const vec3 expected = glm::normalize(vec3(-a, 0, 1));
+  for (vector_space space : {vector_space::object, vector_space::tangent}) {
+    const char* name = enum_to_name(space);
+    material_data vd;
+    vd.vector_displacement = {0, space, {a, -1, 0}};
+    for (float u : {0.25f, 0.5f, 0.7f}) {
+      fill({0, 0, 1});
+      displacement_output lifted = displace(vd, textures, at(u)), ramped = displace(height, textures, at(u));
+      EXPECT_NEAR(glm::length(normal(lifted) - expected), 0, 1e-3f) << name << " at u = " << u;
+      EXPECT_NEAR(glm::length(normal(lifted) - normal(ramped)), 0, 1e-4f) << name << " as the height ramp";
+      EXPECT_NEAR(lifted.amount, ramped.amount, 1e-5f) << name;
+      fill({1, 0, 0});
+      EXPECT_NEAR(glm::length(displace(vd, textures, at(u)).dpdu - vec3(1 + a, 0, 0)), 0, 1e-3f) << name << ": stretched";
+      fill({0, 1, 0});
+      EXPECT_NEAR(glm::length(displace(vd, textures, at(u)).dpdu - vec3(1, a, 0)), 0, 1e-3f) << name << ": sheared";
+    }
+  }
+  // Through rotated UVs (texture u along -z, the patch's v): the surface y = a s = -a z, normal (0, 1, a) / |.|.
+  fill({0, 0, 1});
+  material_data vd;
+  vd.vector_displacement = {0, vector_space::tangent, {a, -1, 0}};
+  displacement_input in;
+  in.p = {0.5f, 0, -0.4f}, in.n = {0, 1, 0}, in.dpdu = {1, 0, 0}, in.dpdv = {0, 0, -1};
+  in.uv = {0.4f, 0.5f}, in.duv_du = {0, -1}, in.duv_dv = {1, 0};
+  EXPECT_NEAR(glm::length(normal(displace(vd, textures, in)) - glm::normalize(vec3(0, 1, a))), 0, 1e-3f) << "rotated UVs";
+  // On a cylinder of radius 1 (u the angle, v the axis) a constant tangent-space (c, 0, d) moves P to
+  // (1 + d) N + c T, whose dP/du is (1 + d) T - c N: the frame turns with the surface.
+  ramp.texels.assign(64, glm::vec4(0.1f, 0, 0.2f, 1));
+  const float theta = 0.7f;
+  const vec3 n(std::cos(theta), std::sin(theta), 0), t(-std::sin(theta), std::cos(theta), 0);
+  in.p = n, in.n = n, in.dpdu = t, in.dpdv = {0, 0, 1}, in.dndu = t, in.dndv = {0, 0, 0};
+  in.uv = {0.5f, 0.5f}, in.duv_du = {1, 0}, in.duv_dv = {0, 1};
+  vd.vector_displacement.scale.factor = 1;
+  displacement_output wrapped = displace(vd, textures, in);
+  EXPECT_NEAR(glm::length(wrapped.p - (1.2f * n + 0.1f * t)), 0, 1e-6f);
+  EXPECT_NEAR(glm::length(wrapped.dpdu - (1.2f * t - 0.1f * n)), 0, 1e-5f) << "the cylinder's dP/du";
+  EXPECT_NEAR(glm::length(wrapped.dpdv - vec3(0, 0, 1)), 0, 1e-6f);
+}
+
 // Heights are in object units, in every mode, as Cycles' object-space displacement: a plane with a
 // height ramp (d = 0.1 u, u across its 2 object units) has the world slope 0.05 sy / sx under a scale
 // (sx, sy, sz). Bump used the height in world units (0.025 at scale 2, where displacement gave 0.05),
