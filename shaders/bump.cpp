@@ -5,19 +5,28 @@
 
 namespace relief {
 
+// Half a texel of `t` as steps along the mesh's u and v: through its UV transform, which a tiling
+// of 8 makes 8 times smaller there (the floor was taken in the texture's own UVs: 4 texels then).
+static vec2 half_texel_steps(const texture_binding& t) {
+  const vec2 fallback(5e-4f);
+  if (t.width <= 0 || t.height <= 0) return fallback;
+  const vec2 o = apply_uv_transform(t.transform, vec2(0));
+  const vec2 ju = apply_uv_transform(t.transform, vec2(1, 0)) - o, jv = apply_uv_transform(t.transform, vec2(0, 1)) - o;
+  // Texels crossed per unit of u (of v), along the texture's two axes: the step keeps both within half.
+  const float per_u = std::max(std::abs(ju.x) * float(t.width), std::abs(ju.y) * float(t.height));
+  const float per_v = std::max(std::abs(jv.x) * float(t.width), std::abs(jv.y) * float(t.height));
+  return {per_u > 0 ? 0.5f / per_u : fallback.x, per_v > 0 ? 0.5f / per_v : fallback.y};
+}
+
 vec3 bump_normal(const material_data& m, const std::vector<texture_binding>& textures, const bump_input& in) {
   if (m.height.texture < 0 || glm::length(glm::cross(in.dpdu, in.dpdv)) <= 0) return in.n;
   const texture_binding& texture = textures[m.height.texture];
   // Steps: half the footprint's extent along u and v, at least half a texel of the finest texture
   // the displacement reads (a textured scale or midlevel may be finer than the height).
-  float texel_u = texture.width > 0 ? 0.5f / texture.width : 5e-4f;
-  float texel_v = texture.height > 0 ? 0.5f / texture.height : 5e-4f;
-  for (const float_param* p : {&m.height.scale, &m.height.midlevel}) {
-    if (p->texture < 0) continue;
-    const texture_binding& t = textures[size_t(p->texture)];
-    if (t.width > 0) texel_u = std::min(texel_u, 0.5f / t.width);
-    if (t.height > 0) texel_v = std::min(texel_v, 0.5f / t.height);
-  }
+  vec2 texel = half_texel_steps(texture);
+  for (const float_param* p : {&m.height.scale, &m.height.midlevel})
+    if (p->texture >= 0) texel = glm::min(texel, half_texel_steps(textures[size_t(p->texture)]));
+  const float texel_u = texel.x, texel_v = texel.y;
   float du = std::max(0.5f * (std::abs(in.footprint.duv_dx.x) + std::abs(in.footprint.duv_dy.x)), texel_u);
   float dv = std::max(0.5f * (std::abs(in.footprint.duv_dx.y) + std::abs(in.footprint.duv_dy.y)), texel_v);
   auto d = [&](vec2 uv) {

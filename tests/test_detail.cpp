@@ -87,6 +87,33 @@ TEST(Detail, BumpAndDisplacedNormalsMatchTheAnalyticNormal) {
   EXPECT_LT(worst_displaced, 1e-3);
 }
 
+TEST(Detail, BumpStepsAreHalfATexelThroughTheUvTransform) {
+  // The sine's texture (64 texels, 2 periods) tiled 8 times along u: 16 periods across the plane, 32
+  // texels each. Half a texel is 1/1024 of the plane's u; taken in the texture's own UVs it was 4
+  // texels, whose central differences flattened the slope by 10%.
+  auto image = sine_height(64);
+  std::vector<texture_binding> textures(1);
+  textures[0].image = image.get();
+  textures[0].width = image->width;
+  textures[0].height = image->height;
+  textures[0].transform.scale = {8, 1};
+  const float scale = 0.005f, periods = 8 * k;
+  const material_data m = sine_material(0, scale);
+  double worst = 0;
+  for (float u = 0.003f; u < 1; u += 0.00371f) {
+    const float slope = 0.5f * scale * 2 * float(M_PI) * periods * std::cos(2 * float(M_PI) * periods * u);
+    bump_input b;
+    b.n = {0, 1, 0};
+    b.dpdu = {1, 0, 0};
+    b.dpdv = {0, 0, -1};
+    b.uv = {u, 0.5f};
+    const vec3 n = bump_normal(m, textures, b);
+    worst = std::max(worst, double(std::abs(-n.x / n.y - slope)) / (0.5f * scale * 2 * float(M_PI) * periods));
+  }
+  std::printf("tiled sine: worst slope error %.4f of the peak slope\n", worst);
+  EXPECT_LT(worst, 0.02);
+}
+
 // Magnified (many pixels to a texel), bump shading must stay continuous across texel edges. The
 // central differences over half a texel each side vary smoothly there; the bilinear patch's own
 // derivative (what one lookup with OpenImageIO's derivatives gives) is constant across a texel and
