@@ -15,9 +15,12 @@
 #include <sstream>
 #include <cstring>
 #include <cstdlib>
+#include <algorithm>
 #include <filesystem>
-#include <vector>
+#include <fstream>
+#include <map>
 #include <mutex>
+#include <vector>
 
 namespace relief {
 
@@ -170,9 +173,72 @@ std::string file_texture_key(const std::string& path, texture_colorspace colorsp
 }
 
 std::string mipmap_cache_path(const std::string& key) {
-  // The suffix names the tiles' storage: copies from before they were stored uncompressed (plain
-  // `.tx`) are not read any more.
-  return (std::filesystem::path(texture_cache_folder()) / (key + ".raw.tx")).string();
+  // The suffix names the copy's form: copies from before their tiles were stored uncompressed (plain
+  // `.tx`), or before they ended in a record of their size and checksum (`.raw.tx`), are not read.
+  return (std::filesystem::path(texture_cache_folder()) / (key + ".raw.sized.tx")).string();
+}
+
+// A copy ends in a record of its length and a checksum, appended when it is made (TIFF readers find
+// everything by offsets and never read it): a copy cut short by 100,000 bytes had lost its last MIP
+// levels and still opened, rendering other pixels without a word.
+static const char* const copy_record_format = "relief-tx %020llu %16s\n";  // the hash has 16 hex digits
+constexpr size_t copy_record_size = 48;  // the format's length: 10 + 20 + 1 + 16 + 1
+
+// A checksum of the first `size` bytes that reads 4 KiB of every 64 KiB and the last 4 KiB: any
+// damage of 128 KiB or more is in it. The whole file cost 63-75 ms for the default scene's 17 MB
+// copy, which is read without it in 10 ms. "" on a read error.
+static std::string sampled_checksum(const std::string& path, uintmax_t size) {
+  constexpr uintmax_t stride = 64 << 10, sample = 4 << 10;
+  std::ifstream file(path, std::ios::binary);
+  std::string bytes;
+  auto read = [&](uintmax_t at, uintmax_t count) {
+    const size_t was = bytes.size();
+    bytes.resize(was + size_t(count));
+    return bool(file.seekg(std::streamoff(at)).read(&bytes[was], std::streamsize(count)));
+  };
+  for (uintmax_t at = 0; at < size; at += stride)
+    if (!read(at, std::min(sample, size - at))) return "";
+  if (!read(size - std::min(sample, size), std::min(sample, size))) return "";
+  return stable_hash(bytes.data(), bytes.size());
+}
+
+static bool append_copy_record(const std::string& path) {
+  std::error_code ec;
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  const std::string hash = ec ? "" : sampled_checksum(path, size);
+  if (hash.empty()) return false;
+  char record[copy_record_size + 1];
+  std::snprintf(record, sizeof record, copy_record_format, (unsigned long long)size, hash.c_str());
+  std::ofstream file(path, std::ios::binary | std::ios::app);
+  return file.write(record, std::streamsize(copy_record_size)) && file.flush();
+}
+
+// What is wrong with the copy's record of itself, or "". A copy checked once in this run is not read
+// again while its size and time stay the same (--frames loads the scene once per frame).
+static std::string damage_to_copy_record(const std::string& path, uintmax_t size) {
+  namespace fs = std::filesystem;
+  static std::mutex mutex;
+  static std::map<std::string, std::pair<uintmax_t, fs::file_time_type>> checked;
+  std::error_code ec;
+  const fs::file_time_type time = fs::last_write_time(path, ec);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto found = checked.find(path);
+    if (!ec && found != checked.end() && found->second == std::make_pair(size, time)) return "";
+  }
+  char record[copy_record_size + 1] = {};
+  std::ifstream file(path, std::ios::binary);
+  if (size < copy_record_size || !file.seekg(std::streamoff(size - copy_record_size)) || !file.read(record, copy_record_size))
+    return "it has " + std::to_string(size) + " bytes, too few to end in the record of its size";
+  unsigned long long recorded = 0;
+  char hash[17] = {};
+  if (std::sscanf(record, "relief-tx %20llu %16s", &recorded, hash) != 2) return "it does not end in the record of its size (cut short?)";
+  if (recorded != size - copy_record_size)
+    return "it has " + std::to_string(size - copy_record_size) + " bytes of image, its record says " + std::to_string(recorded);
+  if (sampled_checksum(path, recorded) != hash) return "its bytes do not match their checksum";
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!ec) checked[path] = {size, time};
+  return "";
 }
 
 // Why the cached copy at `path` cannot be used, or "" when it can. Relief's own writes never leave a
@@ -196,7 +262,7 @@ static std::string damage_to_cached_copy(const std::string& path) {
   const uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec || size < tile_bytes)
     return "it has " + std::to_string(ec ? 0 : size) + " bytes, fewer than its tiles' " + std::to_string(tile_bytes);
-  return "";
+  return damage_to_copy_record(path, size);
 }
 
 cached_texture find_cached_mipmap(const std::string& key) {
@@ -317,6 +383,9 @@ std::string make_mipmap(const texture_image& image, const std::string& key, cons
                  std::to_string(needed) + ")";
       throw scene_error(source, "", "cannot make a MIP-mapped texture in " + target.parent_path().string() + ": " + reason);
     }
+    if (!append_copy_record(temporary))
+      throw scene_error(source, "", "cannot make a MIP-mapped texture in " + target.parent_path().string() +
+                                        ": cannot write the record of its size (is the disk full?)");
   });
   return target.string();
 }

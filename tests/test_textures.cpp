@@ -148,7 +148,9 @@ TEST(Textures, DamagedCachedCopiesAreMadeAgain) {
   for (int i = 0; i < image.width * image.height; ++i) image.texels.push_back({float(i % 7) / 7, 0.5f, 0.25f, 1});
   const std::string key = "damaged_" + stable_hash(image.texels.data(), image.texels.size() * 16);
   const std::string file = mipmap_cache_path(key);
-  for (const char* damage : {"cut short", "emptied", "a folder"}) {
+  // Cut by a little, a copy lost its last MIP levels and still opened, with its other pixels; tiles
+  // overwritten changed texels.
+  for (const char* damage : {"cut short", "emptied", "a folder", "cut by 1000 bytes", "128 KiB zeroed"}) {
     fs::remove_all(file);
     make_mipmap(image, key, "test");
     ASSERT_FALSE(find_cached_mipmap(key).file.empty());
@@ -156,6 +158,13 @@ TEST(Textures, DamagedCachedCopiesAreMadeAgain) {
     if (what == "cut short") fs::resize_file(file, fs::file_size(file) / 2);
     if (what == "emptied") fs::resize_file(file, 0);
     if (what == "a folder") fs::remove(file), fs::create_directories(fs::path(file) / "inside");
+    if (what == "cut by 1000 bytes") fs::resize_file(file, fs::file_size(file) - 1000);
+    if (what == "128 KiB zeroed") {
+      std::fstream bytes(file, std::ios::in | std::ios::out | std::ios::binary);
+      bytes.seekp(std::streamoff(fs::file_size(file) / 4));
+      const std::string zeros(128 << 10, '\0');
+      bytes.write(zeros.data(), std::streamsize(zeros.size()));
+    }
     clear_recorded_warnings();
     EXPECT_TRUE(find_cached_mipmap(key).file.empty()) << damage;
     ASSERT_EQ(recorded_warnings().size(), 1u) << damage;
