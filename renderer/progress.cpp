@@ -53,8 +53,18 @@ void progress_bar::finish() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   finished_ = true;
-  if (done_ < total_) print_locked(total_);
-  if (tty_) std::fprintf(stderr, "\n");
+  // Work stopped early (Ctrl-C) shows how far it got: the bar claimed 100% for a partial render.
+  if (done_ < total_) {
+    if (tty_) {
+      last_reported_ = -1;  // redrawn even at a percentage already shown
+      print_locked(done_);
+    } else {
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+      std::fprintf(stderr, "%s: stopped at %d%% (elapsed %s)\n", label_.c_str(), int(100 * done_ / total_),
+                   format_duration(elapsed).c_str());
+    }
+  }
+  if (tty_) std::fprintf(stderr, done_ < total_ ? " stopped\n" : "\n");
 }
 
 }  // namespace relief
