@@ -1,12 +1,12 @@
 #include "animation.h"
 
+#include "read_file.h"
 #include "scene_error.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cctype>
 #include <cerrno>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -24,10 +24,15 @@ struct keyed_value {
 };
 
 // Leaves are everything but objects: a key's camera.from is one leaf, its 3 numbers move together.
-void collect_leaves(const json& j, const json::json_pointer& at, int frame,
+// `at` grows and shrinks in place: a pointer built per level took gigabytes for a key 20,000 deep.
+void collect_leaves(const json& j, json::json_pointer& at, int frame,
                     std::map<json::json_pointer, std::vector<keyed_value>>& curves) {
   if (j.is_object() && !j.empty()) {
-    for (const auto& item : j.items()) collect_leaves(item.value(), at / item.key(), frame, curves);
+    for (const auto& item : j.items()) {
+      at.push_back(item.key());
+      collect_leaves(item.value(), at, frame, curves);
+      at.pop_back();
+    }
     return;
   }
   curves[at].push_back({frame, j});
@@ -142,7 +147,11 @@ json scene_json_at_frame(const json& root, int frame, const std::string& path) {
         for (const auto& [name, changed] : item.value().items())
           if (changed.is_object() && changed.contains("name"))
             throw scene_error(path, at + ".objects." + name + ".name", "a key animates an object's values, not its name");
-      collect_leaves(item.value(), json::json_pointer("/" + item.key()), key_frame, curves);
+      // Nesting is bounded before the recursion here and in the copies and merges below.
+      if (json_nests_deeper(item.value()))
+        throw scene_error(path, at + "." + item.key(), "nested deeper than " + std::to_string(max_json_nesting) + " levels");
+      json::json_pointer pointer("/" + item.key());
+      collect_leaves(item.value(), pointer, key_frame, curves);
     }
   }
   json overrides = json::object();
@@ -151,8 +160,13 @@ json scene_json_at_frame(const json& root, int frame, const std::string& path) {
     overrides[pointer] = evaluate(curve, frame);
   }
 
-  json scene = root;
-  scene.erase("animation");
+  json scene = json::object();  // the scene without its animation block, which is not copied
+  for (const auto& item : root.items()) {
+    if (item.key() == "animation") continue;
+    if (json_nests_deeper(item.value()))
+      throw scene_error(path, item.key(), "nested deeper than " + std::to_string(max_json_nesting) + " levels");
+    scene[item.key()] = item.value();
+  }
   if (overrides.contains("camera")) {
     if (!scene.contains("camera")) throw scene_error(path, "animation", "animates the camera, but the scene has no camera block");
     scene["camera"].merge_patch(overrides["camera"]);
@@ -202,10 +216,12 @@ frame_range parse_frame_range(const std::string& text) {
 
 std::string frame_output_path(const std::string& pattern, int frame) {
   // Zero-padded as printf's %0*d pads: a negative frame's sign takes one place ("-005"), as in Blender.
+  // Every '#' is a digit, however many: a 16-digit cap gave "out_####################" 16.
   auto padded = [frame](size_t width) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%0*d", int(std::min<size_t>(width, 16)), frame);
-    return std::string(text);
+    std::string digits = std::to_string(std::abs(frame));
+    const size_t sign = frame < 0;
+    if (digits.size() + sign < width) digits.insert(0, width - sign - digits.size(), '0');
+    return (sign ? "-" : "") + digits;
   };
   size_t end = pattern.find_last_of('#');
   if (end == std::string::npos) {

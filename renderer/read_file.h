@@ -6,6 +6,8 @@
 
 #include "scene_error.h"
 
+#include <nlohmann/json.hpp>
+
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -13,6 +15,8 @@
 #include <map>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace relief {
 
@@ -43,6 +47,25 @@ inline std::string read_file(const std::string& path, bool pipes_too = false) {
   if (file.bad()) throw scene_error(path, "", "cannot read the whole file (a read error)");
   if (lock.owns_lock()) piped[path] = text;
   return text;
+}
+
+// JSON nested deeper than this is refused before it is copied, merged or dumped: nlohmann::json does
+// each by recursion, and an animation key or suite patch nested 20,000 deep overflowed the stack.
+// (Its parser and destructor do not recurse: a 1,000,000-deep unknown key is refused by its name.)
+constexpr size_t max_json_nesting = 1000;
+
+// Whether `j` nests objects and arrays deeper than `limit` levels ({} and [1] are one, 1 is none),
+// found without recursion.
+inline bool json_nests_deeper(const nlohmann::json& j, size_t limit = max_json_nesting) {
+  std::vector<std::pair<const nlohmann::json*, size_t>> pending = {{&j, 0}};
+  while (!pending.empty()) {
+    const auto [value, depth] = pending.back();
+    pending.pop_back();
+    if (!value->is_structured()) continue;
+    if (depth == limit) return true;
+    for (const nlohmann::json& element : *value) pending.emplace_back(&element, depth + 1);
+  }
+  return false;
 }
 
 // Text as the line-based readers (OBJ, Bezier patches) take it: a UTF-8 byte-order mark, which some

@@ -235,4 +235,32 @@ TEST(Animation, FrameRangesAndOutputNames) {
   EXPECT_EQ(frame_output_path("out/t.exr", -5), "out/t_-005.exr");
   EXPECT_EQ(frame_output_path("out/t_##.exr", -12), "out/t_-12.exr");
   EXPECT_EQ(frame_output_path("out/t_###.exr", -1000000), "out/t_-1000000.exr");
+  // As many digits as '#'s: past 16 they were cut to 16.
+  EXPECT_EQ(frame_output_path("t_" + std::string(20, '#') + ".exr", 7), "t_" + std::string(19, '0') + "7.exr");
+  EXPECT_EQ(frame_output_path("t_" + std::string(20, '#') + ".exr", -7), "t_-" + std::string(18, '0') + "7.exr");
+}
+
+// A key nested 20,000 deep is refused by name: it was recursed into with a JSON pointer built per
+// level (gigabytes), then the stack overflowed.
+TEST(Animation, DeeplyNestedKeysAreRefused) {
+  json deep = 1;
+  for (int i = 0; i < 20000; ++i) {
+    json outer = json::object();
+    outer["a"] = std::move(deep);
+    deep = std::move(outer);
+  }
+  for (const char* where : {"keys", "scene"}) {
+    json root = scene_with(R"({ "keys": [ { "frame": 1, "camera": { "yfov": 40 } } ] })");
+    if (std::string(where) == "keys") root["animation"]["keys"][0]["camera"] = std::move(deep);
+    else root["film"] = std::move(deep);  // the rest of the scene is copied into each frame's
+    try {
+      scene_json_at_frame(root, 1, "deep.json");
+      ADD_FAILURE() << where << ": accepted";
+    } catch (const scene_error& e) {
+      const std::string expected = std::string(where) == "keys" ? "deep.json: animation.keys[0].camera: nested deeper than 1000 levels"
+                                                                 : "deep.json: film: nested deeper than 1000 levels";
+      EXPECT_EQ(std::string(e.what()), expected);
+    }
+    deep = std::move(std::string(where) == "keys" ? root["animation"]["keys"][0]["camera"] : root["film"]);
+  }
 }
