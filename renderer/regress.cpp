@@ -42,7 +42,8 @@ struct comparison {
 };
 
 struct regress_case {
-  std::string name, scene, reference;  // absolute paths
+  std::string name, scene, reference;  // scene and reference joined to the suite's folder
+  std::string suite, where;            // the suite file and "cases[3]", for messages
   std::vector<std::string> tiers = {"quick", "full"};
   int spp = 16, full_spp = 0;
   uint32_t seed = 1;
@@ -67,6 +68,36 @@ void check_keys(const std::string& suite, const std::string& where, const json& 
   }
 }
 
+// Typed values out of a suite, each failure naming the file and the key path, as the scene loader's
+// do: nlohmann's own "type must be number, but is string" named neither.
+struct suite_reader {
+  std::string file;
+
+  [[noreturn]] void fail(const std::string& at, const std::string& what) const { suite_error(file, at, what); }
+  static std::string shown(const json& v) { return v.is_structured() ? std::string("an ") + v.type_name() : v.dump(); }
+  std::string text(const json& v, const std::string& at) const {
+    if (!v.is_string()) fail(at, "expected a string, not " + shown(v));
+    return v.get<std::string>();
+  }
+  std::vector<std::string> texts(const json& v, const std::string& at) const {
+    if (!v.is_array()) fail(at, "expected an array of strings, not " + shown(v));
+    std::vector<std::string> out;
+    for (size_t i = 0; i < v.size(); ++i) out.push_back(text(v[i], at + "[" + std::to_string(i) + "]"));
+    return out;
+  }
+  // The same ranges as the scene file and the command line: unchecked, a width of -4 failed deep in
+  // the renderer and an spp of 99999999999 wrapped to a render of hours.
+  long long integer_in(const json& v, const std::string& at, long long lo, long long hi) const {
+    if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
+      fail(at, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], not " + shown(v));
+    return v.get<long long>();
+  }
+  double non_negative(const json& v, const std::string& at) const {
+    if (!v.is_number() || !(v.get<double>() >= 0)) fail(at, "expected a number, 0 or more, not " + shown(v));
+    return v.get<double>();
+  }
+};
+
 std::vector<regress_case> read_suite(const std::string& suite) {
   // A folder holds its cases in suite.json.
   const std::string path = fs::is_directory(suite) ? (fs::path(suite) / "suite.json").string() : suite;
@@ -77,10 +108,12 @@ std::vector<regress_case> read_suite(const std::string& suite) {
   } catch (const json::exception& e) {  // parse_error, or out_of_range for a number past a double's range
     throw std::runtime_error(path + ": malformed JSON: " + json_message(e.what()));
   }
+  const suite_reader r{path};
   check_keys(path, "suite", root, {"relief_suite", "cases", "about"});
   if (!root.contains("relief_suite") || root["relief_suite"] != 1)
     suite_error(path, "relief_suite", "expected the suite format version 1 (\"relief_suite\": 1)");
   if (!root.contains("cases") || !root["cases"].is_array()) suite_error(path, "suite", "missing 'cases' (an array)");
+  if (root["cases"].empty()) suite_error(path, "cases", "the suite has no cases");
   fs::path base = fs::path(path).parent_path();
   std::vector<regress_case> cases;
   for (size_t i = 0; i < root["cases"].size(); ++i) {
@@ -88,90 +121,111 @@ std::vector<regress_case> read_suite(const std::string& suite) {
     std::string where = "cases[" + std::to_string(i) + "]";
     check_keys(path, where, j, {"name", "scene", "reference", "tiers", "spp", "full_spp", "seed", "render", "patch", "compare",
                                 "expect", "measured", "reference_spp", "about"});
+    for (const auto& [key, value] : j.items())  // before any is copied, merged into a scene or dumped
+      if (json_nests_deeper(value))
+        suite_error(path, where + "." + key, "nested deeper than " + std::to_string(max_json_nesting) + " levels");
     regress_case c;
-    try {
-      c.name = j.at("name").get<std::string>();
-      where = "case '" + c.name + "'";
-      c.scene = (base / j.at("scene").get<std::string>()).lexically_normal().string();
-      c.reference = (base / j.at("reference").get<std::string>()).lexically_normal().string();
-      if (j.contains("tiers")) c.tiers = j["tiers"].get<std::vector<std::string>>();
-      if (j.contains("spp")) c.spp = j["spp"].get<int>();
-      if (j.contains("full_spp")) c.full_spp = j["full_spp"].get<int>();
-      if (j.contains("seed")) c.seed = j["seed"].get<uint32_t>();
-      if (j.contains("render")) {
-        c.render = j["render"];
-        check_keys(path, where + ".render", c.render, {"width", "height", "detail", "subdivision", "dicing_rate", "max_bounces"});
-      }
-      if (j.contains("patch")) c.patch = j["patch"];
-      if (j.contains("expect")) {
-        std::string e = j["expect"].get<std::string>();
-        if (e != "pass" && e != "fail") suite_error(path, where + ".expect", "expected \"pass\" or \"fail\"");
-        c.expect_fail = e == "fail";
-      }
-      if (j.contains("reference_spp")) c.reference_spp = j["reference_spp"].get<int>();
-      if (j.contains("compare")) {
-        const json& m = j["compare"];
-        check_keys(path, where + ".compare", m, {"metric", "downsample", "fail", "failpercent", "hardfail", "alpha", "channels", "mean_within"});
-        if (m.contains("metric")) c.compare.metric = m["metric"].get<std::string>();
-        if (m.contains("downsample")) c.compare.downsample = m["downsample"].get<int>();
-        if (m.contains("fail")) c.compare.fail = m["fail"].get<double>();
-        if (m.contains("failpercent")) c.compare.failpercent = m["failpercent"].get<double>();
-        if (m.contains("hardfail")) c.compare.hardfail = m["hardfail"].get<double>();
-        if (m.contains("alpha")) c.compare.alpha = m["alpha"].get<double>();
-        if (m.contains("mean_within")) c.compare.mean_within = m["mean_within"].get<double>();
-        if (m.contains("channels")) c.compare.channels = m["channels"].get<std::vector<std::string>>();
-      }
-    } catch (const json::exception& e) {
-      suite_error(path, where, json_message(e.what()));
-    }
+    c.suite = path, c.where = where;
+    for (const char* key : {"name", "scene", "reference"})
+      if (!j.contains(key)) suite_error(path, where, std::string("missing '") + key + "'");
+    c.name = r.text(j["name"], where + ".name");
     // Names are file names in the output and report folders: one path component, each its own.
     if (c.name.empty() || c.name.find_first_of("/\\") != std::string::npos || c.name == "." || c.name == "..")
-      suite_error(path, where + ".name", "a case name must be a non-empty file name, without '/' (it names the case's files)");
+      suite_error(path, "case '" + c.name + "'.name", "a case name must be a non-empty file name, without '/' (it names the case's files)");
     if (std::any_of(cases.begin(), cases.end(), [&](const regress_case& other) { return other.name == c.name; }))
-      suite_error(path, where + ".name", "another case already has this name");
+      suite_error(path, "case '" + c.name + "'.name", "another case already has this name");
+    where = "case '" + c.name + "'";  // a name says which case more plainly than an index
+    c.scene = (base / r.text(j["scene"], where + ".scene")).lexically_normal().string();
+    c.reference = (base / r.text(j["reference"], where + ".reference")).lexically_normal().string();
+    if (j.contains("tiers")) c.tiers = r.texts(j["tiers"], where + ".tiers");
     for (const std::string& tier : c.tiers)
       if (tier != "quick" && tier != "full" && tier != "peer") suite_error(path, where + ".tiers", "unknown tier '" + tier + "' (quick|full|peer)");
-    // The same ranges as the scene file and the command line: unchecked, a width of -4 failed deep in
-    // the renderer and an spp of 99999999999 wrapped to a render of hours.
-    auto integer_in = [&](const json& block, const char* key, const std::string& at, long long lo, long long hi) {
-      if (!block.contains(key)) return;
-      const json& v = block[key];
-      if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
-        suite_error(path, at + "." + key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], not " + v.dump());
-    };
-    integer_in(j, "spp", where, 1, 1 << 24);
-    integer_in(j, "full_spp", where, 1, 1 << 24);
-    integer_in(j, "reference_spp", where, 1, 1 << 24);
-    integer_in(j, "seed", where, 0, 0x7fffffff);
-    integer_in(c.render, "width", where + ".render", 1, 1 << 15);
-    integer_in(c.render, "height", where + ".render", 1, 1 << 15);
-    integer_in(c.render, "max_bounces", where + ".render", 0, 1024);
-    if (j.contains("compare")) integer_in(j["compare"], "downsample", where + ".compare", 1, 1024);
-    if (c.render.contains("dicing_rate")) {
-      const json& v = c.render["dicing_rate"];
-      if (!v.is_number() || !(v.get<double>() >= 1e-3 && v.get<double>() <= 1e4))
-        suite_error(path, where + ".render.dicing_rate", "expected a number in [0.001, 10000], not " + v.dump());
+    if (j.contains("spp")) c.spp = int(r.integer_in(j["spp"], where + ".spp", 1, 1 << 24));
+    if (j.contains("full_spp")) c.full_spp = int(r.integer_in(j["full_spp"], where + ".full_spp", 1, 1 << 24));
+    if (j.contains("reference_spp")) c.reference_spp = int(r.integer_in(j["reference_spp"], where + ".reference_spp", 1, 1 << 24));
+    if (j.contains("seed")) c.seed = uint32_t(r.integer_in(j["seed"], where + ".seed", 0, 0x7fffffff));
+    if (j.contains("render")) {
+      const std::string at = where + ".render";
+      check_keys(path, at, j["render"], {"width", "height", "detail", "subdivision", "dicing_rate", "max_bounces"});
+      c.render = j["render"];
+      if (c.render.contains("width")) r.integer_in(c.render["width"], at + ".width", 1, 1 << 15);
+      if (c.render.contains("height")) r.integer_in(c.render["height"], at + ".height", 1, 1 << 15);
+      if (c.render.contains("max_bounces")) r.integer_in(c.render["max_bounces"], at + ".max_bounces", 0, 1024);
+      if (c.render.contains("dicing_rate")) {
+        const json& v = c.render["dicing_rate"];
+        if (!v.is_number() || !(v.get<double>() >= 1e-3 && v.get<double>() <= 1e4))
+          suite_error(path, at + ".dicing_rate", "expected a number in [0.001, 10000], not " + suite_reader::shown(v));
+      }
+      if (c.render.contains("detail") && !(c.render["detail"].is_string() && enum_from_name<detail_mode>(c.render["detail"].get<std::string>())))
+        suite_error(path, at + ".detail", "expected " + enum_choices<detail_mode>() + ", not " + suite_reader::shown(c.render["detail"]));
+      if (c.render.contains("subdivision") &&
+          !(c.render["subdivision"].is_string() && enum_from_name<subdivision_backend>(c.render["subdivision"].get<std::string>())))
+        suite_error(path, at + ".subdivision", "expected " + enum_choices<subdivision_backend>() + ", not " + suite_reader::shown(c.render["subdivision"]));
     }
-    if (c.render.contains("detail") && !(c.render["detail"].is_string() && enum_from_name<detail_mode>(c.render["detail"].get<std::string>())))
-      suite_error(path, where + ".render.detail", "expected " + enum_choices<detail_mode>() + ", not " + c.render["detail"].dump());
-    if (c.render.contains("subdivision") &&
-        !(c.render["subdivision"].is_string() && enum_from_name<subdivision_backend>(c.render["subdivision"].get<std::string>())))
-      suite_error(path, where + ".render.subdivision", "expected " + enum_choices<subdivision_backend>() + ", not " + c.render["subdivision"].dump());
-    for (const char* key : {"fail", "failpercent", "hardfail", "alpha", "mean_within"})
-      if (j.contains("compare") && j["compare"].contains(key) && !(j["compare"][key].is_number() && j["compare"][key].get<double>() >= 0))
-        suite_error(path, where + ".compare." + key, "expected a number, 0 or more, not " + j["compare"][key].dump());
+    if (j.contains("patch")) {
+      // A merge patch on a scene is an object: any other value would replace the whole scene.
+      if (!j["patch"].is_object()) suite_error(path, where + ".patch", "expected an object (a JSON merge patch on the scene), not " + suite_reader::shown(j["patch"]));
+      c.patch = j["patch"];
+    }
+    if (j.contains("expect")) {
+      const std::string e = r.text(j["expect"], where + ".expect");
+      if (e != "pass" && e != "fail") suite_error(path, where + ".expect", "expected \"pass\" or \"fail\"");
+      c.expect_fail = e == "fail";
+    }
+    if (j.contains("compare")) {
+      const json& m = j["compare"];
+      const std::string at = where + ".compare";
+      check_keys(path, at, m, {"metric", "downsample", "fail", "failpercent", "hardfail", "alpha", "channels", "mean_within"});
+      if (m.contains("metric")) c.compare.metric = r.text(m["metric"], at + ".metric");
+      if (m.contains("downsample")) c.compare.downsample = int(r.integer_in(m["downsample"], at + ".downsample", 1, 1024));
+      if (m.contains("fail")) c.compare.fail = r.non_negative(m["fail"], at + ".fail");
+      if (m.contains("failpercent")) c.compare.failpercent = r.non_negative(m["failpercent"], at + ".failpercent");
+      if (m.contains("hardfail")) c.compare.hardfail = r.non_negative(m["hardfail"], at + ".hardfail");
+      if (m.contains("mean_within")) c.compare.mean_within = r.non_negative(m["mean_within"], at + ".mean_within");
+      if (m.contains("alpha")) {
+        c.compare.alpha = r.non_negative(m["alpha"], at + ".alpha");
+        // A z-test's false-alarm rate: at alpha 0 (or 1e-300) the critical |z| is so large nothing fails.
+        if (!(c.compare.alpha >= 1e-12 && c.compare.alpha <= 0.5))
+          suite_error(path, at + ".alpha", "expected a false-alarm rate in [1e-12, 0.5], not " + m["alpha"].dump());
+      }
+      if (m.contains("channels")) c.compare.channels = r.texts(m["channels"], at + ".channels");
+    }
     const std::string& metric = c.compare.metric;
     if (metric != "rmse" && metric != "relmse" && metric != "flip" && metric != "idiff" && metric != "ztest")
       suite_error(path, where + ".compare.metric", "unknown metric '" + metric + "' (rmse|relmse|flip|idiff|ztest)");
     if (metric != "ztest" && c.compare.fail < 0) suite_error(path, where + ".compare", "needs a 'fail' threshold");
-    // A z-test's false-alarm rate: at alpha 0 (or 1e-300) the critical |z| is so large nothing fails.
-    if (j.contains("compare") && j["compare"].contains("alpha") && !(c.compare.alpha >= 1e-12 && c.compare.alpha <= 0.5))
-      suite_error(path, where + ".compare.alpha", "expected a false-alarm rate in [1e-12, 0.5], not " + j["compare"]["alpha"].dump());
     if (metric == "idiff" && c.compare.failpercent < 0) suite_error(path, where + ".compare", "idiff needs 'failpercent'");
-    if (c.spp < 1 || c.compare.downsample < 1) suite_error(path, where, "spp and downsample must be at least 1");
     cases.push_back(c);
   }
   return cases;
+}
+
+// An error in a case's patch is the suite's, exit 2 before any case renders (the scene file is not
+// to blame, and the other cases' verdicts would say nothing about it).
+struct suite_fault : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The case's scene with its patch merged in, read but not prepared (no MIP maps made). An error the
+// scene as written does not have is the patch's: it names the suite and the case's patch.
+scene_data read_patched_scene(const regress_case& c) {
+  const std::string text = read_file(c.scene);
+  json j;
+  try {
+    j = parse_relief_json(text, c.scene);
+  } catch (const json::exception&) {
+    parse_scene_json(text, c.scene);  // says where, as a scene error
+    throw;
+  }
+  for (const auto& [key, value] : j.items())  // dumped below, by recursion
+    if (json_nests_deeper(value)) throw scene_error(c.scene, key, "nested deeper than " + std::to_string(max_json_nesting) + " levels");
+  j.merge_patch(c.patch);
+  try {
+    return parse_scene_json(j.dump(), c.scene);
+  } catch (const scene_error& e) {
+    parse_scene_json(text, c.scene);  // the scene's own error, when it has one, is reported as such
+    throw suite_fault(c.suite + ": " + c.where + ".patch: the patched scene is invalid: " + e.what());
+  }
 }
 
 scene_data load_case_scene(const regress_case& c) {
@@ -179,9 +233,7 @@ scene_data load_case_scene(const regress_case& c) {
   if (c.patch.is_null()) {
     s = load_scene(c.scene);
   } else {
-    json j = parse_relief_json(read_file(c.scene), c.scene);
-    j.merge_patch(c.patch);
-    s = parse_scene_json(j.dump(), c.scene);
+    s = read_patched_scene(c);
     prepare_textures(s);
   }
   const json& r = c.render;
@@ -232,7 +284,10 @@ std::string today() {
 }
 
 film_metadata provenance(const regress_case& c, int spp, const std::string& seeds) {
-  return {{"version", RELIEF_VERSION}, {"case", c.name}, {"scene", fs::relative(c.scene, fs::path(c.reference).parent_path()).string()},
+  // Absolute first: a suite named without a folder (`regress upd.json`) has references whose parent is
+  // "", and the path relative to "" is empty.
+  const fs::path scene = fs::relative(fs::absolute(c.scene), fs::absolute(c.reference).parent_path());
+  return {{"version", RELIEF_VERSION}, {"case", c.name}, {"scene", scene.string()},
           {"spp", std::to_string(spp)}, {"seeds", seeds}, {"date", today()}};
 }
 
@@ -493,6 +548,15 @@ class name_filter {
   regex_t regex_{};
 };
 
+// --output and --report name folders: one that is a file stopped the run with filesystem_error's text.
+void make_folder(const std::string& folder, const std::string& what) {
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (fs::is_directory(folder)) return;
+  throw std::runtime_error(folder + ": " + what + " must be a folder, and " +
+                           (fs::exists(folder) ? std::string("this is a file") : "it cannot be made (" + ec.message() + ")"));
+}
+
 int run_regress(const regress_options& options) {
   std::vector<regress_case> cases = read_suite(options.suite);
   const name_filter filter(options.filter);
@@ -500,7 +564,7 @@ int run_regress(const regress_options& options) {
   std::string out_dir = !options.output_dir.empty() ? options.output_dir
                         : !options.report_dir.empty() ? options.report_dir
                                                       : (fs::temp_directory_path() / ("relief-regress-" + std::to_string(getpid()))).string();
-  fs::create_directories(out_dir);
+  make_folder(out_dir, !options.output_dir.empty() ? "--output" : !options.report_dir.empty() ? "--report" : "the test renders' folder");
   // Test renders nobody asked to keep go when the run ends, however it ends.
   struct remove_on_exit {
     std::string path;
@@ -509,7 +573,7 @@ int run_regress(const regress_options& options) {
       if (!path.empty()) fs::remove_all(path, ignored);
     }
   } cleanup{temporary_output ? out_dir : std::string()};
-  if (!options.report_dir.empty()) fs::create_directories(options.report_dir);
+  if (!options.report_dir.empty()) make_folder(options.report_dir, "--report");
   std::vector<case_result> results;
   size_t selected = 0;
   auto run_case = [&](const regress_case& c) {
@@ -600,6 +664,15 @@ int run_regress(const regress_options& options) {
         throw std::runtime_error(test_exr + ": exists and is not a test render of case '" + c.name +
                                  "' (a scene's own file?); give --output or --report a folder of its own");
     }
+  // A patch that breaks its scene is the suite's error, found before any case renders.
+  for (const regress_case& c : cases) {
+    if (!chosen(c) || c.patch.is_null()) continue;
+    try {
+      read_patched_scene(c);
+    } catch (const scene_error&) {
+      // the scene's own error (a suite_fault is not one): the case fails alone when it runs
+    }
+  }
   for (const regress_case& c : cases) {
     if (!chosen(c)) continue;
     ++selected;
@@ -609,6 +682,8 @@ int run_regress(const regress_options& options) {
       run_case(c);
     } catch (const std::bad_alloc&) {
       throw;  // main's message says what to lower
+    } catch (const suite_fault&) {
+      throw;
     } catch (const std::exception& e) {
       if (options.update || options.measure > 0) throw std::runtime_error("case '" + c.name + "': " + e.what());
       case_result r;
@@ -619,7 +694,8 @@ int run_regress(const regress_options& options) {
       results.push_back(r);
     }
   }
-  if (selected == 0) throw std::runtime_error(options.suite + ": no case matches '" + options.filter + "' in tier " + options.tier);
+  if (selected == 0)
+    throw std::runtime_error(options.suite + ": no case " + (options.filter.empty() ? "" : "matches '" + options.filter + "' ") + "in tier " + options.tier);
   if (options.update || options.measure > 0) return 0;
   size_t failed = std::count_if(results.begin(), results.end(), [](const case_result& r) { return !r.passed; });
   if (!options.quiet) std::printf("%zu cases: %zu passed, %zu failed\n", results.size(), results.size() - failed, failed);
