@@ -224,11 +224,19 @@ static void check_not_an_input(const std::string& output, const scene_data& scen
     check_not_the_same_file(output, input, "is one of the scene's inputs; write to a file of its own");
 }
 
+// What a render's command line can get wrong that only its loaded scene shows, checked before the
+// scene is tessellated: an output that is one of its inputs, a --region or --tile outside its image.
+static pixel_region check_render_of(const render_command& cmd, const scene_data& scene, const std::string& output,
+                                    const std::string& png) {
+  check_not_an_input(output, scene);
+  if (!png.empty()) check_not_an_input(png, scene);
+  return parse_region(cmd, scene.film.width, scene.film.height);
+}
+
 // One image: the scene as written, or its animation at `frame`, to `output` (and `png`).
 int render_one(const render_command& cmd, std::optional<int> frame, const std::string& output, const std::string& png) {
   scene_data scene = cmd.scene.load(frame);
-  check_not_an_input(output, scene);
-  if (!png.empty()) check_not_an_input(png, scene);
+  const pixel_region region = check_render_of(cmd, scene, output, png);
   if (cmd.spp > 0) scene.render.spp = cmd.spp;
   if (cmd.seed >= 0) scene.render.seed = uint32_t(cmd.seed);
 
@@ -250,7 +258,7 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
   action.sa_handler = on_interrupt;
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
-  options.region = parse_region(cmd, scene.film.width, scene.film.height);
+  options.region = region;
   render_stats stats;
   film image = render_image(*rs, options, stats);
   const bool complete = stats.tiles_rendered == stats.tiles;
@@ -334,9 +342,15 @@ int run_render(const render_command& cmd) {
   for (int frame = range.first; frame <= range.last; ++frame)
     check_render_outputs(frame_output_path(cmd.output, frame), cmd.png.empty() ? "" : frame_output_path(cmd.png, frame));
   // And every key, as a render without --frames checks them: a bad key at frame 4 let --frames 3 pass
-  // and stopped --frames 2..4 after two frames were written. (Between keys, values lie between
-  // checked ones.)
+  // and stopped --frames 2..4 after two frames were written.
   (void)cmd.scene.load();
+  // And every frame, loaded as it renders but not tessellated (0.7 ms a frame for turntable.json):
+  // values go wrong between keys too (from meeting to at frame 2; a level keyed 1 at frame 1 and 2 at
+  // frame 3 is 1.5 at frame 2), and a frame's output may be one of its own inputs. Each stopped the
+  // run after the frames before it were written.
+  for (int frame = range.first; frame <= range.last; ++frame)
+    check_render_of(cmd, cmd.scene.load(frame), frame_output_path(cmd.output, frame),
+                    cmd.png.empty() ? "" : frame_output_path(cmd.png, frame));
   for (int frame = range.first; frame <= range.last; ++frame) {
     std::string output = frame_output_path(cmd.output, frame);
     std::string png = cmd.png.empty() ? "" : frame_output_path(cmd.png, frame);

@@ -44,5 +44,22 @@ grep -v '^ *//' $scene | jq --arg mesh "$PWD/scenes/tests/cube.obj" \
 if "$relief" render "$out/badkey.json" --frames 1..2 -o "$out/bk_#.exr" --quiet 2>"$out/bk.log"; then echo "a bad key at frame 1000 passed --frames 1..2"; exit 1; fi
 grep -q "frame 1000" "$out/bk.log" || { cat "$out/bk.log"; exit 1; }
 [ ! -e "$out/bk_1.exr" ] || { echo "frame 1 was rendered before the bad key was found"; exit 1; }
+# Every frame, not only every key, is loaded and checked before the first renders: values that go
+# wrong between keys (from meets to at frame 2) and an output that is one of a frame's inputs (frame
+# 2's name is the floor's texture) stopped the run after frame 1 was written.
+grep -v '^ *//' $scene | jq --arg mesh "$PWD/scenes/tests/cube.obj" \
+  '(.objects[] | select(.mesh == "cube.obj") | .mesh) = $mesh | .camera.to = [0, 0, 0]
+   | .animation = {"keys": [{"frame": 1, "camera": {"from": [0, 0, 5]}}, {"frame": 3, "camera": {"from": [0, 0, -5]}}]}' > "$out/meet.json"
+if "$relief" render "$out/meet.json" --frames 1..3 -o "$out/meet_#.exr" --quiet 2>"$out/meet.log"; then echo "from met to at frame 2, and it rendered"; exit 1; fi
+grep -q "frame 2: camera: 'from' and 'to' are the same point" "$out/meet.log" || { cat "$out/meet.log"; exit 1; }
+[ ! -e "$out/meet_1.exr" ] || { echo "frame 1 was rendered before frame 2's camera was found degenerate"; exit 1; }
+"$relief" render $scene -o "$out/tex_2.exr" --width 8 --height 8 --spp 1 --quiet
+grep -v '^ *//' $scene | jq --arg mesh "$PWD/scenes/tests/cube.obj" --arg texture "$out/tex_2.exr" \
+  '(.objects[] | select(.mesh == "cube.obj") | .mesh) = $mesh | .textures = {"t": {"file": $texture, "colorspace": "linear"}}
+   | .materials.floor.base_color = "t"' > "$out/textured.json"
+if "$relief" render "$out/textured.json" --frames 1..3 -o "$out/tex_#.exr" --quiet 2>"$out/tex.log"; then echo "frame 2 was written over its texture"; exit 1; fi
+grep -q "tex_2.exr: is one of the scene's inputs" "$out/tex.log" || { cat "$out/tex.log"; exit 1; }
+[ ! -e "$out/tex_1.exr" ] || { echo "frame 1 was rendered before frame 2's output was found to be an input"; exit 1; }
 echo "8 frames written; a lone frame equals the sequence's bit for bit; tiles of a frame merge exactly; mixed frames refused;"\
-  "a piped scene renders every frame; missing folders of later frames and bad keys refused before rendering"
+  "a piped scene renders every frame; missing folders of later frames, bad keys, bad values between keys and"\
+  "outputs over inputs refused before rendering"
