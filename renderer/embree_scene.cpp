@@ -21,11 +21,20 @@ static void check_device(RTCDevice device) {
   if (rtcGetDeviceError(device) != RTC_ERROR_NONE) throw std::runtime_error(last_embree_error);
 }
 
+// Every scene robust: Embree's fast mode lets a ray slip between two triangles that share an edge
+// (a camera ray through a closed, watertight Catmull-Clark cube at 256x256 saw its inside), so the
+// bit-exact shared vertices of the dicer would not make the surface closed for rays.
+static RTCScene new_scene(RTCDevice device) {
+  RTCScene scene = rtcNewScene(device);
+  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+  return scene;
+}
+
 embree_scene::embree_scene() {
   device_ = rtcNewDevice(nullptr);
   if (!device_) throw std::runtime_error("cannot create an Embree device");
   rtcSetDeviceErrorFunction(device_, embree_error, nullptr);
-  scene_ = rtcNewScene(device_);
+  scene_ = new_scene(device_);
 }
 
 static subdivision_point interpolate(RTCGeometry geometry, bool has_uv, unsigned face, float u, float v);
@@ -149,7 +158,7 @@ void embree_scene::add_object(const triangle_mesh& mesh) {
   // copies): measured on a 5.1 M-triangle Spot, 928 -> 646 MiB peak, for about 14% slower traversal,
   // which is why small scenes keep the fast layout.
   triangles_ += mesh.triangles.size();
-  if (triangles_ > compact_triangles) rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_COMPACT);
+  if (triangles_ > compact_triangles) rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_COMPACT);
   RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   static_assert(sizeof(vec3) == 3 * sizeof(float) && sizeof(glm::uvec3) == 3 * sizeof(uint32_t), "packed vectors");
   // The mesh's own arrays, shared rather than copied (24 bytes a triangle less at the BVH build's
@@ -173,7 +182,7 @@ void embree_scene::add_object(const triangle_mesh& mesh) {
 
 void embree_scene::add_curve_object(const std::vector<glm::vec4>& points, const std::vector<uint32_t>& segments,
                                     const mat4& world_from_object) {
-  RTCScene object_scene = rtcNewScene(device_);
+  RTCScene object_scene = new_scene(device_);
   object_scenes_.push_back(object_scene);
   RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_ROUND_BSPLINE_CURVE);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
@@ -324,7 +333,7 @@ void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, c
   rtcCommitGeometry(geometry);
   check_device(device_);
 
-  RTCScene object_scene = rtcNewScene(device_);
+  RTCScene object_scene = new_scene(device_);
   object_scenes_.push_back(object_scene);
   rtcAttachGeometryByID(object_scene, geometry, 0);
   rtcRetainGeometry(geometry);  // the record keeps it for rtcInterpolate at hits

@@ -703,6 +703,40 @@ TEST(Render, InfinitelyCreasedCubeHasTheCubesDepth) {
 // Prepared triangle meshes are moved into world space once (so Embree shares their positions): a
 // hit must shade exactly as the object-space mesh under its transform would, mirrors included
 // (a mirror reverses the winding and the tangent frame's handedness).
+TEST(Render, NoRaySlipsThroughAClosedTessellation) {
+  // A smooth Catmull-Clark cube, diced watertight (shared vertices bit for bit): every ray from
+  // outside must hit its outside. Embree without its robust mode let rays slip between triangles
+  // that share an edge, to the inside of the far side.
+  scene_data s;
+  s.meshes.push_back(unit_cube());
+  s.materials.push_back(diffuse(vec3(0.5f)));
+  object_data cube;
+  cube.mesh = 0;
+  cube.material = 0;
+  cube.subdivision.scheme = subdivision_scheme::catmull_clark;
+  cube.subdivision.adaptive = true;
+  s.objects.push_back(cube);
+  s.camera = camera_data{{1.2f, 0.9f, 1.6f}, {0, 0, 0}, {0, 1, 0}, 45};
+  const int size = 768;
+  auto rs = prepare_render_scene(s, 256, 256);  // diced for a 256 x 256 view, traced at 768 x 768
+  camera_model camera = make_camera_model(*s.camera, size, size);
+  const triangle_mesh& mesh = rs->objects[0].mesh;
+  size_t hits = 0, inside = 0;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      ray_data ray = generate_camera_ray(camera, {x + 0.5f, y + 0.5f}, {0, 0});
+      ray_hit hit = rs->embree->intersect(ray.origin, ray.direction, 0, std::numeric_limits<float>::infinity());
+      if (hit.object < 0) continue;
+      ++hits;
+      const glm::uvec3 t = mesh.triangles[size_t(hit.triangle)];
+      const vec3 outward = glm::cross(mesh.positions[t[1]] - mesh.positions[t[0]], mesh.positions[t[2]] - mesh.positions[t[0]]);
+      inside += glm::dot(outward, ray.direction) * rs->objects[0].winding > 0;
+    }
+  std::printf("closed cube: %zu of %zu rays hit the inside\n", inside, hits);
+  EXPECT_GT(hits, size_t(size) * size / 8);
+  EXPECT_EQ(inside, 0u);
+}
+
 TEST(Render, MeshesMovedToWorldSpaceShadeAsUnderTheirTransform) {
   const std::string gold = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/textures/cgbookcase_scratched_gold_01/Scratched_gold_01_1K_Normal.png";
   for (const char* scale : {"[1, 1, 1]", "[-1.5, 1, 0.7]"}) {
