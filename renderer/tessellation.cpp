@@ -38,6 +38,7 @@ using surface_factory = Bfr::RefinerSurfaceFactory<threaded_cache>;
 using surface = Bfr::Surface<float>;
 
 constexpr int no_face = std::numeric_limits<int>::max();
+constexpr int max_smooth_valence = 255;  // vertices and faces past it are bilinear (make_surface_setup)
 
 vec3 limit_normal(const surface& s, const std::vector<float>& patch, const float uv[2], vec3 du, vec3 dv) {
   vec3 n = glm::cross(du, dv);
@@ -314,20 +315,37 @@ surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_set
   // OpenSubdiv 3.5.0's Bfr can crash, or write out of bounds, building the surface of a face with a
   // valence-2 interior vertex (fixed upstream: PR #1301 in 3.5.1, #1353 later). Such faces get a
   // bilinear surface instead, from a bilinear refiner of the same cage; the mesh stays watertight.
+  // Bfr's irregular patches cost about the cube of a vertex's valence or a face's size (a fan of 500
+  // triangles took 4 s, of 2000 minutes, a 2000-gon 81 s and 1 GB): past max_smooth_valence such faces
+  // are bilinear too, with a warning, rather than a render that seems to hang.
   setup.bilinear_face.assign(face_count, 0);
-  size_t bilinear_count = 0;
-  if (setup.refiner->GetSchemeType() != Sdc::SCHEME_BILINEAR)
-    for (int v = 0; v < vertex_count; ++v)
-      if (!base.IsVertexBoundary(v) && base.GetVertexEdges(v).size() == 2)
-        for (Far::Index f : base.GetVertexFaces(v)) bilinear_count += !setup.bilinear_face[f], setup.bilinear_face[f] = 1;
-  if (bilinear_count > 0) {
+  size_t valence_2_faces = 0, huge_faces = 0;
+  auto make_bilinear = [&](int f, size_t& count) { count += !setup.bilinear_face[f], setup.bilinear_face[f] = 1; };
+  if (setup.refiner->GetSchemeType() != Sdc::SCHEME_BILINEAR) {
+    for (int v = 0; v < vertex_count; ++v) {
+      const int valence = base.GetVertexEdges(v).size();
+      if (!base.IsVertexBoundary(v) && valence == 2)
+        for (Far::Index f : base.GetVertexFaces(v)) make_bilinear(f, valence_2_faces);
+      if (valence > max_smooth_valence)
+        for (Far::Index f : base.GetVertexFaces(v)) make_bilinear(f, huge_faces);
+    }
+    for (int f = 0; f < face_count; ++f)
+      if (base.GetFaceVertices(f).size() > max_smooth_valence) make_bilinear(f, huge_faces);
+  }
+  if (valence_2_faces + huge_faces > 0) {
     subdivision_settings bilinear_settings = settings;
     bilinear_settings.scheme = subdivision_scheme::bilinear;
     setup.bilinear_refiner = build_topology_refiner(cage, bilinear_settings, object_name);
     setup.bilinear_factory = std::make_unique<surface_factory>(*setup.bilinear_refiner, factory_options);
-    log_warning(cage.source + ": object '" + object_name + "': " + std::to_string(bilinear_count) +
-                " faces around valence-2 interior vertices are tessellated bilinearly (OpenSubdiv 3.5.0 bug)");
   }
+  const std::string where = cage.source + ": object '" + object_name + "': ";
+  if (valence_2_faces > 0)
+    log_warning(where + std::to_string(valence_2_faces) +
+                " faces around valence-2 interior vertices are tessellated bilinearly (OpenSubdiv 3.5.0 bug)");
+  if (huge_faces > 0)
+    log_warning(where + std::to_string(huge_faces) + " faces of more than " + std::to_string(max_smooth_valence) +
+                " vertices, or around a vertex of more than " + std::to_string(max_smooth_valence) +
+                " edges, are tessellated bilinearly: OpenSubdiv's patches there would take minutes");
 
   // Smooth edges and vertices (see patch_surface): a bilinear surface has a crease at every edge, and
   // a bilinear fallback face meets its smooth neighbours at one.

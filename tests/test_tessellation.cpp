@@ -841,6 +841,41 @@ TEST(Tessellation, ValenceTwoInteriorVerticesDoNotCrash) {
   EXPECT_NE(warnings[0].find("19 faces around valence-2 interior vertices are tessellated bilinearly"), std::string::npos);
 }
 
+TEST(Tessellation, HugeValencesAndFacesAreBilinear) {
+  // Bfr's irregular patches cost about the cube of the valence: a fan of 500 triangles took 4 s to
+  // tessellate, of 2000 minutes, one 2000-gon 81 s and 1 GB. Past 255 such faces are bilinear.
+  const int n = 300;
+  polygon_mesh fan;
+  fan.positions.push_back({0, 0, 0});
+  for (int i = 0; i < n; ++i) {
+    float a = 2 * float(M_PI) * i / n;
+    fan.positions.push_back({std::cos(a), 0.1f * std::sin(7 * a), std::sin(a)});
+  }
+  for (int i = 0; i < n; ++i) {
+    fan.face_sizes.push_back(3);
+    for (int v : {0, 1 + (i + 1) % n, 1 + i}) fan.face_vertices.push_back(v);
+  }
+  polygon_mesh gon;
+  gon.positions.assign(fan.positions.begin() + 1, fan.positions.end());
+  gon.face_sizes.push_back(n);
+  for (int i = 0; i < n; ++i) gon.face_vertices.push_back(i);
+  for (const polygon_mesh* cage : {&fan, &gon}) {
+    subdivision_settings s = settings_for(*cage, subdivision_scheme::catmull_clark);
+    s.adaptive = false;
+    s.level = 1;
+    clear_recorded_warnings();
+    triangle_mesh m = tessellate_subdivision(*cage, s, dicing_settings{}, {}, "huge");
+    EXPECT_EQ(count_edges(m).nonmanifold, 0u);
+    auto warnings = recorded_warnings();
+    ASSERT_EQ(warnings.size(), 1u);
+    const std::string count = cage == &fan ? "300 faces" : "1 faces";
+    EXPECT_NE(warnings[0].find(count + " of more than 255 vertices, or around a vertex of more than 255 edges, are "
+                                       "tessellated bilinearly"),
+              std::string::npos)
+        << warnings[0];
+  }
+}
+
 TEST(Tessellation, EveryOpenSubdivRegressionShape) {
   size_t tessellated = 0, rejected = 0, evaluated = 0, vertices = 0;
   float worst_normal = 0, worst_uv = 0;
