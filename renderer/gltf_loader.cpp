@@ -525,9 +525,8 @@ tinygltf::Model load_model(const std::string& path, undecoded_images& undecoded)
   const char* json = glb ? bytes.data() + 20 : bytes.data();
   const size_t json_size = glb ? glb->json_length : bytes.size();
 
-  constexpr size_t max_depth = 1000;
-  if (json_nesting_depth(json, json_size) > max_depth)
-    throw scene_error(path, "", "cannot read glTF: its JSON nests deeper than " + std::to_string(max_depth) + " levels");
+  if (json_nesting_depth(json, json_size) > max_json_nesting)
+    throw scene_error(path, "", "cannot read glTF: its JSON nests deeper than " + std::to_string(max_json_nesting) + " levels");
   // Checks of what tinygltf would misread; a file that is not JSON is left to its message.
   nlohmann::json gltf = nlohmann::json::parse(json, json + json_size, nullptr, false);
   std::vector<longer_buffer> longer;
