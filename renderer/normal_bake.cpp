@@ -1,6 +1,7 @@
 #include "normal_bake.h"
 
 #include "film.h"
+#include "log.h"
 #include "displacement.h"
 #include "scene_error.h"
 #include "tangents.h"
@@ -93,6 +94,9 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
   const float mirror = glm::determinant(settings.world_from_object) < 0 ? -1.0f : 1.0f;  // flips the bitangent
   std::vector<glm::vec3> sum(size_t(n) * n, glm::vec3(0));
   std::vector<char> filled(size_t(n) * n, 0);
+  // Texels more than one triangle writes: overlapping UV charts (faces sharing one UV square, or UVs
+  // repeating past [0, 1]), whose different normals a texel can only average.
+  std::vector<char> written_again(size_t(n) * n, 0);
   for (const glm::uvec3& t : base.triangles) {
     vec2 uv[3];
     for (int k = 0; k < 3; ++k) uv[k] = base.uvs[t[k]];
@@ -147,9 +151,18 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
         // UVs past [0, 1] repeat, as the lookup does.
         int tx = ((x % n) + n) % n, ty = ((y % n) + n) % n;
         sum[size_t(ty) * n + tx] += c;
+        written_again[size_t(ty) * n + tx] |= filled[size_t(ty) * n + tx];
         filled[size_t(ty) * n + tx] = 1;
       }
   }
+  // A clean atlas writes a texel twice only where its centre lies on a shared edge.
+  const size_t covered = size_t(std::count(filled.begin(), filled.end(), 1));
+  const size_t overlapped = size_t(std::count(written_again.begin(), written_again.end(), 1));
+  if (covered > 0 && overlapped > covered / 100)
+    log_warning(cage.source + ": " + where + ": " + std::to_string(overlapped * 100 / covered) +
+                "% of the baked texels lie under more than one triangle (UV charts overlap, or UVs repeat past [0, 1]): "
+                "the map holds their normals' mean there, so normal mapping differs from bump; give the mesh "
+                "UVs that do not overlap");
   // Dilation: empty texels take the mean of their filled neighbours, ring by ring.
   for (int pass = 0; pass < dilation_texels; ++pass) {
     std::vector<char> next = filled;

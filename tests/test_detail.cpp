@@ -259,6 +259,21 @@ TEST(Detail, BakedNormalMapMatchesBump) {
   EXPECT_LT(d, 0.05 * reference);
 }
 
+TEST(Detail, BakeWarnsWhereUvChartsOverlap) {
+  // A texel holds one normal: where UV charts overlap (here the plane's UVs run to 2, so each texel
+  // lies under four places on it; cube.obj's six faces share one square), the bake can only average
+  // their normals, and says so. (It did silently: normal differed from bump by 45% of the detail.)
+  for (float reach : {1.0f, 2.0f}) {
+    scene_data s = sine_scene(0.02f, detail_mode::normal);
+    for (vec2& uv : s.meshes[0].uvs) uv *= reach;
+    clear_recorded_warnings();
+    prepare_render_scene(s, 64, 64);
+    bool warned = false;
+    for (const std::string& w : recorded_warnings()) warned = warned || w.find("lie under more than one triangle") != std::string::npos;
+    EXPECT_EQ(warned, reach > 1) << "UVs up to " << reach;
+  }
+}
+
 TEST(Detail, BakedNormalMapMatchesBumpOnASubdivisionSurface) {
   // Spot (Catmull-Clark, a UV atlas with seams) with a low-frequency sine height: `normal` mode with no
   // normal map bakes the displaced limit surface's normals into Spot's own UV layout, and must render
