@@ -32,10 +32,44 @@ int bake_level(size_t faces, int resolution) {
 
 }  // namespace
 
+void warn_if_uv_charts_overlap(const polygon_mesh& cage, const std::string& object_name) {
+  // Texel centres of a 256^2 grid under the cage's UV faces (fans; UVs repeat as lookups do). A
+  // centre exactly on an edge counts for neither side, so faces that only meet never overlap.
+  constexpr int n = 256;
+  std::vector<unsigned char> layers(size_t(n) * n, 0);
+  for (size_t f = 0, first = 0; f < cage.face_sizes.size() && !cage.face_uvs.empty(); first += size_t(cage.face_sizes[f++])) {
+    auto at = [&](size_t corner) { return cage.uvs[size_t(cage.face_uvs[first + corner])] * float(n) - 0.5f; };
+    for (size_t k = 1; k + 1 < size_t(cage.face_sizes[f]); ++k) {
+      const vec2 p[3] = {at(0), at(k), at(k + 1)};
+      const float area = (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[2].x - p[0].x) * (p[1].y - p[0].y);
+      if (!(std::abs(area) > 1e-12f)) continue;
+      const float x0 = std::floor(std::min({p[0].x, p[1].x, p[2].x})), x1 = std::ceil(std::max({p[0].x, p[1].x, p[2].x}));
+      const float y0 = std::floor(std::min({p[0].y, p[1].y, p[2].y})), y1 = std::ceil(std::max({p[0].y, p[1].y, p[2].y}));
+      if ((x1 - x0 + 1) * (y1 - y0 + 1) > 64.0f * n * n) continue;  // the bake refuses such UVs itself
+      for (float y = y0; y <= y1; ++y)
+        for (float x = x0; x <= x1; ++x) {
+          auto edge = [&](vec2 a, vec2 b) { return ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / area; };
+          if (!(edge(p[1], p[2]) > 0 && edge(p[2], p[0]) > 0 && edge(p[0], p[1]) > 0)) continue;
+          const int tx = ((int(x) % n) + n) % n, ty = ((int(y) % n) + n) % n;
+          unsigned char& l = layers[size_t(ty) * n + tx];
+          l = std::min(l + 1, 2);
+        }
+    }
+  }
+  const size_t covered = size_t(std::count_if(layers.begin(), layers.end(), [](unsigned char l) { return l > 0; }));
+  const size_t overlapped = size_t(std::count(layers.begin(), layers.end(), 2));
+  if (covered > 0 && overlapped > covered / 100)
+    log_warning(cage.source + ": object '" + object_name + "': " + std::to_string(overlapped * 100 / covered) +
+                "% of its UV area lies under more than one face (UV charts overlap, or UVs repeat past [0, 1]): a baked "
+                "normal map holds their normals' mean there, so normal mapping differs from bump; give the mesh UVs "
+                "that do not overlap");
+}
+
 std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const subdivision_settings& subdivision,
                                                const material_data& material, const std::vector<texture_binding>& textures,
                                                const normal_bake_settings& settings, const std::string& object_name) {
   const std::string where = "object '" + object_name + "'";
+  warn_if_uv_charts_overlap(cage, object_name);
   if (cage.face_uvs.empty()) throw scene_error(cage.source, where, "a normal map needs UVs, and this mesh has none");
   if (!displaces(material)) throw scene_error(cage.source, where, "material '" + material.name + "' has no height or vector displacement to bake");
   subdivision_settings uniform = subdivision;
@@ -94,9 +128,6 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
   const float mirror = glm::determinant(settings.world_from_object) < 0 ? -1.0f : 1.0f;  // flips the bitangent
   std::vector<glm::vec3> sum(size_t(n) * n, glm::vec3(0));
   std::vector<char> filled(size_t(n) * n, 0);
-  // Texels more than one triangle writes: overlapping UV charts (faces sharing one UV square, or UVs
-  // repeating past [0, 1]), whose different normals a texel can only average.
-  std::vector<char> written_again(size_t(n) * n, 0);
   for (const glm::uvec3& t : base.triangles) {
     vec2 uv[3];
     for (int k = 0; k < 3; ++k) uv[k] = base.uvs[t[k]];
@@ -151,18 +182,9 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
         // UVs past [0, 1] repeat, as the lookup does.
         int tx = ((x % n) + n) % n, ty = ((y % n) + n) % n;
         sum[size_t(ty) * n + tx] += c;
-        written_again[size_t(ty) * n + tx] |= filled[size_t(ty) * n + tx];
         filled[size_t(ty) * n + tx] = 1;
       }
   }
-  // A clean atlas writes a texel twice only where its centre lies on a shared edge.
-  const size_t covered = size_t(std::count(filled.begin(), filled.end(), 1));
-  const size_t overlapped = size_t(std::count(written_again.begin(), written_again.end(), 1));
-  if (covered > 0 && overlapped > covered / 100)
-    log_warning(cage.source + ": " + where + ": " + std::to_string(overlapped * 100 / covered) +
-                "% of the baked texels lie under more than one triangle (UV charts overlap, or UVs repeat past [0, 1]): "
-                "the map holds their normals' mean there, so normal mapping differs from bump; give the mesh "
-                "UVs that do not overlap");
   // Dilation: empty texels take the mean of their filled neighbours, ring by ring.
   for (int pass = 0; pass < dilation_texels; ++pass) {
     std::vector<char> next = filled;

@@ -28,6 +28,10 @@ struct normal_bake_settings {
 // `material`'s height or vector displacement. Texels no triangle covers are filled from their baked
 // neighbours (16 texels of dilation, so filtering does not bleed across UV seams), then flat
 // (0.5, 0.5, 1). Throws scene_error when the cage has no UVs or the material does not displace.
+// Warns where the cage's UV charts overlap (more than 1% of the area they cover), which one baked map
+// cannot represent. bake_normal_map says it; a render that finds the bake cached says it again.
+void warn_if_uv_charts_overlap(const polygon_mesh& cage, const std::string& object_name);
+
 std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const subdivision_settings& subdivision,
                                                const material_data& material, const std::vector<texture_binding>& textures,
                                                const normal_bake_settings& settings, const std::string& object_name);

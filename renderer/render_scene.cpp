@@ -264,6 +264,8 @@ static normal_map_data baked_normal_map(render_scene& rs, const render_object& r
     log_note("object '" + ro.name + "': baking a " + std::to_string(settings.resolution) + "^2 normal map from its displacement");
     auto image = bake_normal_map(*ro.cage, ro.subdivision, material, rs.textures, settings, ro.name);
     file = make_mipmap(*image, key, ro.cage->source);
+  } else {
+    warn_if_uv_charts_overlap(*ro.cage, ro.name);
   }
   texture_binding b = bind_texture_file(file);
   b.width = b.height = settings.resolution;

@@ -266,11 +266,13 @@ TEST(Detail, BakeWarnsWhereUvChartsOverlap) {
   for (float reach : {1.0f, 2.0f}) {
     scene_data s = sine_scene(0.02f, detail_mode::normal);
     for (vec2& uv : s.meshes[0].uvs) uv *= reach;
-    clear_recorded_warnings();
-    prepare_render_scene(s, 64, 64);
-    bool warned = false;
-    for (const std::string& w : recorded_warnings()) warned = warned || w.find("lie under more than one triangle") != std::string::npos;
-    EXPECT_EQ(warned, reach > 1) << "UVs up to " << reach;
+    for (int run = 0; run < 2; ++run) {  // the first bakes, the second finds the bake cached
+      clear_recorded_warnings();
+      prepare_render_scene(s, 64, 64);
+      bool warned = false;
+      for (const std::string& w : recorded_warnings()) warned = warned || w.find("lies under more than one face") != std::string::npos;
+      EXPECT_EQ(warned, reach > 1) << "UVs up to " << reach << ", run " << run;
+    }
   }
 }
 
