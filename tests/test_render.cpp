@@ -98,24 +98,35 @@ double mean_color(const film& f) {
   return sum / (3.0 * f.color.size());
 }
 
-TEST(Render, WhiteFurnace) {
-  // A white Lambertian convex object under a uniform white sky is invisible: every pixel is 1.
+// A unit cube of `material` under a uniform white sky of 1, seen by `camera`.
+scene_data cube_in_sky(const material_data& material, const camera_data& camera) {
   scene_data s;
   s.meshes.push_back(unit_cube());
-  s.materials.push_back(diffuse(vec3(1)));
+  s.materials.push_back(material);
   object_data o;
   o.mesh = 0;
   o.material = 0;
   s.objects.push_back(o);
   s.environment.color = vec3(1);
-  s.camera = camera_data{{1.5f, 1.2f, 2}, {0, 0, 0}, {0, 1, 0}, 40};
-  auto rs = prepare_render_scene(s, 48, 48);
+  s.camera = camera;
+  return s;
+}
+
+// The cube in the sky: a white furnace.
+film render_furnace(const material_data& material, int size, int spp, int max_bounces, render_stats& stats) {
+  scene_data s = cube_in_sky(material, camera_data{{1.5f, 1.2f, 2}, {0, 0, 0}, {0, 1, 0}, 40});
+  auto rs = prepare_render_scene(s, size, size);
   render_options options;
-  options.spp = 16;
-  options.max_bounces = 8;
+  options.spp = spp;
+  options.max_bounces = max_bounces;
   options.quiet = true;
+  return render_image(*rs, options, stats);
+}
+
+TEST(Render, WhiteFurnace) {
+  // A white Lambertian convex object under a uniform white sky is invisible: every pixel is 1.
   render_stats stats;
-  film f = render_image(*rs, options, stats);
+  film f = render_furnace(diffuse(vec3(1)), 48, 16, 8, stats);
   double worst = 0;
   for (const vec3& c : f.color) worst = std::max(worst, double(std::abs(c.x - 1)));
   EXPECT_NEAR(mean_color(f), 1, 0.01);
@@ -659,15 +670,7 @@ TEST(Render, RectLightSeenOnlyFromItsFront) {
 
 TEST(Render, InfinitelyCreasedCubeHasTheCubesDepth) {
   // Depth AOV of the limit surface of a cube cage with all edges infinitely sharp = the cube's own.
-  scene_data s;
-  s.meshes.push_back(unit_cube());
-  s.materials.push_back(diffuse(vec3(0.5f)));
-  object_data cube;
-  cube.mesh = 0;
-  cube.material = 0;
-  s.objects.push_back(cube);
-  s.environment.color = vec3(1);
-  s.camera = camera_data{{1.2f, 0.9f, 1.6f}, {0, 0, 0}, {0, 1, 0}, 45};
+  scene_data s = cube_in_sky(diffuse(vec3(0.5f)), camera_data{{1.2f, 0.9f, 1.6f}, {0, 0, 0}, {0, 1, 0}, 45});
   render_options options;
   options.spp = 1;
   options.quiet = true;
@@ -700,23 +703,13 @@ TEST(Render, InfinitelyCreasedCubeHasTheCubesDepth) {
   EXPECT_GT(deeper, hits / 2);
 }
 
-// Prepared triangle meshes are moved into world space once (so Embree shares their positions): a
-// hit must shade exactly as the object-space mesh under its transform would, mirrors included
-// (a mirror reverses the winding and the tangent frame's handedness).
 TEST(Render, NoRaySlipsThroughAClosedTessellation) {
   // A smooth Catmull-Clark cube, diced watertight (shared vertices bit for bit): every ray from
   // outside must hit its outside. Embree without its robust mode let rays slip between triangles
   // that share an edge, to the inside of the far side.
-  scene_data s;
-  s.meshes.push_back(unit_cube());
-  s.materials.push_back(diffuse(vec3(0.5f)));
-  object_data cube;
-  cube.mesh = 0;
-  cube.material = 0;
-  cube.subdivision.scheme = subdivision_scheme::catmull_clark;
-  cube.subdivision.adaptive = true;
-  s.objects.push_back(cube);
-  s.camera = camera_data{{1.2f, 0.9f, 1.6f}, {0, 0, 0}, {0, 1, 0}, 45};
+  scene_data s = cube_in_sky(diffuse(vec3(0.5f)), camera_data{{1.2f, 0.9f, 1.6f}, {0, 0, 0}, {0, 1, 0}, 45});
+  s.objects[0].subdivision.scheme = subdivision_scheme::catmull_clark;
+  s.objects[0].subdivision.adaptive = true;
   const int size = 768;
   auto rs = prepare_render_scene(s, 256, 256);  // diced for a 256 x 256 view, traced at 768 x 768
   camera_model camera = make_camera_model(*s.camera, size, size);
@@ -737,6 +730,9 @@ TEST(Render, NoRaySlipsThroughAClosedTessellation) {
   EXPECT_EQ(inside, 0u);
 }
 
+// Prepared triangle meshes are moved into world space once (so Embree shares their positions): a
+// hit must shade exactly as the object-space mesh under its transform would, mirrors included
+// (a mirror reverses the winding and the tangent frame's handedness).
 TEST(Render, MeshesMovedToWorldSpaceShadeAsUnderTheirTransform) {
   const std::string gold = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/textures/cgbookcase_scratched_gold_01/Scratched_gold_01_1K_Normal.png";
   for (const char* scale : {"[1, 1, 1]", "[-1.5, 1, 0.7]"}) {
@@ -971,28 +967,14 @@ TEST(Render, GlassFurnace) {
     float metallic, transmission, roughness;
   };
   for (mix m : {mix{0, 1, 0.3f}, mix{0, 0.5f, 0.5f}, mix{0.5f, 1, 0.5f}, mix{0, 0.5f, 0}}) {
-    scene_data s;
-    s.meshes.push_back(unit_cube());
     material_data glass;
     glass.base_color = {vec3(1), -1};
     glass.metallic = {m.metallic, -1, 0};
     glass.roughness = {m.roughness, -1, 0};
     glass.transmission = {m.transmission, -1, 0};
     glass.ior = {1.5f, -1, 0};
-    s.materials.push_back(glass);
-    object_data o;
-    o.mesh = 0;
-    o.material = 0;
-    s.objects.push_back(o);
-    s.environment.color = vec3(1);
-    s.camera = camera_data{{1.5f, 1.2f, 2}, {0, 0, 0}, {0, 1, 0}, 40};
-    auto rs = prepare_render_scene(s, 32, 32);
-    render_options options;
-    options.spp = 64;
-    options.max_bounces = 64;
-    options.quiet = true;
     render_stats stats;
-    film f = render_image(*rs, options, stats);
+    film f = render_furnace(glass, 32, 64, 64, stats);
     std::printf("furnace, metallic %.1f transmission %.1f roughness %.1f: mean %.4f\n", m.metallic, m.transmission,
                 m.roughness, mean_color(f));
     EXPECT_NEAR(mean_color(f), 1, 0.02) << "metallic " << m.metallic << " transmission " << m.transmission;
