@@ -392,7 +392,14 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     uint64_t total = 0;
     for (size_t i = 0; i < counts.size(); ++i) total += counts[i] = count(i);
     const uint64_t budget = scene.render.max_triangles;
-    for (int attempt = 0; total > budget && attempt < 8; ++attempt) {
+    const std::vector<uint64_t> first_counts = counts;
+    const uint64_t first_total = total;
+    std::vector<float> first_rates(counts.size());
+    for (size_t i = 0; i < counts.size(); ++i) first_rates[i] = dicing[i].dicing_rate;
+    bool at_floor = false;  // coarser rates no longer remove triangles: one quad per cage face
+    for (int attempt = 0; total > budget && attempt < 8 && !at_floor; ++attempt) {
+      std::vector<float> rates_before(counts.size());
+      for (size_t i = 0; i < counts.size(); ++i) rates_before[i] = dicing[i].dicing_rate;
       const double share = double(budget) / double(counts.size());
       uint64_t heavy = 0, light = 0;
       for (size_t i = 0; i < counts.size(); ++i)
@@ -403,22 +410,29 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       if (factor == 0) break;  // the excess is in objects with a fixed level
       for (size_t i = 0; i < counts.size(); ++i) {
         if (!(rs->objects[i].subdivision.adaptive && double(counts[i]) > share)) continue;
-        float before = dicing[i].dicing_rate;
-        dicing[i].dicing_rate = float(before * factor);
-        uint64_t was = counts[i];
+        dicing[i].dicing_rate = float(dicing[i].dicing_rate * factor);
         counts[i] = count(i);
-        log_warning("object '" + rs->objects[i].name + "': " + std::to_string(was) + " triangles, the scene " + std::to_string(total) +
-                    ", over the budget of " + std::to_string(budget) + " (render.max_triangles): dicing rate " +
-                    std::to_string(before) + " -> " + std::to_string(dicing[i].dicing_rate) + " px, " +
-                    std::to_string(counts[i]) + " triangles");
       }
+      const uint64_t previous = total;
       total = 0;
       for (uint64_t c : counts) total += c;
+      at_floor = total >= previous;
+      if (at_floor)  // nothing gained: keep the rates that last did
+        for (size_t i = 0; i < counts.size(); ++i) dicing[i].dicing_rate = rates_before[i];
     }
+    // One warning per coarsened object, from where it started to where it ended.
+    for (size_t i = 0; i < counts.size(); ++i)
+      if (dicing[i].dicing_rate != first_rates[i])
+        log_warning("object '" + rs->objects[i].name + "': " + std::to_string(first_counts[i]) + " triangles, the scene " +
+                    std::to_string(first_total) + ", over the budget of " + std::to_string(budget) +
+                    " (render.max_triangles): dicing rate " + std::to_string(first_rates[i]) + " -> " +
+                    std::to_string(dicing[i].dicing_rate) + " px, " + std::to_string(counts[i]) + " triangles");
     if (total > budget)
       throw scene_error(scene.path, "render.max_triangles",
-                        "the tessellation needs " + std::to_string(total) + " triangles even coarsened (objects with a fixed level "
-                        "are not coarsened): lower their level, or raise the budget");
+                        "the tessellation needs " + std::to_string(total) + " triangles even coarsened (" +
+                            (at_floor ? "the adaptive objects are down to their cages' own faces"
+                                      : "objects with a fixed level are not coarsened") +
+                            "): " + (at_floor ? "use coarser cages" : "lower their level") + ", or raise the budget");
   }
 
   for (size_t i = 0; i < rs->objects.size(); ++i) {

@@ -8,6 +8,7 @@
 #include "integrator.h"
 #include "log.h"
 #include "render_scene.h"
+#include "scene_error.h"
 #include "scene_loader.h"
 #include "tessellation.h"
 #include "texture_loader.h"
@@ -404,6 +405,25 @@ TEST(Detail, TriangleBudgetCoarsensACameraPressedAgainstADisplacedWall) {
   EXPECT_NE(warnings[0].find("object 'wall'"), std::string::npos) << warnings[0];  // names the object it coarsens
   EXPECT_EQ(warnings.size(), 1u);
   EXPECT_EQ(rs->objects[1].mesh.triangles.size(), far_box_alone);  // the light object keeps its dicing
+}
+
+TEST(Detail, TriangleBudgetBelowTheCagesFloorSaysSo) {
+  // Spot's cage has 2928 quads: no dicing rate makes fewer than 5856 triangles. The budget stops
+  // coarsening there, warns once, and its error says so (it warned 8 times with the same count and
+  // blamed fixed levels that no object had).
+  scene_data s = parse_scene_json(R"({ "relief": 1, "render": { "max_triangles": 1000 },
+    "objects": [ { "name": "spot", "mesh": "../assets/subdiv/keenan_spot/spot_quadrangulated.obj",
+                   "subdivision": { "scheme": "catmull-clark" } } ] })",
+                                  std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/x.json");
+  s.camera = default_camera_for(s);
+  clear_recorded_warnings();
+  try {
+    prepare_render_scene(s, 64, 64);
+    ADD_FAILURE() << "5856 triangles passed a budget of 1000";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("down to their cages' own faces"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(recorded_warnings().size(), 1u);
 }
 
 TEST(Detail, OnlyNormalMappedTessellationsCarryTangents) {
