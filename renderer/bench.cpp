@@ -109,6 +109,7 @@ bench_result run_bench(const std::string& path, int threads, int spp, int repeat
   options.spp = scene.render.spp;
   options.max_bounces = scene.render.max_bounces;
   options.seed = scene.render.seed;
+  options.sampler = scene.render.sampler;
   options.quiet = true;
   options.threads = r.threads;
   render_stats stats;
@@ -291,6 +292,7 @@ scaling_row time_scene(const scene_data& scene, int width, int height, int spp, 
     render_options ro;
     ro.spp = spp;
     ro.max_bounces = scene.render.max_bounces;
+    ro.sampler = scene.render.sampler;
     ro.threads = threads;
     ro.quiet = true;
     render_stats stats;

@@ -350,7 +350,7 @@ film render_image(const render_scene& rs, const render_options& options, render_
             const int count = std::min(packet_size, options.spp - s);
             std::array<vec3, packet_size> origins, directions;
             for (int k = 0; k < count; ++k) {
-              pixel_sampler& sampler = samplers[size_t(k)] = pixel_sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s + k));
+              pixel_sampler& sampler = samplers[size_t(k)] = pixel_sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s + k), options.sampler);
               glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();  // 1-pixel box filter
               glm::vec2 lens = sampler.next_2d();
               rays[size_t(k)] = generate_camera_ray(camera, film_position, lens);

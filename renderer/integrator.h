@@ -7,6 +7,7 @@
 
 #include "film.h"
 #include "render_scene.h"
+#include "sampler.h"
 
 #include <cstdint>
 #include <atomic>
@@ -41,6 +42,7 @@ struct render_options {
   int threads = 0;  // 0: all cores
   bool quiet = false;
   bool texture_filtering = true;  // false: every lookup bilinear at full resolution (for A/B tests)
+  sample_pattern sampler = sample_pattern::sobol;  // how each pixel's samples are spread (sampler.h)
   bool stochastic_textures = true;  // each shading lookup reads one of its two MIP levels at random (texture_footprint)
   bool bump_shadowing = true;     // Conty Estevez term where bump or normal maps tilt the normal
   bool terminator_offset = true;  // Hanika's shadow-ray origins for smooth-shaded triangles
@@ -73,7 +75,6 @@ struct first_hit {
   vec3 geometric_normal = {0, 0, 0};
   float displacement = 0;
 };
-class pixel_sampler;
 // `pixel_spread` is the camera ray cone's spread angle (radians per unit distance) that sizes texture
 // footprints; 0 turns filtering off. `camera_hit`: the camera ray's hit, when the caller traced it
 // already (with other camera rays in a packet).

@@ -77,6 +77,7 @@ struct scene_options {
   int threads = 0;        // 0: all cores; applies to tessellation and rendering
   std::string detail;     // empty: the scene's render.detail
   std::string subdivision;  // empty: the scene's render.subdivision
+  std::string sampler;      // empty: the scene's render.sampler
 
   void add_to(CLI::App* app) {
     app->add_option("scene", scene, "Scene file (.json, .gltf, .glb, .obj)")->required();
@@ -96,6 +97,9 @@ struct scene_options {
                                                       ": OpenSubdiv tessellation or Embree's subdivision geometry"
                                                       " (overrides render.subdivision)")
         ->check(CLI::IsMember({"osd", "embree"}));
+    app->add_option("--sampler", sampler, "How each pixel's samples are spread, " + enum_choices<sample_pattern>() +
+                                              ": scrambled Sobol points or white noise (overrides render.sampler)")
+        ->check(CLI::IsMember({"sobol", "independent"}));
   }
   scene_data load(std::optional<int> frame = std::nullopt) const {
     scene_data s = load_scene(scene, frame);
@@ -104,6 +108,7 @@ struct scene_options {
     if (dicing_rate > 0) s.render.dicing_rate = dicing_rate;
     if (!detail.empty()) s.render.detail = *enum_from_name<detail_mode>(detail);
     if (!subdivision.empty()) s.render.subdivision = *enum_from_name<subdivision_backend>(subdivision);
+    if (!sampler.empty()) s.render.sampler = *enum_from_name<sample_pattern>(sampler);
     return s;
   }
   // How `s` is prepared (tessellated): the scene's settings with these options' overrides.
@@ -203,7 +208,7 @@ std::string render_hash(const std::string& path, const scene_data& scene, const 
            << o.max_bounces << ' ' << int(prepared.detail) << ' ' << int(prepared.backend) << ' '
            << prepared.dicing.dicing_rate << ' ' << prepared.dicing.offscreen_scale << ' '
            << prepared.dicing.max_level_override << ' ' << scene.render.max_triangles << ' ' << o.texture_filtering
-           << o.bump_shadowing << o.terminator_offset << o.stochastic_textures;
+           << o.bump_shadowing << o.terminator_offset << o.stochastic_textures << ' ' << int(o.sampler);
   if (frame) settings << " frame " << *frame;
   // And what the scene reads: tiles rendered while a texture, mesh or glTF buffer changed merged into
   // one image of two scenes. A file texture's cache key is already a hash of its bytes.
@@ -247,6 +252,7 @@ int render_one(const render_command& cmd, std::optional<int> frame, const std::s
   options.spp = scene.render.spp;
   options.max_bounces = scene.render.max_bounces;
   options.seed = scene.render.seed;
+  options.sampler = scene.render.sampler;
   options.threads = cmd.scene.threads;
   options.quiet = cmd.quiet;
   options.texture_filtering = scene.render.texture_filter && !cmd.no_texture_filter;

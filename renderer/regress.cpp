@@ -262,6 +262,7 @@ film render_prepared(const prepared_case& p, int spp, uint32_t seed, int threads
   render_options ro;
   ro.spp = spp;
   ro.seed = seed;
+  ro.sampler = p.scene.render.sampler;
   ro.max_bounces = p.scene.render.max_bounces;
   ro.threads = threads;
   ro.quiet = true;

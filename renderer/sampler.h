@@ -1,5 +1,14 @@
 // Random numbers for the path tracer. Every value is a pure function of (seed, pixel, sample index,
 // dimension), so an image does not depend on the thread count or on the order tiles are rendered in.
+//
+// Two patterns. `independent`: every value a hash (white noise). `sobol` (the default, as Cycles'
+// Sobol-Burley and pbrt-v4's padded Sobol sampler): each call of next_1d or next_2d is a dimension
+// of its own, read from the first one or two dimensions of the Sobol sequence, whose points are
+// stratified in every elementary interval at power-of-two sample counts. Each pixel and dimension
+// shuffles the sample order and Owen-scrambles the values with hashes of its own (Burley 2020,
+// "Practical Hash-based Owen Scrambling", with Vegdahl's Laine-Karras hash): pixels and dimensions
+// stay uncorrelated, and every value is uniform, so the estimate is unbiased as with white noise,
+// only less noisy.
 #pragma once
 
 #include <glm/glm.hpp>
@@ -8,32 +17,95 @@
 
 namespace relief {
 
+enum class sample_pattern { independent, sobol };
+
 inline uint64_t mix64(uint64_t z) {  // SplitMix64's finalizer: a good 64-bit bijective hash
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
 }
 
+namespace sobol {
+
+inline uint32_t reverse_bits(uint32_t x) {
+  x = (x << 16) | (x >> 16);
+  x = ((x & 0x00ff00ffu) << 8) | ((x & 0xff00ff00u) >> 8);
+  x = ((x & 0x0f0f0f0fu) << 4) | ((x & 0xf0f0f0f0u) >> 4);
+  x = ((x & 0x33333333u) << 2) | ((x & 0xccccccccu) >> 2);
+  return ((x & 0x55555555u) << 1) | ((x & 0xaaaaaaaau) >> 1);
+}
+
+// A random permutation of 32-bit values in which each bit depends only on the bits below it (an Owen
+// scramble of the reversed digits), keyed by `seed`.
+inline uint32_t laine_karras_permutation(uint32_t x, uint32_t seed) {
+  x ^= x * 0x3d20adeau;
+  x += seed;
+  x *= (seed >> 16) | 1u;
+  x ^= x * 0x05526c56u;
+  x ^= x * 0x53a22864u;
+  return x;
+}
+
+// Owen scrambling in base 2 of a value in [0, 2^32): each bit flipped by a hash of the bits above it.
+inline uint32_t owen_scramble(uint32_t x, uint32_t seed) { return reverse_bits(laine_karras_permutation(reverse_bits(x), seed)); }
+
+// The Sobol sequence's second dimension (primitive polynomial x + 1): the generator matrix's columns
+// are 2^31, and each next one is the last one xor itself shifted right once (Pascal's triangle mod 2).
+inline uint32_t second_dimension(uint32_t index) {
+  uint32_t x = 0, column = 0x80000000u;
+  for (; index; index >>= 1, column ^= column >> 1)
+    if (index & 1) x ^= column;
+  return x;
+}
+
+inline float to_unit(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // 24 bits: in [0, 1) as a float
+
+}  // namespace sobol
+
 class pixel_sampler {
  public:
   pixel_sampler() = default;
-  pixel_sampler(uint32_t seed, uint32_t x, uint32_t y, uint32_t sample_index)
-      : stream_(mix64(mix64(mix64(uint64_t(seed) + 0x9e3779b97f4a7c15ULL) ^ (uint64_t(x) << 32 | y)) ^
-                      sample_index)) {}
+  pixel_sampler(uint32_t seed, uint32_t x, uint32_t y, uint32_t sample_index,
+                sample_pattern pattern = sample_pattern::independent)
+      : pixel_(mix64(mix64(uint64_t(seed) + 0x9e3779b97f4a7c15ULL) ^ (uint64_t(x) << 32 | y))),
+        stream_(mix64(pixel_ ^ sample_index)),
+        index_(sample_index),
+        pattern_(pattern) {}
 
-  float next_1d() { return unit_float(next_bits()); }
+  float next_1d() {
+    if (pattern_ == sample_pattern::independent) return unit_float(next_bits());
+    const uint64_t h = dimension_hash();
+    // The first dimension of Sobol is the reversed index; shuffled, then scrambled.
+    return sobol::to_unit(sobol::owen_scramble(sobol::reverse_bits(shuffled_index(h)), uint32_t(h >> 32)));
+  }
+  glm::vec2 next_2d() {
+    if (pattern_ == sample_pattern::independent) {
+      float a = next_1d();
+      return {a, next_1d()};
+    }
+    const uint64_t h = dimension_hash();
+    const uint32_t i = shuffled_index(h), scramble = uint32_t(mix64(h) >> 32);
+    return {sobol::to_unit(sobol::owen_scramble(sobol::reverse_bits(i), uint32_t(h >> 32))),
+            sobol::to_unit(sobol::owen_scramble(sobol::second_dimension(i), scramble))};
+  }
+  // 64 random bits (seeds for random walks), white noise in either pattern; uses up a dimension.
   uint64_t next_bits() { return mix64(stream_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
   // Samples for stochastic texture filtering, on a stream of their own: turning it off leaves
   // every other dimension of the path as it was.
   float next_texture_1d() { return unit_float(mix64(stream_ ^ (0xd1b54a32d192ed03ULL * ++texture_dimension_))); }
-  glm::vec2 next_2d() {
-    float a = next_1d();
-    return {a, next_1d()};
-  }
 
  private:
   static float unit_float(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // 24 random bits: uniform in [0, 1)
+  // The pixel's hash for the next dimension: the same for all of the pixel's samples.
+  uint64_t dimension_hash() { return mix64(pixel_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
+  // The sample's place in this dimension's order: the index Owen-scrambled, which keeps every
+  // power-of-two prefix of the samples stratified (Burley 2020, section 4).
+  uint32_t shuffled_index(uint64_t h) const { return sobol::owen_scramble(index_, uint32_t(h)); }
+
+  uint64_t pixel_ = 0;
   uint64_t stream_ = 0;
+  uint32_t index_ = 0;
+  sample_pattern pattern_ = sample_pattern::independent;
   uint64_t dimension_ = 0;
   uint64_t texture_dimension_ = 0;
 };

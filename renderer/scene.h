@@ -6,6 +6,7 @@
 
 #include "enum_names.h"
 #include "material.h"
+#include "sampler.h"
 #include "texture.h"
 
 #include <glm/glm.hpp>
@@ -35,6 +36,10 @@ enum class uv_interpolation { none, corners_only, corners_plus1, corners_plus2, 
 enum class light_type { point, spot, directional, rect, sphere };
 enum class pixel_filter { box };
 
+template <> struct enum_table<sample_pattern> {
+  static constexpr enum_name<sample_pattern> entries[] = {{sample_pattern::sobol, "sobol"},
+                                                          {sample_pattern::independent, "independent"}};
+};
 template <> struct enum_table<subdivision_backend> {
   static constexpr enum_name<subdivision_backend> entries[] = {
       {subdivision_backend::osd, "osd"}, {subdivision_backend::embree, "embree"}};
@@ -137,6 +142,7 @@ struct render_settings {
   int spp = 64;
   int max_bounces = 8;  // indirect bounces, as Cycles counts them: 0 = direct lighting only
   uint32_t seed = 1;
+  sample_pattern sampler = sample_pattern::sobol;  // extension: how a pixel's samples are spread (sampler.h)
   subdivision_backend subdivision = subdivision_backend::osd;
   float dicing_rate = 1;  // target tessellated edge length in pixels
   // Extension: the most triangles adaptive tessellation may make in all; past it the dicing rate of

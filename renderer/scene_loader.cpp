@@ -192,11 +192,12 @@ film_settings read_film(const json_reader& r, const json& j) {
 
 render_settings read_render(const json_reader& r, const json& j) {
   r.check_keys(j, "render", {"spp", "max_bounces", "seed", "subdivision", "dicing_rate", "detail", "texture_filter",
-                             "bump_shadowing", "terminator_offset", "max_triangles"});
+                             "bump_shadowing", "terminator_offset", "max_triangles", "sampler"});
   render_settings s;
   if (j.contains("spp")) s.spp = r.integer_in(j["spp"], "render.spp", 1, 1 << 24);
   if (j.contains("max_bounces")) s.max_bounces = r.integer_in(j["max_bounces"], "render.max_bounces", 0, 1024);
   if (j.contains("seed")) s.seed = uint32_t(r.integer_in(j["seed"], "render.seed", 0, 0x7fffffff));
+  if (j.contains("sampler")) s.sampler = r.enumeration<sample_pattern>(j["sampler"], "render.sampler");
   if (j.contains("subdivision"))
     s.subdivision = r.enumeration<subdivision_backend>(j["subdivision"], "render.subdivision");
   if (j.contains("dicing_rate")) s.dicing_rate = r.number_in(j["dicing_rate"], "render.dicing_rate", 1e-3, 1e4);

@@ -3,7 +3,7 @@ include(GoogleTest)
 
 set(RELIEF_UNIT_TESTS test_scene_loader test_animation test_parametric test_obj_loader test_gltf_loader test_bsdf test_microfacet_normals test_embree_subdivision test_compare test_image_diff test_render
     test_tessellation test_lecture_subdivision test_textures
-    test_environment_sampling test_tangents test_terminator test_detail)
+    test_environment_sampling test_tangents test_terminator test_detail test_sampler)
 foreach(name ${RELIEF_UNIT_TESTS})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE relief_renderer GTest::gtest GTest::gtest_main)

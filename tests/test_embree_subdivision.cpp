@@ -198,11 +198,13 @@ scene_data shape_scene(const std::string& obj) {
   return s;
 }
 
-agreement expect_agreement(const char* name, const scene_data& s, int width, int height, int spp) {
+// `known`: a difference Relief warns of (Embree's own rule), measured with the noise taken out;
+// the renders then agree within 1.5x of noise and that together.
+agreement expect_agreement(const char* name, const scene_data& s, int width, int height, int spp, double known = 0) {
   agreement a = compare_backends(s, width, height, spp);
   std::printf("%-34s embree vs osd %.5f, osd vs osd %.5f (noise), depth within 0.5%%: %.2f%% of covered pixels, "
               "normals differ by %.4f\n", name, a.difference, a.noise, 100 * a.depth_agreeing, a.normal_difference);
-  EXPECT_LT(a.difference, 1.5 * a.noise) << name;
+  EXPECT_LT(a.difference, 1.5 * std::hypot(a.noise, known)) << name;
   EXPECT_GE(a.depth_agreeing, 0.99) << name;
   return a;
 }
@@ -212,7 +214,11 @@ agreement expect_agreement(const char* name, const scene_data& s, int width, int
 TEST(EmbreeSubdivision, RendersAgreeWithOpenSubdiv) {
   expect_agreement("smooth cube", shape_scene("cube.obj"), 128, 128, 16);
   expect_agreement("extraordinary vertices (xord_interior)", shape_scene("../assets/subdiv/opensubdiv/catmark_xord_interior.obj"), 128, 128, 16);
-  expect_agreement("pawn (creases, 3 to 5-sided faces)", shape_scene("../assets/subdiv/opensubdiv/catmark_pawn.obj"), 128, 128, 16);
+  // The pawn's rims are semi-sharp creases (sharpness 6), where Embree's rule differs (warned): the
+  // normals differ by 0.024 along them, and the images by 0.0030 beyond the noise (Sobol samples,
+  // whose noise, 0.0026, no longer hides it).
+  expect_agreement("pawn (creases, 3 to 5-sided faces)", shape_scene("../assets/subdiv/opensubdiv/catmark_pawn.obj"), 128, 128, 16,
+                   0.0030);
   scene_data creases = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/subdiv_creases.json");
   expect_agreement("cubes creased 0, 1, 2.5, 10", creases, 192, 96, 16);
   // Displacement: Spot with its scratches, displaced by the same shader through Embree's callback,

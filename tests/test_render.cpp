@@ -399,8 +399,11 @@ TEST(Render, EnvironmentImportanceSamplingConvergesFasterToTheSameImage) {
   std::printf("environment map, 16 spp: RMSE %.4f importance-sampled, %.4f cosine-sampled (x%.1f); means %.4f %.4f %.4f\n",
               rmse(importance), rmse(cosine), ratio, mean_color(reference), mean_color(importance), mean_color(cosine));
   EXPECT_GT(ratio, 3.0);
-  EXPECT_NEAR(mean_color(importance), mean_color(reference), 0.03 * mean_color(reference));
-  EXPECT_NEAR(mean_color(cosine), mean_color(reference), 0.05 * mean_color(reference));
+  // Both on the reference's mean, within three standard errors of a mean over the pixels (the
+  // cosine-sampled one hits the sun rarely: its mean is the noisier by far).
+  const double pixels = double(reference.color.size());
+  EXPECT_NEAR(mean_color(importance), mean_color(reference), 3 * rmse(importance) / std::sqrt(pixels));
+  EXPECT_NEAR(mean_color(cosine), mean_color(reference), 3 * rmse(cosine) / std::sqrt(pixels));
 }
 
 scene_data lit_scene() {
@@ -456,6 +459,46 @@ TEST(Render, BitIdenticalForAnyThreadCount) {
   options.seed = 2;
   film other = render_image(*rs, options, stats);
   EXPECT_NE(std::memcmp(one.color.data(), other.color.data(), one.color.size() * sizeof(vec3)), 0);
+}
+
+TEST(Render, SobolSamplesLowerTheNoiseAndKeepTheMean) {
+  // Direct light on a diffuse ground and a glossy cube from a rect light and a sky: at 16 spp the
+  // scrambled Sobol points land nearer the converged image than white noise does, on the same mean
+  // (measured x2.3-2.8 over seeds; paths with bounces gain less, x1.2 on this scene, x2 on the
+  // default one).
+  scene_data s = lit_scene();
+  auto rs = prepare_render_scene(s, 48, 36);
+  render_options options;
+  options.quiet = true;
+  options.max_bounces = 0;
+  render_stats stats;
+  options.spp = 1024;
+  options.seed = 100;
+  options.sampler = sample_pattern::independent;
+  const film reference = render_image(*rs, options, stats);
+  auto rmse = [&](const film& f) {
+    double sum = 0;
+    for (size_t i = 0; i < f.color.size(); ++i) {
+      const vec3 d = f.color[i] - reference.color[i];
+      sum += glm::dot(d, d) / 3;
+    }
+    return std::sqrt(sum / double(f.color.size()));
+  };
+  options.spp = 16;
+  double error[2] = {0, 0}, mean[2] = {0, 0};
+  const sample_pattern patterns[2] = {sample_pattern::sobol, sample_pattern::independent};
+  for (int p = 0; p < 2; ++p)
+    for (uint32_t seed = 1; seed <= 4; ++seed) {
+      options.seed = seed;
+      options.sampler = patterns[p];
+      const film f = render_image(*rs, options, stats);
+      error[p] += rmse(f) / 4, mean[p] += mean_color(f) / 4;
+    }
+  std::printf("16 spp: RMSE %.4f with Sobol points, %.4f with white noise (x%.2f); means %.4f %.4f, converged %.4f\n",
+              error[0], error[1], error[1] / error[0], mean[0], mean[1], mean_color(reference));
+  EXPECT_GT(error[1] / error[0], 1.8);
+  EXPECT_NEAR(mean[0], mean_color(reference), 0.01 * mean_color(reference));
+  EXPECT_NEAR(mean[1], mean_color(reference), 0.01 * mean_color(reference));
 }
 
 TEST(Render, CameraRayPacketsHitWhatSingleRaysHit) {
@@ -848,7 +891,7 @@ TEST(Render, DicingAovAveragesTheTrianglesEverySampleHit) {
         vec3 origins[8], directions[8];
         ray_hit packet[8];
         for (int k = 0; k < 8; ++k) {
-          pixel_sampler sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(first + k));
+          pixel_sampler sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(first + k), options.sampler);
           glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();
           ray_data r = generate_camera_ray(rs->camera, film_position, sampler.next_2d());
           origins[k] = r.origin, directions[k] = r.direction;

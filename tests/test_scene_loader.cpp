@@ -30,7 +30,8 @@ TEST(SceneLoader, ParsesEverySection) {
     "relief": 1,
     "camera": { "from": [0, 1.5, 4], "to": [0, 0.5, 0], "up": [0, 1, 0], "yfov": 35, "aperture": 0.1, "focus_distance": 4 },
     "film": { "width": 64, "height": 48, "filter": "box" },
-    "render": { "spp": 8, "max_bounces": 3, "seed": 7, "subdivision": "embree", "dicing_rate": 2.0, "detail": "bump" },
+    "render": { "spp": 8, "max_bounces": 3, "seed": 7, "subdivision": "embree", "dicing_rate": 2.0, "detail": "bump",
+                "sampler": "independent" },
     "materials": {
       "rock": { "type": "pbr", "base_color": [0.5, 0.4, 0.3], "metallic": 0.2, "roughness": 0.6, "emission": [0, 0, 0] },
       "lamp": { "type": "diffuse", "emission": [5, 5, 5] }
@@ -60,6 +61,9 @@ TEST(SceneLoader, ParsesEverySection) {
   EXPECT_EQ(s.render.seed, 7u);
   EXPECT_EQ(s.render.subdivision, subdivision_backend::embree);
   EXPECT_EQ(s.render.detail, detail_mode::bump);
+  EXPECT_EQ(s.render.sampler, sample_pattern::independent);
+  EXPECT_EQ(parse_scene_json(R"({"relief": 1})", "/tmp/default.json").render.sampler, sample_pattern::sobol);
+  EXPECT_NE(error_of(R"({"relief": 1, "render": {"sampler": "halton"}})").find("render.sampler"), std::string::npos);
   ASSERT_EQ(s.materials.size(), 2u);
   const material_data& rock_material = s.materials[s.objects[0].material];
   EXPECT_EQ(rock_material.name, "rock");
