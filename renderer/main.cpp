@@ -842,7 +842,7 @@ int main(int argc, char** argv) {
       "regress", "Run an image regression suite: render each case, compare with its reference, print a line per case; "
                  "exit 1 on any failure, 2 when the suite cannot run");
   regress_app->add_option("suite", regress.suite, "Suite file ({\"relief_suite\": 1, \"cases\": [...]}), or a folder holding suite.json")->required();
-  regress_app->add_flag("--update", regress.update, "Re-render the selected cases' references (and record how)");
+  regress_app->add_flag("--update", regress.update, "Re-render the references the selected cases compare against, each once, from the case that defines it (and record how); never another renderer's");
   regress_app->add_option("--filter", regress.filter, "Only cases whose name matches this regular expression")->check(not_empty);
   regress_app->add_option("--tier", regress.tier, "quick | full | peer")->capture_default_str()->check(CLI::IsMember({"quick", "full", "peer"}));
   regress_app->add_option("--report", regress.report_dir, "Write an HTML report (images, FLIP maps, numbers) to this folder")->check(not_empty);

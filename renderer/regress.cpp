@@ -392,6 +392,10 @@ struct case_result {
   std::string name, metric, details;
   double value = 0, threshold = 0, flip = 0, seconds = 0;
   bool compared_ok = false, passed = false, expect_fail = false;
+  // The checks besides the metric's threshold that failed (the image mean, a pixel over hardfail,
+  // NaN or Inf), said on the case's line: its value can be under the threshold and the case still fail.
+  std::string failed_checks;
+  bool metric_ok = true;  // the value within the threshold
   std::string test_exr, reference;
 };
 
@@ -497,17 +501,34 @@ case_result compare_case(const regress_case& c, const film& f, int spp, const st
       r.value = c.compare.metric == "idiff" ? dr.percent_over_fail : dr.metric_value;
       r.threshold = c.compare.metric == "idiff" ? c.compare.failpercent : c.compare.fail;
       r.compared_ok = dr.verdict != diff_verdict::fail;
+      r.metric_ok = !(r.value > r.threshold);
       details << c.compare.metric << " on ";
       for (const std::string& ch : c.compare.channels) details << ch << " ";
       details << "after " << c.compare.downsample << "x" << c.compare.downsample << " blocks: rmse " << dr.rmse << ", relmse " << dr.relmse;
+      std::vector<std::string> failed;  // the secondary checks that failed, for the case's line
+      auto said = [](auto&&... parts) {
+        std::ostringstream o;
+        o.precision(4);
+        (o << ... << parts);
+        return o.str();
+      };
       if (c.compare.mean_within >= 0) {
         double off = std::abs(dr.mean_a - dr.mean_b) / std::max(std::abs(dr.mean_b), 1e-12);
         details << "; image mean " << dr.mean_a << " vs " << dr.mean_b << " (" << 100 * off << "%, allowed " << 100 * c.compare.mean_within << "%)";
-        if (off > c.compare.mean_within) r.compared_ok = false;
+        if (off > c.compare.mean_within) {
+          r.compared_ok = false;
+          failed.push_back(said("image mean ", dr.mean_a, " vs ", dr.mean_b, " (", 100 * off, "% off, allowed ", 100 * c.compare.mean_within, "%)"));
+        }
       }
+      if (c.compare.hardfail >= 0 && dr.max_pixel_error > c.compare.hardfail)
+        failed.push_back(said("a pixel differs by ", dr.max_pixel_error, ", over hardfail ", c.compare.hardfail));
+      if (dr.nonfinite_a > 0) failed.push_back(said(dr.nonfinite_a, " NaN or Inf values in the render"));
+      if (dr.nonfinite_b > 0) failed.push_back(said(dr.nonfinite_b, " NaN or Inf values in the reference"));
+      for (const std::string& f : failed) r.failed_checks += (r.failed_checks.empty() ? "" : "; ") + f;
       if (c.compare.metric == "idiff")
         details << "; " << dr.percent_over_fail << "% of pixels over " << c.compare.fail << " (allowed " << c.compare.failpercent
                 << "%), largest " << dr.max_pixel_error << (c.compare.hardfail >= 0 ? " (hard fail " + std::to_string(c.compare.hardfail) + ")" : "");
+      if (!r.failed_checks.empty()) details << "; failed on " << r.failed_checks;
     }
     r.details = details.str();
     return r;
@@ -558,6 +579,140 @@ void make_folder(const std::string& folder, const std::string& what) {
                            (fs::exists(folder) ? std::string("this is a file") : "it cannot be made (" + ec.message() + ")"));
 }
 
+// --update's plan. Several cases may compare against one reference file: its other channels, another
+// metric, a render override (subdiv_creases_embree against the OpenSubdiv render), a patch, a
+// mutation. Rendering it once per case let the last one win (a patched render became the plain
+// case's reference, and the mutation was no longer caught). Each file is rendered once, from the case
+// that defines it: one without a patch, not a mutation, with no render override that the file's other
+// cases without a patch lack. Cases that define one file must make it the same way.
+struct reference_update {
+  std::string reference;
+  const regress_case* source = nullptr;    // the case it is rendered from
+  std::vector<const regress_case*> users;  // every case of the suite that compares against it
+};
+
+// A mutation, or a case with a patch, compares against a file some other case defines.
+bool can_define(const regress_case& c) { return !c.expect_fail && (c.patch.is_null() || c.patch.empty()); }
+
+std::string quoted_names(const std::vector<const regress_case*>& cases) {
+  std::string out;
+  for (const regress_case* c : cases) out += (out.empty() ? "'" : ", '") + c->name + "'";
+  return out;
+}
+
+// What makes a reference besides the render overrides: "" when two cases make it alike.
+std::string how_they_differ(const regress_case& a, const regress_case& b) {
+  std::vector<std::string> differ;
+  if (a.scene != b.scene) differ.push_back("scene " + a.scene + " vs " + b.scene);
+  const bool za = a.compare.metric == "ztest", zb = b.compare.metric == "ztest";
+  if (za != zb)
+    differ.push_back(std::string(za ? "a z-test reference (mean and variance over seeds)" : "one render") + " vs " +
+                     (zb ? "a z-test reference (mean and variance over seeds)" : "one render"));
+  else if (za && a.spp != b.spp)  // a z-test reference is made at its case's spp
+    differ.push_back("z-test spp " + std::to_string(a.spp) + " vs " + std::to_string(b.spp));
+  if (a.reference_spp != b.reference_spp) differ.push_back("reference_spp " + std::to_string(a.reference_spp) + " vs " + std::to_string(b.reference_spp));
+  if (a.reference_seed != b.reference_seed)
+    differ.push_back("reference seed " + std::to_string(a.reference_seed) + " vs " + std::to_string(b.reference_seed));
+  std::string out;
+  for (const std::string& d : differ) out += (out.empty() ? "" : ", ") + d;
+  return out;
+}
+
+// The references the selected cases compare against, in the suite's order, each with the case it is
+// made from. Throws (exit 2, before anything renders) where no case, or no one way, defines a file.
+std::vector<reference_update> plan_updates(const std::vector<regress_case>& cases, const std::vector<const regress_case*>& selected,
+                                           const std::string& suite) {
+  std::vector<reference_update> plan;
+  for (const regress_case* c : selected) {
+    if (std::any_of(plan.begin(), plan.end(), [&](const reference_update& u) { return u.reference == c->reference; })) continue;
+    reference_update u;
+    u.reference = c->reference;
+    for (const regress_case& other : cases)  // the whole suite: a filter selects cases, not how a file is made
+      if (other.reference == u.reference) u.users.push_back(&other);
+    const std::string what = suite + ": --update: " + u.reference + ": ";
+    std::vector<const regress_case*> plain;
+    for (const regress_case* user : u.users)
+      if (can_define(*user)) plain.push_back(user);
+    if (plain.empty())
+      throw std::runtime_error(what + "no case defines this reference: only cases with a patch or mutations compare against it (" +
+                               quoted_names(u.users) + "); add a case without a patch that renders it");
+    // The render overrides every unpatched case shares are the file's own; a case with more compares
+    // against it (subdiv_creases_embree) and does not define it.
+    json shared = plain.front()->render;
+    for (const regress_case* p : plain)
+      for (auto it = shared.begin(); it != shared.end();)
+        it = p->render.contains(it.key()) && p->render.at(it.key()) == it.value() ? std::next(it) : shared.erase(it);
+    std::vector<const regress_case*> defining;
+    for (const regress_case* p : plain)
+      if (p->render == shared) defining.push_back(p);
+    if (defining.empty()) {
+      std::string overrides;
+      for (const regress_case* p : plain) overrides += (overrides.empty() ? "'" : ", '") + p->name + "' " + p->render.dump();
+      throw std::runtime_error(what + "no case defines this reference: its cases without a patch render it differently (" + overrides +
+                               "), each with an override the others lack; give them references of their own");
+    }
+    for (const regress_case* d : defining) {
+      const std::string differ = how_they_differ(*defining.front(), *d);
+      if (!differ.empty())
+        throw std::runtime_error(what + "cases '" + defining.front()->name + "' and '" + d->name +
+                                 "' both define this reference but would make it differently (" + differ +
+                                 "); make them agree, or give one a reference of its own");
+    }
+    u.source = defining.front();
+    plan.push_back(u);
+  }
+  return plan;
+}
+
+// References another renderer made (reference_images/peer/: Blender Cycles, Mitsuba 3) are what their
+// cases test against; a Relief render in their place would make those cases compare Relief with
+// itself. A file without Relief's provenance, or one a peer-tier case uses, is never replaced.
+void check_relief_made(const reference_update& u, const std::string& suite) {
+  const std::string what = suite + ": --update: " + u.reference + ": ";
+  if (fs::exists(u.reference)) {
+    auto input = OIIO::ImageInput::open(u.reference);
+    if (!input) {
+      const std::string why = OIIO::geterror();
+      throw std::runtime_error(what + "cannot be read to tell which renderer made it (" + why + "); remove it to have --update make it anew");
+    }
+    if (input->spec().get_string_attribute("relief:version").empty())
+      throw std::runtime_error(what + "not made by Relief (its metadata has no relief:version): another renderer's reference, "
+                                      "which --update does not replace");
+  }
+  for (const regress_case* c : u.users)  // a peer reference that is missing is not Relief's to make either
+    if (std::find(c->tiers.begin(), c->tiers.end(), "peer") != c->tiers.end())
+      throw std::runtime_error(what + "the reference of case '" + c->name +
+                               "', of tier peer (a comparison against another renderer): --update does not make or replace it");
+}
+
+// Renders one reference from the case that defines it and records how (provenance).
+void update_reference(const reference_update& u, int threads, bool quiet) {
+  const regress_case& c = *u.source;
+  auto start = std::chrono::steady_clock::now();
+  try {
+    if (c.compare.metric == "ztest") {
+      write_ztest_reference(c, threads);
+    } else {
+      film f = render_case(c, c.reference_spp, c.reference_seed, threads);
+      write_exr(f, c.reference, provenance(c, c.reference_spp, std::to_string(c.reference_seed)));
+    }
+  } catch (const std::bad_alloc&) {
+    throw;  // main's message says what to lower
+  } catch (const suite_fault&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw std::runtime_error("case '" + c.name + "': " + e.what());  // no verdict to give: the error stops the run
+  }
+  if (quiet) return;
+  std::vector<const regress_case*> others;
+  for (const regress_case* user : u.users)
+    if (user != u.source) others.push_back(user);
+  const std::string shared = others.empty() ? "" : "; also the reference of " + quoted_names(others);
+  std::printf("updated %-36s %s (%.1f s%s)\n", c.name.c_str(), c.reference.c_str(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), shared.c_str());
+  std::fflush(stdout);
+}
+
 int run_regress(const regress_options& options) {
   std::vector<regress_case> cases = read_suite(options.suite);
   const name_filter filter(options.filter);
@@ -576,22 +731,8 @@ int run_regress(const regress_options& options) {
   } cleanup{temporary_output ? out_dir : std::string()};
   if (!options.report_dir.empty()) make_folder(options.report_dir, "--report");
   std::vector<case_result> results;
-  size_t selected = 0;
   auto run_case = [&](const regress_case& c) {
     auto start = std::chrono::steady_clock::now();
-    if (options.update) {
-      if (c.expect_fail) return;  // a mutation compares against another case's reference
-      if (c.compare.metric == "ztest") {
-        write_ztest_reference(c, options.threads);
-      } else {
-        film f = render_case(c, c.reference_spp, c.reference_seed, options.threads);
-        write_exr(f, c.reference, provenance(c, c.reference_spp, std::to_string(c.reference_seed)));
-      }
-      if (!options.quiet)
-        std::printf("updated %-36s %s (%.1f s)\n", c.name.c_str(), c.reference.c_str(),
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-      return;
-    }
     // z-test references are made at the case's spp (see write_ztest_reference): every tier uses it.
     int spp = options.tier == "full" && c.compare.metric != "ztest" ? (c.full_spp > 0 ? c.full_spp : 4 * c.spp) : c.spp;
     if (options.measure > 0) {
@@ -626,27 +767,39 @@ int run_regress(const regress_options& options) {
       if (!flip.empty()) write_flip_png(flip, f.width, f.height, (fs::path(options.report_dir) / (c.name + ".flip.png")).string());
     }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    // A check besides the threshold that failed is said on the line: "0.028868  1  FAIL" did not say why.
+    const std::string why = r.failed_checks.empty() ? "" : (r.metric_ok ? "  failed on " : "  also failed on ") + r.failed_checks;
     if (!options.quiet || !r.passed)  // --quiet: "no output but errors", and a failing case is one
-      std::printf("%-40s %-6s %11.5g %11.5g  %s%s  FLIP %.4f  %.1f s\n", c.name.c_str(), r.metric.c_str(), r.value, r.threshold,
-                  r.passed ? "PASS" : "FAIL", c.expect_fail ? " (mutation, must fail)" : "", r.flip, r.seconds);
+      std::printf("%-40s %-6s %11.5g %11.5g  %s%s  FLIP %.4f  %.1f s%s\n", c.name.c_str(), r.metric.c_str(), r.value, r.threshold,
+                  r.passed ? "PASS" : "FAIL", c.expect_fail ? " (mutation, must fail)" : "", r.flip, r.seconds, why.c_str());
     std::fflush(stdout);
     results.push_back(r);
   };
   auto chosen = [&](const regress_case& c) {
     return filter.matches(c.name) && std::find(c.tiers.begin(), c.tiers.end(), options.tier) != c.tiers.end();
   };
-  // --update writes references: their folders are checked before any case renders.
-  if (options.update)
-    for (const regress_case& c : cases)
-      if (chosen(c) && !c.expect_fail) check_output_path(c.reference);
+  std::vector<const regress_case*> selected;
+  for (const regress_case& c : cases)
+    if (chosen(c)) selected.push_back(&c);
+  if (selected.empty())
+    throw std::runtime_error(options.suite + ": no case " + (options.filter.empty() ? "" : "matches '" + options.filter + "' ") + "in tier " + options.tier);
+  // --update writes references, each once, from the case that defines it (plan_updates); a file
+  // another renderer made is not Relief's to replace; their folders are checked before any renders.
+  std::vector<reference_update> updates;
+  if (options.update) {
+    const std::string& suite_file = cases.front().suite;  // the file, where options.suite names its folder
+    updates = plan_updates(cases, selected, suite_file);
+    for (const reference_update& u : updates) check_relief_made(u, suite_file);
+    for (const reference_update& u : updates) check_output_path(u.reference);
+  }
   // A test render or report picture written over a reference, a scene or the suite replaced it, and
   // the case then passed against itself (`--output .` beside ref.exr). --measure writes them too.
   if (!options.update && !options.report_dir.empty())
     check_not_the_same_file((fs::path(options.report_dir) / "index.html").string(), options.suite,
                             "would replace the suite file; give --report a folder of its own");
   if (!options.update)
-    for (const regress_case& c : cases) {
-      if (!chosen(c)) continue;
+    for (const regress_case* selected_case : selected) {
+      const regress_case& c = *selected_case;
       const std::string test_exr = (fs::path(out_dir) / (c.name + ".exr")).string();
       std::vector<std::string> outputs = {test_exr};
       if (!options.report_dir.empty())
@@ -666,19 +819,22 @@ int run_regress(const regress_options& options) {
                                  "' (a scene's own file?); give --output or --report a folder of its own");
     }
   // A patch that breaks its scene is the suite's error, found before any case renders.
-  for (const regress_case& c : cases) {
-    if (!chosen(c) || c.patch.is_null()) continue;
+  for (const regress_case* c : selected) {
+    if (c->patch.is_null()) continue;
     try {
-      read_patched_scene(c);
+      read_patched_scene(*c);
     } catch (const scene_error&) {
       // the scene's own error (a suite_fault is not one): the case fails alone when it runs
     }
   }
-  for (const regress_case& c : cases) {
-    if (!chosen(c)) continue;
-    ++selected;
+  if (options.update) {
+    for (const reference_update& u : updates) update_reference(u, options.threads, options.quiet);
+    return 0;
+  }
+  for (const regress_case* selected_case : selected) {
+    const regress_case& c = *selected_case;
     // A case that cannot run (its scene or reference is missing or broken) fails alone, named; the
-    // suite goes on. With --update or --measure there is no verdict to give: the error stops the run.
+    // suite goes on. With --measure there is no verdict to give: the error stops the run.
     try {
       run_case(c);
     } catch (const std::bad_alloc&) {
@@ -686,7 +842,7 @@ int run_regress(const regress_options& options) {
     } catch (const suite_fault&) {
       throw;
     } catch (const std::exception& e) {
-      if (options.update || options.measure > 0) throw std::runtime_error("case '" + c.name + "': " + e.what());
+      if (options.measure > 0) throw std::runtime_error("case '" + c.name + "': " + e.what());
       case_result r;
       r.name = c.name, r.metric = c.compare.metric, r.expect_fail = c.expect_fail;
       r.details = std::string("the case could not run: ") + e.what();
@@ -695,9 +851,7 @@ int run_regress(const regress_options& options) {
       results.push_back(r);
     }
   }
-  if (selected == 0)
-    throw std::runtime_error(options.suite + ": no case " + (options.filter.empty() ? "" : "matches '" + options.filter + "' ") + "in tier " + options.tier);
-  if (options.update || options.measure > 0) return 0;
+  if (options.measure > 0) return 0;
   size_t failed = std::count_if(results.begin(), results.end(), [](const case_result& r) { return !r.passed; });
   if (!options.quiet) std::printf("%zu cases: %zu passed, %zu failed\n", results.size(), results.size() - failed, failed);
   if (!options.report_dir.empty()) {

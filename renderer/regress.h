@@ -9,8 +9,11 @@
 //                          every block mean of the test must pass a two-sided z-test at significance
 //                          `alpha`, Bonferroni-corrected for the number of blocks and channels.
 // Every case also reports its mean FLIP. A case with `"expect": "fail"` (a deliberate mutation of the
-// scene) passes when the comparison fails. `--update` re-renders the selected cases' references and
-// records how (Relief version, spp, seeds, date) in their metadata. `--report DIR` writes an HTML page.
+// scene) passes when the comparison fails. `--update` re-renders the references the selected cases
+// compare against and records how (Relief version, spp, seeds, date) in their metadata: each file
+// once, from the case that defines it (no patch, not a mutation, no render override the file's other
+// unpatched cases lack); it refuses plain cases that would make one file differently, a file only
+// patched cases use, and a reference another renderer made. `--report DIR` writes an HTML page.
 #pragma once
 
 #include <string>

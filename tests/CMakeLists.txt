@@ -142,6 +142,7 @@ set_tests_properties(cli.full_disk PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.region_first COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/region_first_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.regress_suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regress_suite_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.regress_update COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regress_update_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.out_of_memory COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_memory_test.sh $<TARGET_FILE:relief> ${out})
 # The bad-input corpus (tests/bad_inputs/expected.json): one test per file.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/expected.json bad_inputs)
