@@ -60,7 +60,10 @@ struct import_context {
 
   int first_material = 0;     // scene index of the file's material 0
   int default_material = -1;  // glTF's default material, created on first use
-  using primitive_key = std::tuple<int, int, std::vector<float>>;  // mesh, primitive, morph weights
+  std::vector<int> parent;    // each node's parent, -1 for none (node_parents)
+  std::map<int, mat4> node_worlds;                  // root_from_node, without options.parent (node_world)
+  std::map<int, std::vector<mat4>> joint_matrices;  // skin -> joint world * inverse bind matrix
+  using primitive_key = std::tuple<int, int, std::vector<float>, int>;  // mesh, primitive, morph weights, skin
   std::map<primitive_key, int> primitive_meshes;                    // -> scene mesh, -1: skipped
   using texture_key =
       std::tuple<int, texture_colorspace, texture_wrap, texture_wrap, float, float, float, float, float>;
@@ -71,7 +74,7 @@ struct import_context {
   std::set<int> warned_modes;  // points and lines, which are skipped
   bool warned_texcoord = false;
   bool warned_no_uvs = false;
-  bool warned_skin = false;
+  bool warned_skin_weights = false;
   bool warned_morph_attribute = false;
   bool warned_weight_animation = false;
   bool warned_quantization = false;
@@ -504,6 +507,12 @@ bool image_file_warning(const std::string& line) {
   return false;
 }
 
+// A skin without inverseBindMatrices is legal (identity matrices, the spec says), though tinygltf
+// reports it among the problems it loaded past.
+bool optional_member_message(const std::string& line) {
+  return line.rfind("'inverseBindMatrices' property is missing in Skin", 0) == 0;
+}
+
 tinygltf::Model load_model(const std::string& path, undecoded_images& undecoded) {
   if (!fs::exists(path)) throw scene_error(path, "", "file not found");
   if (fs::is_directory(path)) throw scene_error(path, "", "is a folder, not a file");
@@ -571,7 +580,7 @@ tinygltf::Model load_model(const std::string& path, undecoded_images& undecoded)
     throw scene_error(path, "",
                       "cannot read glTF: " +
                           (error.empty() ? std::string("unknown error") : first_line_trimmed(error)));
-  log_tinygltf_messages(path, error);  // problems tinygltf chose to load past
+  log_tinygltf_messages(path, error, optional_member_message);  // problems tinygltf chose to load past
   for (const longer_buffer& buffer : longer)
     if (buffer.index < model.buffers.size()) model.buffers[buffer.index].data.resize(size_t(buffer.byte_length));
   return model;
@@ -583,6 +592,21 @@ void check_required_extensions(const import_context& ctx) {
     if (!supported_extensions.count(required[i]))
       fail(ctx, indexed("extensionsRequired", i),
            "the file requires the glTF extension " + required[i] + ", which Relief does not support");
+}
+
+// An extension the file uses but does not require is one it renders without, as the spec allows, but
+// not as written: KHR_materials_unlit rendered lit, without a word. Said once, naming them all.
+void warn_unsupported_extensions(const import_context& ctx) {
+  std::vector<std::string> unsupported;
+  for (const std::string& name : ctx.model.extensionsUsed)
+    if (!supported_extensions.count(name) && std::find(unsupported.begin(), unsupported.end(), name) == unsupported.end())
+      unsupported.push_back(name);
+  if (unsupported.empty()) return;
+  std::string names;
+  for (const std::string& name : unsupported) names += (names.empty() ? "" : ", ") + name;
+  warn(ctx, "extensionsUsed lists " + std::string(unsupported.size() > 1 ? "glTF extensions" : "a glTF extension") + " that Relief does not " +
+                "support: " + names + "; ignored, so the file renders as it would without " +
+                (unsupported.size() > 1 ? "them" : "it"));
 }
 
 // glTF 2.x only: a later major version may change what any member means (the spec's asset.version
@@ -909,11 +933,98 @@ void weld_positions(polygon_mesh& mesh) {
   if (!mesh.colors.empty()) mesh.colors = std::move(colors);
 }
 
-// One polygon_mesh per (mesh, primitive, morph weights), shared by every node that instances the
-// mesh with those weights (none: all zero). Returns the scene mesh index, or -1 for a primitive that
-// is skipped (points, lines).
-int import_primitive(import_context& ctx, int mesh_index, int primitive_index, const std::vector<float>& weights) {
-  const import_context::primitive_key key{mesh_index, primitive_index, weights};
+// The skinning matrix of each of a skinned primitive's vertices (spec 3.7.3): the sum over its
+// JOINTS_n / WEIGHTS_n sets of weight * joints[joint], with `joints` the skin's joint world matrices
+// times their inverse bind matrices. Weights that do not sum to 1 are normalized, as three.js does.
+std::vector<mat4> vertex_skin_matrices(import_context& ctx, const tinygltf::Primitive& primitive, const std::vector<mat4>& joints,
+                                       const std::string& skin_where, const std::string& attributes, size_t vertex_count) {
+  std::vector<mat4> out(vertex_count, mat4(0));
+  std::vector<float> total(vertex_count, 0);
+  size_t sets = 0;
+  for (;; ++sets) {
+    const std::string joints_name = "JOINTS_" + std::to_string(sets), weights_name = "WEIGHTS_" + std::to_string(sets);
+    const auto joints_found = primitive.attributes.find(joints_name), weights_found = primitive.attributes.find(weights_name);
+    if (joints_found == primitive.attributes.end() && weights_found == primitive.attributes.end()) break;
+    if (joints_found == primitive.attributes.end() || weights_found == primitive.attributes.end())
+      fail(ctx, attributes,
+           "the primitive has " + (joints_found == primitive.attributes.end() ? weights_name + " but no " + joints_name
+                                                                               : joints_name + " but no " + weights_name) +
+               "; skin attributes come in pairs");
+    const std::string joints_at = attributes + "." + joints_name, weights_at = attributes + "." + weights_name;
+    const accessor_view joint_view = view_accessor(ctx, joints_found->second, TINYGLTF_TYPE_VEC4, joints_at);
+    if ((joint_view.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+         joint_view.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT) ||
+        joint_view.normalized)
+      fail(ctx, joints_at,
+           "joint indices must be unsigned bytes or shorts (componentType 5121 or 5123, not normalized), not componentType " +
+               std::to_string(joint_view.component_type) + (joint_view.normalized ? " normalized" : ""));
+    const accessor_view weight_view = view_accessor(ctx, weights_found->second, TINYGLTF_TYPE_VEC4, weights_at);
+    if (weight_view.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT &&
+        !(weight_view.normalized && (weight_view.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                     weight_view.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT)))
+      fail(ctx, weights_at,
+           "weights must be floats or normalized unsigned bytes or shorts (componentType 5126, 5121 or 5123), not componentType " +
+               std::to_string(weight_view.component_type) + (weight_view.normalized ? " normalized" : ""));
+    for (const accessor_view* view : {&joint_view, &weight_view})
+      if (view->count != vertex_count)
+        fail(ctx, view == &joint_view ? joints_at : weights_at,
+             std::to_string(view->count) + " elements, but POSITION has " + std::to_string(vertex_count));
+    const std::vector<float> weights = read_floats(weight_view);
+    for (size_t i = 0; i < vertex_count; ++i)
+      for (size_t k = 0; k < 4; ++k) {
+        const uint32_t joint = read_unsigned(joint_view.element(i) + k * joint_view.component_size, joint_view.component_type);
+        if (joint >= joints.size())
+          fail(ctx, joints_at,
+               "element " + std::to_string(i) + " names joint " + std::to_string(joint) + ", but " + skin_where + " has " +
+                   std::to_string(joints.size()) + " joint" + (joints.size() == 1 ? "" : "s"));
+        const float weight = weights[4 * i + k];
+        if (!(weight >= 0) || !std::isfinite(weight))
+          fail(ctx, weights_at,
+               "element " + std::to_string(i) + " has weight " + number_text(weight) + "; skin weights are finite and at least 0");
+        if (weight == 0) continue;
+        out[i] += weight * joints[joint];
+        total[i] += weight;
+      }
+  }
+  if (sets == 0)
+    fail(ctx, attributes, "the node has a skin (" + skin_where + "), but the primitive has no JOINTS_0 and WEIGHTS_0");
+  for (size_t i = 0; i < vertex_count; ++i) {
+    if (!(total[i] > 0))
+      fail(ctx, attributes + ".WEIGHTS_0", "vertex " + std::to_string(i) + " has no weight above 0; a skinned vertex needs one");
+    // The spec asks for a sum of 1; quantized weights round (four bytes are off by up to 2/255).
+    if (std::abs(total[i] - 1) > 0.01f)
+      warn_once(ctx, ctx.warned_skin_weights,
+                "skin weights should sum to 1; they are normalized (first: " + attributes + ".WEIGHTS_0, vertex " +
+                    std::to_string(i) + ", sum " + number_text(total[i]) + ")");
+    out[i] /= total[i];
+    for (int column = 0; column < 4; ++column)
+      for (int row = 0; row < 4; ++row)
+        if (!std::isfinite(out[i][column][row]))
+          fail(ctx, attributes + ".WEIGHTS_0", "vertex " + std::to_string(i) + "'s skinning matrix is past a float's range");
+  }
+  return out;
+}
+
+// n transformed as a normal by m's linear part (its inverse transpose, as the cofactor matrix times
+// the sign of the determinant, so that a collapsing m gives no infinities), normalized; `n` itself
+// (normalized) where m collapses it.
+vec3 skinned_normal(const mat4& m, vec3 n) {
+  const glm::mat3 a(m);
+  const glm::mat3 cofactor(glm::cross(a[1], a[2]), glm::cross(a[2], a[0]), glm::cross(a[0], a[1]));
+  const vec3 out = (glm::determinant(a) < 0 ? -1.0f : 1.0f) * (cofactor * n);
+  const float length = glm::length(out);
+  if (length > 0 && std::isfinite(length)) return out / length;
+  const float own = glm::length(n);
+  return own > 0 ? n / own : n;
+}
+
+// One polygon_mesh per (mesh, primitive, morph weights, skin), shared by every node that instances the
+// mesh with those weights (none: all zero) and skin (-1: none; `joints` its joint matrices, from
+// skin_joint_matrices). A skinned mesh's vertices are posed in the file's root space. Returns the
+// scene mesh index, or -1 for a primitive that is skipped (points, lines).
+int import_primitive(import_context& ctx, int mesh_index, int primitive_index, const std::vector<float>& weights,
+                     int skin = -1, const std::vector<mat4>& joints = {}) {
+  const import_context::primitive_key key{mesh_index, primitive_index, weights, skin};
   auto cached = ctx.primitive_meshes.find(key);
   if (cached != ctx.primitive_meshes.end()) return cached->second;
   int& result = ctx.primitive_meshes[key];
@@ -997,6 +1108,20 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index, c
       fail(ctx, attributes + ".POSITION",
            "vertex " + std::to_string(i / 3) + " has a NaN or infinite coordinate");
 
+  // Skinning follows morphing (spec 3.7.3): each vertex by its own blend of the joint matrices.
+  const std::string skin_where = indexed("skins", size_t(std::max(skin, 0)));
+  const std::vector<mat4> skinning =
+      skin < 0 ? std::vector<mat4>() : vertex_skin_matrices(ctx, primitive, joints, skin_where, attributes, vertex_count);
+  for (size_t i = 0; i < skinning.size(); ++i) {
+    const vec3 p = vec3(skinning[i] * vec4(positions[3 * i], positions[3 * i + 1], positions[3 * i + 2], 1));
+    for (size_t k = 0; k < 3; ++k) {
+      if (!std::isfinite(p[int(k)]))
+        fail(ctx, attributes + ".POSITION", "vertex " + std::to_string(i) + " posed by " + skin_where + " is past a float's range");
+      positions[3 * i + k] = p[int(k)];
+    }
+  }
+  const auto mirrored = [&](int v) { return glm::determinant(glm::mat3(skinning[size_t(v)])) < 0; };
+
   // Other attributes must have one element per vertex, and finite values: a NaN UV made the
   // tangents NaN, and the normal map vanished without a word.
   auto read_attribute = [&](const char* name, int type) {
@@ -1037,6 +1162,13 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index, c
     warn(ctx, where + ": the primitive has no triangles; skipped");
     return -1;
   }
+  // A mirroring pose reverses the winding, as a mirroring node transform does (render_scene's winding):
+  // a triangle most of whose corners are mirrored is turned back, so its front stays the front.
+  if (!skinning.empty())
+    for (size_t f = 0; f + 2 < mesh.face_vertices.size(); f += 3) {
+      int* corner = &mesh.face_vertices[f];
+      if (int(mirrored(corner[0])) + int(mirrored(corner[1])) + int(mirrored(corner[2])) >= 2) std::swap(corner[1], corner[2]);
+    }
   mesh.face_sizes.assign(mesh.face_vertices.size() / 3, 3);
   mesh.positions.resize(vertex_count);
   for (size_t i = 0; i < vertex_count; ++i)
@@ -1053,8 +1185,10 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index, c
     std::vector<float> normals = read_attribute("NORMAL", TINYGLTF_TYPE_VEC3);
     add_morph_deltas("NORMAL", normals, 3);
     mesh.normals.resize(vertex_count);
-    for (size_t i = 0; i < vertex_count; ++i)
+    for (size_t i = 0; i < vertex_count; ++i) {
       mesh.normals[i] = {normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]};
+      if (!skinning.empty()) mesh.normals[i] = skinned_normal(skinning[i], mesh.normals[i]);
+    }
     mesh.face_normals = mesh.face_vertices;
     // Tangents are indexed by face_normals, so they need normals. glTF's bitangent,
     // cross(normal, tangent) * w, points to increasing Relief v: the normal map's green is "up".
@@ -1063,9 +1197,17 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index, c
       add_morph_deltas("TANGENT", tangents, 4);
       mesh.tangents.resize(vertex_count);
       // w must be +-1 (handedness); snapping it keeps quantized or rounded files exact.
-      for (size_t i = 0; i < vertex_count; ++i)
+      for (size_t i = 0; i < vertex_count; ++i) {
         mesh.tangents[i] = {tangents[4 * i], tangents[4 * i + 1], tangents[4 * i + 2],
                             tangents[4 * i + 3] < 0 ? -1.0f : 1.0f};
+        if (skinning.empty()) continue;
+        // A tangent lies in the surface: it moves with the skinning matrix itself; a mirror flips
+        // the bitangent, as move_mesh_to_world does for a mirroring object transform.
+        const vec3 t = glm::mat3(skinning[i]) * vec3(mesh.tangents[i]);
+        const float length = glm::length(t);
+        if (length > 0 && std::isfinite(length)) mesh.tangents[i] = vec4(t / length, mesh.tangents[i].w);
+        if (mirrored(int(i))) mesh.tangents[i].w = -mesh.tangents[i].w;
+      }
     }
   }
 
@@ -1206,12 +1348,24 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
   auto found = extensions.find("KHR_texture_transform");
   if (found != extensions.end()) {
     const tinygltf::Value& ext = found->second;
+    const std::string ext_where = where + ".extensions.KHR_texture_transform";
     glm::dvec2 offset(0), scale(1);
     double rotation = 0, set = tex_coord;
     if (ext.IsObject() && read_vec2(ext, "offset", offset) && read_vec2(ext, "scale", scale) &&
         read_number(ext, "rotation", rotation) && read_number(ext, "texCoord", set)) {
+      // Past 2^24 a float texture coordinate tells no neighbouring texels apart, and from about 1e19
+      // the lookup's footprint overflows: a scale or offset of 1e30 or 1e38 gave NaN samples.
+      constexpr double largest = 16777216;
+      for (const auto& [name, value] : {std::pair<const char*, glm::dvec2>("offset", offset), {"scale", scale}})
+        for (int k = 0; k < 2; ++k)
+          if (std::abs(value[k]) > largest)
+            fail(ctx, indexed(ext_where + "." + name, size_t(k)),
+                 "value " + number_text(value[k]) + " is outside [-2^24, 2^24] (16777216): float texture coordinates "
+                 "lose every texel past it");
+      // Radians, any number of turns: reduced to one turn, so that no float (in degrees) overflows.
+      rotation = std::fmod(rotation, 2 * glm::pi<double>());
       transform = khr_texture_transform(offset, rotation, scale);
-      tex_coord = int(set);
+      tex_coord = set != 0;  // only "TEXCOORD_0 or not" matters; int(2^63) was undefined
     } else {
       warn(ctx, where + ".extensions.KHR_texture_transform is malformed; ignored");
     }
@@ -1243,6 +1397,26 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
   int index = int(ctx.scene.textures.size()) - 1;
   ctx.textures[key] = index;
   return index;
+}
+
+// A textureInfo inside a material extension (KHR_materials_transmission's transmissionTexture), which
+// tinygltf keeps as JSON: its index, texCoord and extensions (KHR_texture_transform) go through
+// import_texture as a core textureInfo's do. `where` is the textureInfo's JSON path; -1 when absent.
+int import_extension_texture(import_context& ctx, const tinygltf::Value& extension, const char* key,
+                             texture_colorspace colorspace, const std::string& where) {
+  if (!extension.Has(key)) return -1;
+  const tinygltf::Value& info = extension.Get(key);
+  if (!info.IsObject() || !info.Get("index").IsNumber()) {  // ids are non-negative integers: check_unsigned_members
+    warn(ctx, where + " is not a textureInfo with an index; ignored");
+    return -1;
+  }
+  int tex_coord = 0;
+  if (info.Get("texCoord").IsNumber()) tex_coord = info.Get("texCoord").GetNumberAsDouble() != 0 ? 1 : 0;  // only 0 or not
+  tinygltf::ExtensionMap extensions;
+  const tinygltf::Value& listed = info.Get("extensions");
+  if (listed.IsObject())
+    for (const std::string& name : listed.Keys()) extensions[name] = listed.Get(name);
+  return import_texture(ctx, info.Get("index").GetNumberAsInt(), tex_coord, extensions, colorspace, where);
 }
 
 // ---- materials ----
@@ -1335,11 +1509,8 @@ material_data import_material(import_context& ctx, int index) {
   if (transmission != gltf.extensions.end() && transmission->second.IsObject()) {
     double factor = 0;
     read_number(transmission->second, "transmissionFactor", factor);
-    int texture = -1;
-    const tinygltf::Value& info = transmission->second.Get("transmissionTexture");
-    if (info.IsObject() && info.Get("index").IsNumber())
-      texture = import_texture(ctx, info.Get("index").GetNumberAsInt(), 0, {}, texture_colorspace::linear,
-                               where + ".extensions.KHR_materials_transmission.transmissionTexture");
+    const int texture = import_extension_texture(ctx, transmission->second, "transmissionTexture", texture_colorspace::linear,
+                                                 where + ".extensions.KHR_materials_transmission.transmissionTexture");
     material.transmission = {factor_in(ctx, factor, where + ".extensions.KHR_materials_transmission.transmissionFactor", 0, 1),
                              texture, 0};  // the red channel
   }
@@ -1429,6 +1600,75 @@ mat4 local_transform(const import_context& ctx, const tinygltf::Node& node, cons
   return m;
 }
 
+// Node `index`'s root_from_node in the file's root space (options.parent not applied): its parents'
+// transforms times its own, each node's computed once (a joint's parents are often other joints).
+const mat4& node_world(import_context& ctx, int index) {
+  std::vector<int> chain;  // the node and its ancestors not yet known, the node first
+  for (int n = index; n >= 0 && !ctx.node_worlds.count(n); n = ctx.parent[size_t(n)]) chain.push_back(n);
+  for (auto n = chain.rbegin(); n != chain.rend(); ++n) {
+    const int up = ctx.parent[size_t(*n)];
+    const mat4 parent_world = up >= 0 ? ctx.node_worlds.at(up) : mat4(1);
+    ctx.node_worlds[*n] = parent_world * local_transform(ctx, ctx.model.nodes[size_t(*n)], indexed("nodes", size_t(*n)));
+  }
+  return ctx.node_worlds.at(index);
+}
+
+// Skin `skin_index`'s joint matrices (spec 3.7.3): each joint node's world matrix times its inverse
+// bind matrix (identity without inverseBindMatrices), in the file's root space. The pose is the one the
+// node transforms describe, as Blender and three.js show the file without animation.
+const std::vector<mat4>& skin_joint_matrices(import_context& ctx, int skin_index, const std::string& node_where) {
+  auto cached = ctx.joint_matrices.find(skin_index);
+  if (cached != ctx.joint_matrices.end()) return cached->second;
+  const tinygltf::Model& model = ctx.model;
+  if (size_t(skin_index) >= model.skins.size())
+    fail(ctx, node_where + ".skin", "skin " + std::to_string(skin_index) + " does not exist");
+  const tinygltf::Skin& skin = model.skins[size_t(skin_index)];
+  const std::string where = indexed("skins", size_t(skin_index));
+  if (skin.joints.empty()) fail(ctx, where + ".joints", "a skin needs at least one joint");
+  std::vector<float> inverse_binds;
+  if (skin.inverseBindMatrices >= 0) {
+    const std::string at = where + ".inverseBindMatrices";
+    const accessor_view view = view_accessor(ctx, skin.inverseBindMatrices, TINYGLTF_TYPE_MAT4, at);
+    if (view.component_type != TINYGLTF_COMPONENT_TYPE_FLOAT)
+      fail(ctx, at, "inverse bind matrices must be floats (componentType 5126), not componentType " +
+                        std::to_string(view.component_type));
+    if (view.count < skin.joints.size())
+      fail(ctx, at, "accessor " + std::to_string(skin.inverseBindMatrices) + " has " + std::to_string(view.count) +
+                        " matrices, but the skin has " + std::to_string(skin.joints.size()) + " joints");
+    inverse_binds = read_floats(view);
+  }
+  std::vector<mat4> matrices;
+  std::set<int> listed;
+  for (size_t j = 0; j < skin.joints.size(); ++j) {
+    const int joint = skin.joints[j];
+    const std::string at = indexed(where + ".joints", j);
+    if (joint < 0 || size_t(joint) >= model.nodes.size()) fail(ctx, at, "node " + std::to_string(joint) + " does not exist");
+    if (!listed.insert(joint).second) fail(ctx, at, indexed("nodes", size_t(joint)) + " is listed twice; a skin's joints are distinct");
+    mat4 inverse_bind(1);
+    if (!inverse_binds.empty()) {
+      const std::string element = where + ".inverseBindMatrices (accessor " + std::to_string(skin.inverseBindMatrices) +
+                                  ", element " + std::to_string(j) + ")";
+      for (int column = 0; column < 4; ++column)  // glTF and glm are both column-major
+        for (int row = 0; row < 4; ++row) {
+          inverse_bind[column][row] = inverse_binds[16 * j + size_t(4 * column + row)];
+          if (!std::isfinite(inverse_bind[column][row])) fail(ctx, element, "the matrix has NaN or infinite values");
+        }
+      if (std::abs(inverse_bind[0][3]) > 1e-5f || std::abs(inverse_bind[1][3]) > 1e-5f || std::abs(inverse_bind[2][3]) > 1e-5f ||
+          std::abs(inverse_bind[3][3] - 1) > 1e-5f)
+        fail(ctx, element, "the last row must be (0, 0, 0, 1): inverse bind matrices are affine");
+      inverse_bind[0][3] = inverse_bind[1][3] = inverse_bind[2][3] = 0;
+      inverse_bind[3][3] = 1;
+    }
+    const mat4 m = node_world(ctx, joint) * inverse_bind;
+    for (int column = 0; column < 4; ++column)
+      for (int row = 0; row < 4; ++row)
+        if (!std::isfinite(m[column][row]))
+          fail(ctx, at, "the joint's world matrix times its inverse bind matrix is past a float's range");
+    matrices.push_back(m);
+  }
+  return ctx.joint_matrices[skin_index] = std::move(matrices);
+}
+
 // The morph weights of a node's mesh: the node's own, else the mesh's defaults (spec 3.7.2.2: node
 // weights override mesh weights). Empty when every weight is zero or there are no targets.
 std::vector<float> morph_weights(const import_context& ctx, int node_index) {
@@ -1480,12 +1720,16 @@ void warn_texture_without_uvs(import_context& ctx, const tinygltf::Primitive& pr
                 texture + "): without UVs they cannot be mapped, and render as a blurred average (first such primitive)");
 }
 
-void import_mesh_instance(import_context& ctx, int node_index, const mat4& world) {
+void import_mesh_instance(import_context& ctx, int node_index, const mat4& node_placement) {
   const tinygltf::Node& node = ctx.model.nodes[size_t(node_index)];
   std::string where = indexed("nodes", size_t(node_index));
   if (size_t(node.mesh) >= ctx.model.meshes.size())
     fail(ctx, where + ".mesh", "mesh " + std::to_string(node.mesh) + " does not exist");
-  if (node.skin >= 0) warn_once(ctx, ctx.warned_skin, "skins are ignored (first: " + where + ")");
+  // A skinned mesh is posed by its joints alone, in the file's root space: the spec has the skinned
+  // node's own transform ignored (it was applied, and the mesh drawn where the node is).
+  const std::vector<mat4> no_joints;
+  const std::vector<mat4>& joints = node.skin >= 0 ? skin_joint_matrices(ctx, node.skin, where) : no_joints;
+  const mat4 world = node.skin >= 0 ? ctx.options.parent : node_placement;
   // A scale of zero (a common way to hide a node) flattens every triangle to nothing.
   float determinant = glm::determinant(glm::mat3(world));
   if (!(std::abs(determinant) > 0) || !std::isfinite(determinant)) {
@@ -1501,7 +1745,7 @@ void import_mesh_instance(import_context& ctx, int node_index, const mat4& world
   const std::vector<float> weights = morph_weights(ctx, node_index);
   for (size_t p = 0; p < mesh.primitives.size(); ++p) {
     const bool morphed = !mesh.primitives[p].targets.empty();
-    int scene_mesh = import_primitive(ctx, node.mesh, int(p), morphed ? weights : std::vector<float>());
+    int scene_mesh = import_primitive(ctx, node.mesh, int(p), morphed ? weights : std::vector<float>(), node.skin, joints);
     if (scene_mesh < 0) continue;
     const std::string primitive_where = indexed(indexed("meshes", size_t(node.mesh)) + ".primitives", p);
     object_data object;
@@ -1547,6 +1791,24 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
   data.up = *y;
   data.yfov = float(glm::degrees(yfov));
   ctx.scene.camera = data;
+
+  // The camera's aspectRatio (width / height; absent: the viewport's) shapes a film still at its default
+  // size: the default height, and the width that gives the ratio. A size set after loading (--width and
+  // --height) wins.
+  const double aspect = camera.perspective.aspectRatio;  // > 0 where given: check_cameras
+  const film_settings defaults;
+  film_settings& film = ctx.scene.film;
+  if (!(aspect > 0) || film.width != defaults.width || film.height != defaults.height) return;
+  constexpr double largest = 1 << 15;  // the largest film side --width and a scene file's film take
+  double width = std::round(defaults.height * aspect), height = defaults.height;
+  if (width > largest) width = largest, height = std::max(1.0, std::round(largest / aspect));
+  if (width < 1) width = 1, height = std::min(largest, std::round(1 / aspect));
+  film.width = int(width);
+  film.height = int(height);
+  if (std::abs(width / height / aspect - 1) > 0.01)
+    warn(ctx, indexed("cameras", size_t(node.camera)) + ".perspective.aspectRatio: " + number_text(aspect) +
+                  " cannot be met within " + std::to_string(int(largest)) + " pixels a side; the film is " +
+                  std::to_string(film.width) + "x" + std::to_string(film.height));
 }
 
 void import_light(import_context& ctx, int node_index, const mat4& world) {
@@ -1719,7 +1981,9 @@ void import_gltf(const std::string& path, scene_data& scene, const gltf_import_o
       scene.other_inputs.push_back((ctx.base_dir / decode_uri(buffer.uri)).lexically_normal().string());
   check_version(ctx);
   check_required_extensions(ctx);
-  const std::vector<int> parent = node_parents(ctx);
+  warn_unsupported_extensions(ctx);
+  ctx.parent = node_parents(ctx);
+  const std::vector<int>& parent = ctx.parent;
 
   // Materials first, in the file's order, so that glTF material i is scene material first + i.
   if (options.material_override < 0) {

@@ -1,9 +1,11 @@
 // Imports a glTF 2.0 file (.gltf or .glb, through tinygltf) into the authored scene: triangle meshes
 // with UVs, normals and tangents (morphed by their default weights), metallic-roughness materials and
-// their textures, the default scene's node hierarchy as object transforms, the first perspective
-// camera and KHR_lights_punctual lights. A mesh imported as a subdivision cage has its vertices welded
-// by position (glTF splits them at UV and normal seams), its UVs and normals kept per corner.
-// Not imported: animation, skins, points and lines, occlusion, texture sets other than TEXCOORD_0.
+// their textures, the default scene's node hierarchy as object transforms, skinned meshes in the pose
+// their joints' node transforms give, the first perspective camera and KHR_lights_punctual lights. A
+// mesh imported as a subdivision cage has its vertices welded by position (glTF splits them at UV and
+// normal seams), its UVs and normals kept per corner. Extensions listed in extensionsUsed that Relief
+// does not read are named in one warning. Not imported: animation, points and lines, occlusion,
+// texture sets other than TEXCOORD_0.
 #pragma once
 
 #include "scene.h"
@@ -15,7 +17,9 @@ namespace relief {
 struct gltf_import_options {
   glm::mat4 parent = glm::mat4(1);   // world_from_gltf_root, e.g. a scene object's transform
   int material_override = -1;        // >= 0: every imported object uses this scene material
-  bool import_camera = true;         // set scene.camera from the first camera node if scene.camera is unset
+  // Set scene.camera from the first camera node if scene.camera is unset; its aspectRatio, when
+  // given, then sets scene.film's width (the height kept) if the film still has its default size.
+  bool import_camera = true;
   bool import_lights = true;
   subdivision_settings subdivision;  // copied onto every imported object; a scheme welds the cages
   std::string name_prefix;           // prefix for object names

@@ -1333,4 +1333,237 @@ TEST_F(GltfLoaderTest, WeldedCageMorphsFirstAndDropsCollapsedTriangles) {
                                    "are welded by position; skipped"));
 }
 
+// ---- extension textureInfos, unsupported extensions, camera aspect, huge transforms, skins ----
+
+// KHR_materials_transmission's transmissionTexture was imported without its KHR_texture_transform
+// and texCoord: an offset of [0.5, 0] left the transmitting and opaque halves where they were.
+TEST_F(GltfLoaderTest, TransmissionTextureKeepsItsTransformAndTexCoord) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  quad_buffer buffer;
+  const std::string transmitting = R"({"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "mode": 5, "material": 0}]},
+      {"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "mode": 5, "material": 1}]})";
+  const std::string extra = R"("extensionsUsed": ["KHR_materials_transmission", "KHR_texture_transform"],
+  "materials": [{"extensions": {"KHR_materials_transmission": {"transmissionFactor": 1, "transmissionTexture": {"index": 0,
+                     "texCoord": 1, "extensions": {"KHR_texture_transform": {"offset": [0.5, 0]}}}}}},
+                {"extensions": {"KHR_materials_transmission": {"transmissionFactor": 1, "transmissionTexture": {"index": 0}}}}],
+  "textures": [{"source": 0}], "images": [{"uri": "logo.png"}], "nodes": [{"mesh": 0}, {"mesh": 1}])";
+  scene_data scene;
+  import_gltf(write("transmission_offset.gltf", quad_gltf(buffer, 4, transmitting, extra)), scene, {});
+  ASSERT_EQ(scene.materials.size(), 2u);
+  const float_param shifted = scene.materials[0].transmission, plain = scene.materials[1].transmission;
+  EXPECT_FLOAT_EQ(shifted.factor, 1);
+  ASSERT_GE(shifted.texture, 0);
+  ASSERT_GE(plain.texture, 0);
+  EXPECT_NE(shifted.texture, plain.texture);  // different transforms, different textures
+  const uv_transform expected = khr_texture_transform({0.5, 0}, 0, {1, 1});
+  const uv_transform& transform = scene.textures[size_t(shifted.texture)].transform;
+  EXPECT_FLOAT_EQ(transform.offset.x, expected.offset.x);
+  EXPECT_FLOAT_EQ(transform.offset.y, expected.offset.y);
+  EXPECT_FLOAT_EQ(transform.rotation, 0);
+  EXPECT_TRUE(scene.textures[size_t(plain.texture)].transform.is_identity());
+  EXPECT_TRUE(any_warning_contains(
+      "only TEXCOORD_0 is supported; textures that use another set read TEXCOORD_0 (first: "
+      "materials[0].extensions.KHR_materials_transmission.transmissionTexture)"));
+}
+
+// Extensions the file uses but does not require were ignored silently: KHR_materials_unlit rendered lit.
+TEST_F(GltfLoaderTest, UnsupportedUsedExtensionsWarnOnce) {
+  quad_buffer buffer;
+  scene_data scene;
+  import_gltf(write("unlit.gltf", quad_gltf(buffer, 4, strip_mesh,
+                                            R"("extensionsUsed": ["KHR_materials_unlit", "KHR_lights_punctual", "EXT_made_up",
+                                                                  "KHR_materials_unlit"],
+                                               "materials": [{"extensions": {"KHR_materials_unlit": {}}}],
+                                               "nodes": [{"mesh": 0}])")),
+              scene, {});
+  ASSERT_EQ(recorded_warnings().size(), 1u);
+  EXPECT_TRUE(any_warning_contains("unlit.gltf: extensionsUsed lists glTF extensions that Relief does not support: "
+                                   "KHR_materials_unlit, EXT_made_up; ignored"))
+      << recorded_warnings()[0];
+  clear_recorded_warnings();
+  scene_data supported;  // the supported ones are not named
+  import_gltf(write("supported.gltf", quad_gltf(buffer, 4, strip_mesh,
+                                                R"("extensionsUsed": ["KHR_lights_punctual", "KHR_texture_transform",
+                                                                      "KHR_materials_transmission", "KHR_materials_ior",
+                                                                      "KHR_materials_emissive_strength", "KHR_mesh_quantization"],
+                                                   "nodes": [{"mesh": 0}])")),
+              supported, {});
+  EXPECT_TRUE(recorded_warnings().empty());
+}
+
+// camera.perspective.aspectRatio was ignored: a square camera rendered directly gave a 640x480 film.
+TEST_F(GltfLoaderTest, CameraAspectRatioShapesTheDefaultFilm) {
+  quad_buffer buffer;
+  auto camera_file = [&](const std::string& name, const std::string& perspective) {
+    return write(name, quad_gltf(buffer, 4, strip_mesh,
+                                 R"("cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1)" + perspective +
+                                     R"(}}], "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0, 0, 3]}])"));
+  };
+  scene_data square;
+  import_gltf(camera_file("square.gltf", R"(, "aspectRatio": 1.0)"), square, {});
+  ASSERT_TRUE(square.camera.has_value());
+  EXPECT_EQ(square.film.width, 480);
+  EXPECT_EQ(square.film.height, 480);
+  scene_data wide;
+  import_gltf(camera_file("wide.gltf", R"(, "aspectRatio": 1.7777778)"), wide, {});
+  EXPECT_EQ(wide.film.width, 853);
+  EXPECT_EQ(wide.film.height, 480);
+  scene_data none;  // no aspectRatio: the viewport's, the default film
+  import_gltf(camera_file("none.gltf", ""), none, {});
+  EXPECT_EQ(none.film.width, 640);
+  EXPECT_EQ(none.film.height, 480);
+  scene_data sized;  // a film already sized is kept
+  sized.film.width = 200;
+  sized.film.height = 100;
+  import_gltf(camera_file("sized.gltf", R"(, "aspectRatio": 1.0)"), sized, {});
+  EXPECT_EQ(sized.film.width, 200);
+  EXPECT_EQ(sized.film.height, 100);
+  scene_data no_camera;  // nor is the film touched when the camera is not imported
+  gltf_import_options options;
+  options.import_camera = false;
+  import_gltf(camera_file("no_camera.gltf", R"(, "aspectRatio": 1.0)"), no_camera, options);
+  EXPECT_EQ(no_camera.film.width, 640);
+  scene_data tall;  // past 2^15 pixels a side the ratio is kept within it
+  import_gltf(camera_file("tall.gltf", R"(, "aspectRatio": 0.001)"), tall, {});
+  EXPECT_EQ(tall.film.width, 1);
+  EXPECT_EQ(tall.film.height, 1000);
+}
+
+// A huge but legal KHR_texture_transform gave NaN samples: a rotation of 1e38 radians overflowed in
+// degrees, and a scale or offset of 1e38 (or 1e30) overflowed the lookup's footprint.
+TEST_F(GltfLoaderTest, HugeTextureTransformsAreReducedOrRefused) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  quad_buffer buffer;
+  auto transformed = [&](const std::string& name, const std::string& transform) {
+    return write(name, quad_gltf(buffer, 4, textured_mesh,
+                                 R"("materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0,
+                                        "extensions": {"KHR_texture_transform": )" + transform + R"(}}}}],
+                                    "textures": [{"source": 0}], "images": [{"uri": "logo.png"}], "nodes": [{"mesh": 0}])"));
+  };
+  scene_data scene;  // any number of turns is one turn
+  import_gltf(transformed("rotation.gltf", R"({"rotation": 1e38})"), scene, {});
+  ASSERT_EQ(scene.textures.size(), 1u);
+  const uv_transform& transform = scene.textures[0].transform;
+  EXPECT_TRUE(std::isfinite(transform.rotation) && std::abs(transform.rotation) < 360) << transform.rotation;
+  EXPECT_NEAR(transform.rotation, glm::degrees(std::fmod(1e38, 2 * M_PI)), 1e-3);
+  for (float v : {transform.offset.x, transform.offset.y, transform.scale.x, transform.scale.y}) EXPECT_TRUE(std::isfinite(v));
+  std::string message = import_error(transformed("scale.gltf", R"({"scale": [2, 1e38]})"));
+  EXPECT_NE(message.find("baseColorTexture.extensions.KHR_texture_transform.scale[1]: value 1e+38 is outside [-2^24, 2^24]"),
+            std::string::npos)
+      << message;
+  message = import_error(transformed("offset.gltf", R"({"offset": [-1e30, 0]})"));
+  EXPECT_NE(message.find("KHR_texture_transform.offset[0]: value -1e+30 is outside"), std::string::npos) << message;
+  scene_data tiled;  // 2^24 itself is taken
+  import_gltf(transformed("tiled.gltf", R"({"scale": [16777216, 1], "offset": [-16777216, 0]})"), tiled, {});
+  EXPECT_FLOAT_EQ(tiled.textures.at(0).transform.scale.x, 16777216);
+}
+
+// A skinned mesh was placed by its own node's transform, which the spec has ignored, and its skin
+// ignored: it is posed by its joints, each vertex by its JOINTS_0 / WEIGHTS_0 blend of them.
+std::vector<unsigned char> skin_bytes() {
+  std::vector<unsigned char> bytes;
+  append(bytes, std::vector<float>{0, 0, 0, 1, 0, 0, 0, 1, 0});                            // positions, at 0
+  append(bytes, std::vector<float>{0.70710678f, 0.70710678f, 0, 0, 0, 1, 0, 0, 1});        // normals, at 36
+  append(bytes, std::vector<float>{1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1});                   // tangents, at 72
+  append(bytes, std::vector<uint8_t>{2, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0});                 // joints, at 120
+  append(bytes, std::vector<float>{1, 0, 0, 0, 1, 0, 0, 0, 0.5f, 0.5f, 0, 0});             // weights, at 132
+  append(bytes, std::vector<float>{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, -2, 0, 1,        // inverse binds, at 180
+                                   1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1,
+                                   1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1});
+  append(bytes, std::vector<float>{1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0});                   // all on joint 0, at 372
+  return bytes;
+}
+
+std::string skin_gltf(const std::string& skins = R"([{"joints": [0, 1, 3], "inverseBindMatrices": 5}, {"joints": [4]}])",
+                      const std::string& attributes = R"("JOINTS_0": 3, "WEIGHTS_0": 4)", const std::string& skin = "0") {
+  return buffer_gltf(skin_bytes(), R"("bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 36},
+      {"buffer": 0, "byteOffset": 72, "byteLength": 48}, {"buffer": 0, "byteOffset": 120, "byteLength": 12},
+      {"buffer": 0, "byteOffset": 132, "byteLength": 48}, {"buffer": 0, "byteOffset": 180, "byteLength": 192},
+      {"buffer": 0, "byteOffset": 372, "byteLength": 48}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+                  {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"},
+                  {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC4"},
+                  {"bufferView": 3, "componentType": 5121, "count": 3, "type": "VEC4"},
+                  {"bufferView": 4, "componentType": 5126, "count": 3, "type": "VEC4"},
+                  {"bufferView": 5, "componentType": 5126, "count": 3, "type": "MAT4"},
+                  {"componentType": 5121, "count": 3, "type": "VEC4"},
+                  {"bufferView": 6, "componentType": 5126, "count": 3, "type": "VEC4"},
+                  {"componentType": 5126, "count": 3, "type": "VEC4"}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TANGENT": 2, )" + attributes + R"(}}]},
+               {"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TANGENT": 2, "JOINTS_0": 6, "WEIGHTS_0": 7}}]}],
+    "nodes": [{"name": "hip", "translation": [0, 2, 0], "children": [1]},
+              {"name": "arm", "translation": [1, 0, 0], "rotation": [0, 0, 0.70710678, 0.70710678]},
+              {"name": "skinned", "mesh": 0, "skin": )" + skin + R"(, "translation": [5, 0, 0]},
+              {"name": "squash", "scale": [1, 3, 1]},
+              {"name": "mirror", "scale": [-1, 1, 1]},
+              {"name": "mirrored", "mesh": 1, "skin": 1, "translation": [0, 7, 0]}],
+    "scenes": [{"nodes": [0, 2, 3, 4, 5]}],
+    "skins": )" + skins);
+}
+
+TEST_F(GltfLoaderTest, SkinnedMeshesArePosedByTheirJoints) {
+  gltf_import_options options;
+  options.parent = glm::translate(mat4(1), vec3(0, 0, 10));
+  scene_data scene;
+  import_gltf(write("skin.gltf", skin_gltf()), scene, options);
+  EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings().at(0);
+  ASSERT_EQ(scene.objects.size(), 2u);
+  EXPECT_EQ(scene.objects[0].name, "skinned");
+  for (const object_data& object : scene.objects)  // the skinned nodes' own transforms are ignored
+    EXPECT_EQ(object.world_from_object, options.parent) << object.name;
+  const polygon_mesh& posed = scene.meshes[size_t(scene.objects[0].mesh)];
+  // Vertex 0 on "squash" (scale y by 3), 1 on "arm" (hip + arm: (1, 2, 0), turned 90 degrees about z),
+  // 2 half on "hip" (its inverse bind matrix undoes its translation) and half on "arm".
+  expect_near(posed.positions[0], {0, 0, 0});
+  expect_near(posed.positions[1], {1, 3, 0});
+  expect_near(posed.positions[2], {0, 1.5f, 0});
+  ASSERT_EQ(posed.normals.size(), 3u);
+  expect_near(posed.normals[0], glm::normalize(vec3(3, 1, 0)));  // the inverse transpose of the squash
+  expect_near(posed.normals[1], {0, 0, 1});
+  expect_near(posed.normals[2], {0, 0, 1});
+  ASSERT_EQ(posed.tangents.size(), 3u);
+  expect_near(vec3(posed.tangents[0]), {1, 0, 0});
+  expect_near(vec3(posed.tangents[1]), {0, 1, 0});
+  expect_near(vec3(posed.tangents[2]), glm::normalize(vec3(1, 1, 0)));
+  EXPECT_EQ(posed.tangents[1].w, 1);
+  EXPECT_EQ(posed.face_vertices, (std::vector<int>{0, 1, 2}));
+  // A mirroring joint: positions and tangents mirrored, the bitangent sign and the winding reversed.
+  const polygon_mesh& mirrored = scene.meshes[size_t(scene.objects[1].mesh)];
+  expect_near(mirrored.positions[1], {-1, 0, 0});
+  expect_near(mirrored.normals[0], glm::normalize(vec3(-1, 1, 0)));
+  expect_near(vec3(mirrored.tangents[0]), {-1, 0, 0});
+  EXPECT_EQ(mirrored.tangents[0].w, -1);
+  EXPECT_EQ(mirrored.face_vertices, (std::vector<int>{0, 2, 1}));
+  EXPECT_EQ(mirrored.face_normals, mirrored.face_vertices);
+
+  struct bad_skin {
+    std::string file, message;
+  };
+  for (const bad_skin& bad : {
+           bad_skin{skin_gltf(R"([{"joints": [0, 1], "inverseBindMatrices": 5}, {"joints": [4]}])"),
+                    "meshes[0].primitives[0].attributes.JOINTS_0: element 0 names joint 2, but skins[0] has 2 joints"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3, 4], "inverseBindMatrices": 5}, {"joints": [4]}])"),
+                    "skins[0].inverseBindMatrices: accessor 5 has 3 matrices, but the skin has 4 joints"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 0]}, {"joints": [4]}])"),
+                    "skins[0].joints[2]: nodes[0] is listed twice"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 9]}, {"joints": [4]}])"), "skins[0].joints[2]: node 9 does not exist"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3], "inverseBindMatrices": 4}, {"joints": [4]}])"),
+                    "skins[0].inverseBindMatrices: accessor 4 has type VEC4, expected MAT4"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3]}])", R"("JOINTS_0": 3, "WEIGHTS_0": 4)", "7"),
+                    "nodes[2].skin: skin 7 does not exist"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3]}, {"joints": [4]}])", R"("JOINTS_0": 3)"),
+                    "meshes[0].primitives[0].attributes: the primitive has JOINTS_0 but no WEIGHTS_0"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3]}, {"joints": [4]}])", R"("TEXCOORD_1": 3)"),
+                    "the node has a skin (skins[0]), but the primitive has no JOINTS_0 and WEIGHTS_0"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3]}, {"joints": [4]}])", R"("JOINTS_0": 4, "WEIGHTS_0": 4)"),
+                    "attributes.JOINTS_0: joint indices must be unsigned bytes or shorts"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3]}, {"joints": [4]}])", R"("JOINTS_0": 3, "WEIGHTS_0": 3)"),
+                    "attributes.WEIGHTS_0: weights must be floats or normalized unsigned bytes or shorts"},
+           bad_skin{skin_gltf(R"([{"joints": [0, 1, 3]}, {"joints": [4]}])", R"("JOINTS_0": 3, "WEIGHTS_0": 8)"),
+                    "attributes.WEIGHTS_0: vertex 0 has no weight above 0"}}) {
+    std::string message = import_error(write("bad_skin.gltf", bad.file));
+    EXPECT_NE(message.find(bad.message), std::string::npos) << message;
+  }
+}
+
 }  // namespace
