@@ -116,7 +116,12 @@ static std::string embree_refusal(const polygon_mesh& cage, const std::map<std::
 static std::string embree_differences(const polygon_mesh& cage, const std::map<std::pair<int, int>, cage_edge>& edges,
                                       const subdivision_settings& s) {
   std::vector<std::string> found;
-  if (!s.holes.empty()) found.push_back("holes (Embree drops hole faces from the topology: up to 12% of the shape's size)");
+  // How far the faces around a hole move depends on the cage (12% on the regression shapes, 26% of the
+  // height of a cube with one face a hole): no number is given.
+  if (!s.holes.empty())
+    found.push_back("holes (Embree drops hole faces from the topology, so the faces around a hole end at a boundary; "
+                    "OpenSubdiv keeps the hole as their neighbour: those faces take another shape, by an amount that depends "
+                    "on the cage)");
   auto on_boundary = [&](const crease_data& c) {
     auto e = edges.find({std::min(c.v0, c.v1), std::max(c.v0, c.v1)});
     return e != edges.end() && e->second.faces == 1;

@@ -89,18 +89,22 @@ struct json_reader {
     if (v < lo || v > hi) fail(path, "value " + j.dump() + " is outside [" + json(lo).dump() + ", " + json(hi).dump() + "]");
     return float(v);
   }
-  int integer_in(const json& j, const std::string& path, long long lo, long long hi) const {
-    // A whole number past 64 bits reads as a double (1e23): out of range, not "expected an integer".
-    if (j.is_number_float() && context.empty() && std::isfinite(j.get<double>()) && std::abs(j.get<double>()) >= 0x1p63 &&
-        std::floor(j.get<double>()) == j.get<double>())
-      fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    // Between keys, integers keyed as integers stay integers; a whole 2.0 there came from a key
-    // written with a decimal point (level 3.0), which "not a whole number" did not say.
-    const bool keyed_as_float = j.is_number_float() && std::isfinite(j.get<double>()) && std::floor(j.get<double>()) == j.get<double>();
-    if (!j.is_number_integer())
-      fail(path, !j.is_number() || context.empty() ? std::string("expected an integer")
-                 : keyed_as_float ? "expected an integer: a key gives it with a decimal point (write 3, not 3.0)"
-                                  : "value " + j.dump() + " is not a whole number: an integer keyed between frames must be one at every frame");
+  // An integer in [lo, hi], which may be past an int's range (render.max_triangles: 3e9 wrapped to a
+  // negative int, read back as 1.8e19).
+  long long whole_in(const json& j, const std::string& path, long long lo, long long hi) const {
+    auto outside = [&] { fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"); };
+    // A number with a whole value is an integer: Python's json module writes a float 64 as 64.0. So
+    // is a whole number past 64 bits, which reads as a double (1e23): out of range, not "expected an
+    // integer". Between animation keys a value of a key written 3.0 is a double too.
+    if (j.is_number_float()) {
+      const double v = j.get<double>();
+      if (!std::isfinite(v) || std::floor(v) != v)
+        fail(path, context.empty() ? std::string("expected an integer")
+                                   : "value " + j.dump() + " is not a whole number: an integer keyed between frames must be one at every frame");
+      if (v < double(lo) || v > double(hi)) outside();
+      return (long long)v;
+    }
+    if (!j.is_number_integer()) fail(path, "expected an integer");
     // A value of 2^63 or more read as a long long wraps (2^64 became -1): those compare unsigned.
     bool inside;
     if (j.is_number_unsigned()) {
@@ -110,8 +114,12 @@ struct json_reader {
       const long long v = j.get<long long>();
       inside = v >= lo && v <= hi;
     }
-    if (!inside) fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return int(j.get<long long>());
+    if (!inside) outside();
+    return j.get<long long>();
+  }
+  int integer_in(const json& j, const std::string& path, long long lo, long long hi) const {
+    return int(whole_in(j, path, std::max<long long>(lo, std::numeric_limits<int>::min()),
+                        std::min<long long>(hi, std::numeric_limits<int>::max())));
   }
   bool boolean(const json& j, const std::string& path) const {
     if (!j.is_boolean()) fail(path, "expected true or false");
@@ -203,7 +211,7 @@ render_settings read_render(const json_reader& r, const json& j) {
   if (j.contains("dicing_rate")) s.dicing_rate = r.number_in(j["dicing_rate"], "render.dicing_rate", 1e-3, 1e4);
   if (j.contains("detail")) s.detail = r.enumeration<detail_mode>(j["detail"], "render.detail");
   if (j.contains("max_triangles"))
-    s.max_triangles = uint64_t(r.integer_in(j["max_triangles"], "render.max_triangles", 1000, 4'000'000'000LL));
+    s.max_triangles = uint64_t(r.whole_in(j["max_triangles"], "render.max_triangles", 1000, 4'000'000'000LL));
   if (j.contains("texture_filter")) s.texture_filter = r.boolean(j["texture_filter"], "render.texture_filter");
   if (j.contains("bump_shadowing")) s.bump_shadowing = r.boolean(j["bump_shadowing"], "render.bump_shadowing");
   if (j.contains("terminator_offset")) s.terminator_offset = r.boolean(j["terminator_offset"], "render.terminator_offset");
@@ -305,6 +313,7 @@ struct material_context {
   const json_reader& r;
   const std::map<std::string, int>& texture_ids;
   const std::vector<texture_data>* textures = nullptr;  // unset: the textures are not read (animation checks)
+  detail_mode render_detail = detail_mode::scene;       // render.detail, which overrides every material's unless `scene`
 
   int texture_named(const json& j, const std::string& path) const {
     std::string name = r.string(j, path);
@@ -429,6 +438,25 @@ material_data read_material(const material_context& m, const std::string& name, 
     r.warn(path + ".opacity", "ignored: \"alpha_mode\" is \"opaque\" (opacity alone implies \"blend\")");
   if (j.contains("alpha_cutoff") && mat.alpha != alpha_mode::mask)
     r.warn(path + ".alpha_cutoff", "used only with \"alpha_mode\": \"mask\"");
+  // A height and a normal map: the detail realizes one of them (resolve_detail: a height makes bump the
+  // default), and the normal map was dropped without a word. Said once per material, with the way to
+  // the other. (A command line's --detail, which is not known here, may override both.)
+  if (mat.height.texture >= 0 && mat.normal_map.texture >= 0) {
+    const bool overridden = m.render_detail != detail_mode::scene;
+    const detail_mode used = overridden ? m.render_detail : mat.detail.value_or(detail_mode::bump);
+    if (used != detail_mode::normal) {
+      const std::string realized = used == detail_mode::none ? "which applies neither" : "which realizes the height";
+      r.warn(path, overridden
+                       ? std::string("has both a height and a normal_map: render.detail '") + enum_to_name(used) +
+                             "' overrides every material's detail, " + realized +
+                             ", so the normal map is not applied; render.detail \"normal\" (or \"scene\" with this material's "
+                             "\"detail\": \"normal\") applies the normal map instead (the height is then unused)"
+                       : std::string("has both a height and a normal_map: its detail is '") + enum_to_name(used) + "'" +
+                             (mat.detail ? "" : " (the default with a height)") + ", " + realized +
+                             ", so the normal map is not applied; give \"detail\": \"normal\" to apply the normal map instead "
+                             "(the height is then unused)");
+    }
+  }
   if (mat.detail && *mat.detail != detail_mode::none && resolve_detail(mat, detail_mode::scene) == detail_mode::none)
     r.warn(path + ".detail", std::string("'") + enum_to_name(*mat.detail) + "' has nothing to apply: the material has no " +
                                  (*mat.detail == detail_mode::bump ? "height map"
@@ -517,6 +545,8 @@ polygon_mesh read_inline_mesh(const json_reader& r, const json& j, const std::st
 }
 
 // How finely an object is refined: the keys a subdivision block and a shape's tessellation block share.
+// The level cap's warning is said here, before a command line's --max-level (which replaces every
+// object's max_level when the scene is prepared) is known: its words hold under one too.
 void read_refinement(const json_reader& r, const json& j, const std::string& path, subdivision_settings& s) {
   if (j.contains("adaptive")) s.adaptive = r.boolean(j["adaptive"], path + ".adaptive");
   if (j.contains("level")) s.level = r.integer_in(j["level"], path + ".level", 0, max_subdivision_level);
@@ -525,7 +555,7 @@ void read_refinement(const json_reader& r, const json& j, const std::string& pat
     r.warn(path + (j.contains("level") ? ".level" : ".max_level"),
            (j.contains("level") ? "" : "the default level ") + std::to_string(s.level) + " is above max_level " +
                std::to_string(s.max_level) + ", which caps it: the surface is refined " + std::to_string(s.max_level) +
-               " levels (raise max_level too)");
+               " levels unless --max-level replaces the cap (raise max_level too)");
 }
 
 void read_subdivision(const json_reader& r, const json& j, const std::string& path, const polygon_mesh& mesh,
@@ -545,7 +575,11 @@ void read_subdivision(const json_reader& r, const json& j, const std::string& pa
   if (j.contains("uv_interpolation"))
     s.uv_interp = r.enumeration<uv_interpolation>(j["uv_interpolation"], path + ".uv_interpolation");
   long long last_vertex = (long long)mesh.positions.size() - 1;
-  // The scene's creases and corners override the mesh file's; within the scene, one given twice warns.
+  // The scene's creases add to the mesh file's (one on a tagged edge overrides its sharpness); its
+  // corners and holes replace the file's, an empty list included (SCENE_FORMAT.md: the scene's keys
+  // override the tags; only creases are documented to add). Within the scene, one given twice warns.
+  if (j.contains("corners")) s.corners.clear();
+  if (j.contains("holes")) s.holes.clear();
   const size_t file_creases = s.creases.size(), file_corners = s.corners.size();
   if (j.contains("creases")) {
     const json& creases = r.array(j["creases"], path + ".creases");
@@ -850,7 +884,11 @@ void check_animated_values(const json_reader& r, const json& root) {
     const json_reader keyed{r.file, r.directory, "animation.keys[" + std::to_string(i) + "] (frame " + std::to_string(frame) + ")"};
     if (key.contains("camera")) read_camera(keyed, at["camera"]);
     if (key.contains("materials")) {
-      material_context context{keyed, texture_ids};
+      // render.detail as the scene gives it, so that a key's material warns as the scene's does.
+      detail_mode render_detail = detail_mode::scene;
+      if (root.contains("render") && root["render"].is_object() && root["render"].contains("detail") && root["render"]["detail"].is_string())
+        render_detail = enum_from_name<detail_mode>(root["render"]["detail"].get<std::string>()).value_or(detail_mode::scene);
+      material_context context{keyed, texture_ids, nullptr, render_detail};
       for (const auto& item : key["materials"].items()) read_material(context, item.key(), at["materials"][item.key()]);
     }
     if (key.contains("objects")) {
@@ -884,7 +922,8 @@ void check_animated_values(const json_reader& r, const json& root) {
 
 }  // namespace
 
-// The mesh file's own tags are the starting point; the scene's keys override them (or add, for lists).
+// The mesh file's own tags are the starting point; the scene's keys override them (its creases add to
+// the file's; its corners and holes replace the file's lists).
 subdivision_settings settings_from_tags(const subdivision_tags& tags) {
   subdivision_settings s;
   s.creases = tags.creases;
@@ -1007,7 +1046,7 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
   std::map<std::string, int> material_ids;
   if (root.contains("materials")) {
     r.expect_object(root["materials"], "materials");
-    material_context context{r, texture_ids, &scene.textures};
+    material_context context{r, texture_ids, &scene.textures, scene.render.detail};
     for (const auto& item : root["materials"].items()) {
       material_ids[item.key()] = int(scene.materials.size());
       scene.materials.push_back(read_material(context, item.key(), item.value()));

@@ -35,7 +35,8 @@ scene_data parse_scene_json(const std::string& text, const std::string& path,
 nlohmann::json parse_relief_json(const std::string& text, const std::string& path);
 
 // Subdivision settings from a mesh file's OpenSubdiv tags (creases, corners, holes, boundary, UV and
-// crease rules); the scene's keys are applied on top of these.
+// crease rules); the scene's keys are applied on top of these: its creases add to the file's, its
+// corners and holes (an empty list too) replace the file's, its other keys override.
 subdivision_settings settings_from_tags(const subdivision_tags& tags);
 
 // A camera that frames the bounds of the scene's objects (used when the scene has none).

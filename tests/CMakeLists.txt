@@ -188,8 +188,7 @@ relief_cli_test(uv_scale_past_float 0 "textures.t: a UV scale or offset past 2\\
 relief_cli_test(emission_past_float 0 "materials.e.emission: emission past 1e30" info tests/scenes/overflowing_numbers.json)
 relief_cli_test(opacity_under_opaque 0 "materials.m.opacity: ignored: \"alpha_mode\" is \"opaque\"" info tests/scenes/ignored_values.json)
 relief_cli_test(spindle_torus 0 "objects\\[0\\].torus: minor_radius exceeds radius" info tests/scenes/ignored_values.json)
-relief_cli_test(level_keyed_as_float 1 "animation.keys\\[1\\] \\(frame 3\\): objects\\[0\\].subdivision.level: expected an integer: a key gives it with a decimal point"
-                info tests/scenes/level_keyed_as_float.json)
+relief_cli_test(level_keyed_as_float 0 "48 triangles" info tests/scenes/level_keyed_as_float.json)
 relief_cli_test(region_and_tile 2 "--region and --tile: give one"
                 render scenes/tests/materials.json --region 0,0,10,10 --tile 0/2 -o ${out}/region_and_tile.exr)
 # A vector displacement map that the detail mode in force does not use says so (it was dropped unseen).

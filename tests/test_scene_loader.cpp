@@ -1,5 +1,6 @@
 // Scene parsing: the whole format contract, and error messages that name the file and JSON path.
 #include "log.h"
+#include "render_scene.h"
 #include "scene_error.h"
 #include "scene_loader.h"
 
@@ -207,7 +208,9 @@ TEST(SceneLoader, SubdivisionSettingsThatUndoThemselvesWarn) {
   parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "holes": [0] } } ] })", "h.json");
   auto warnings = recorded_warnings();
   ASSERT_EQ(warnings.size(), 2u);
-  EXPECT_EQ(warnings[0], "l.json: objects[0].subdivision.level: 10 is above max_level 8, which caps it: the surface is refined 8 levels (raise max_level too)");
+  // --max-level replaces max_level after the scene is read: the warning must hold under it too.
+  EXPECT_EQ(warnings[0], "l.json: objects[0].subdivision.level: 10 is above max_level 8, which caps it: the surface is refined 8 levels "
+                         "unless --max-level replaces the cap (raise max_level too)");
   EXPECT_EQ(warnings[1], "h.json: objects[0].subdivision.holes: every face of the cage is a hole: nothing of the object is left to see");
   clear_recorded_warnings();
   parse_scene_json(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 10, "max_level": 10 } } ] })", "ok.json");
@@ -492,7 +495,7 @@ TEST(SceneLoader, DefaultColourSpaceFollowsTheUseAndTheFile) {
                   "height": { "file": "grey.tif" }, "float_colour": { "file": "grey.tif" }, "both": { "file": "grey.png" },
                   "told": { "file": "grey.png", "colorspace": "srgb" }, "keyed": { "file": "grey.png" } },
     "materials": { "m": { "base_color": "colour", "roughness": "rough", "normal_map": { "texture": "normals" },
-                          "height": { "texture": "height" }, "emission": "float_colour" },
+                          "height": { "texture": "height" }, "emission": "float_colour", "detail": "normal" },
                    "n": { "base_color": "both", "metallic": "both", "normal_map": { "texture": "told" } } },
     "objects": [ { "material": "m", )" + cube_inline + R"( } ],
     "animation": { "keys": [ { "frame": 1, "materials": { "m": { "metallic": "keyed" } } } ] } })";
@@ -578,6 +581,142 @@ TEST(SceneLoader, GltfMeshesSayWhyTheyTakeNoCageTags) {
               std::string::npos)
         << error;
   }
+}
+
+// The scene's corners and holes replace the OBJ's tags (SCENE_FORMAT.md: "Keys in the scene's
+// subdivision block override the tags"; only creases are documented to add). They were appended:
+// "holes": [] kept the OBJ's hole and "holes": [0] made two.
+TEST(SceneLoader, SceneCornersAndHolesReplaceTheObjTags) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "relief_scene_loader_tags_test";
+  fs::create_directories(dir);
+  std::ofstream(dir / "cube.obj") << "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+                                     "f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 3 4 8 7\nf 1 5 8 4\nf 2 3 7 6\n"
+                                     "t hole 1/0/0 1\nt corner 1/1/0 6 10\nt crease 2/1/0 0 1 3\n";
+  const std::string scene_path = (dir / "s.json").string();
+  auto settings = [&](const std::string& block) {
+    return parse_scene_json(R"({ "relief": 1, "objects": [ { "mesh": "cube.obj", "subdivision": { )" + block + " } } ] }", scene_path)
+        .objects[0]
+        .subdivision;
+  };
+  const subdivision_settings tags = settings(R"("scheme": "catmull-clark")");
+  EXPECT_EQ(tags.holes, std::vector<int>({1}));
+  ASSERT_EQ(tags.corners.size(), 1u);
+  EXPECT_EQ(tags.corners[0].vertex, 6);
+  EXPECT_EQ(tags.creases.size(), 1u);
+  EXPECT_TRUE(settings(R"("holes": [])").holes.empty()) << "an empty list overrides too";
+  EXPECT_EQ(settings(R"("holes": [0])").holes, std::vector<int>({0}));
+  EXPECT_EQ(settings(R"("holes": [1])").holes, std::vector<int>({1}));
+  EXPECT_TRUE(settings(R"("corners": [])").corners.empty());
+  const subdivision_settings corner = settings(R"("corners": [[2, 4.0]])");
+  ASSERT_EQ(corner.corners.size(), 1u);
+  EXPECT_EQ(corner.corners[0].vertex, 2);
+  EXPECT_FLOAT_EQ(corner.corners[0].sharpness, 4.0f);
+  // Creases add to the OBJ's, as documented; the other lists are kept when the scene leaves them out.
+  const subdivision_settings creased = settings(R"("creases": [[1, 2, 1.0]], "holes": [])");
+  EXPECT_EQ(creased.creases.size(), 2u);
+  EXPECT_EQ(creased.corners.size(), 1u);
+  EXPECT_TRUE(creased.holes.empty());
+  // A face the scene gives twice still warns; the OBJ's own hole given again is no repeat any more.
+  clear_recorded_warnings();
+  settings(R"("holes": [1])");
+  EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings()[0];
+  fs::remove_all(dir);
+  clear_recorded_warnings();
+}
+
+// A number with a whole value is an integer where one is expected: Python's json module writes 64.0
+// for a float 64 (those were "expected an integer"). A fraction is still refused, and so is a whole
+// value out of range.
+TEST(SceneLoader, WholeNumberFloatsAreIntegers) {
+  scene_data s = parse_scene_json(R"({ "relief": 1.0, "film": { "width": 32.0, "height": 24.0 },
+      "render": { "spp": 64.0, "max_bounces": 0.0, "seed": 7.0, "max_triangles": 2e6 },
+      "objects": [ { )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 3.0, "max_level": 5.0 } },
+                   { "mesh": { "positions": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]], "faces": [[0.0, 1.0, 2.0, 3.0]] },
+                     "subdivision": { "creases": [[0.0, 1.0, 2]], "corners": [[2.0, 1]], "holes": [] } } ] })",
+                                  "w.json");
+  EXPECT_EQ(s.render.spp, 64);
+  EXPECT_EQ(s.render.max_bounces, 0);
+  EXPECT_EQ(s.render.seed, 7u);
+  EXPECT_EQ(s.render.max_triangles, 2000000u);
+  EXPECT_EQ(s.film.width, 32);
+  EXPECT_EQ(s.objects[0].subdivision.level, 3);
+  EXPECT_EQ(s.objects[0].subdivision.max_level, 5);
+  EXPECT_EQ(s.objects[1].subdivision.creases.size(), 1u);
+  // Past an int's range: 3e9 triangles wrapped to a negative int and read back as 1.8e19.
+  EXPECT_EQ(parse_scene_json(R"({ "relief": 1, "render": { "max_triangles": 3000000000 } })", "t.json").render.max_triangles, 3000000000u);
+  EXPECT_EQ(parse_scene_json(R"({ "relief": 1, "render": { "max_triangles": 3e9 } })", "t.json").render.max_triangles, 3000000000u);
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "max_triangles": 5e9 } })").find("render.max_triangles: value 5000000000.0 is outside [1000, 4000000000]"),
+            std::string::npos) << error_of(R"({ "relief": 1, "render": { "max_triangles": 5e9 } })");
+  EXPECT_EQ(error_of(R"({ "relief": 1, "render": { "spp": 64.5 } })"), error_of(R"({ "relief": 1, "render": { "spp": 2.5 } })"));
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "spp": 64.5 } })").find("test.json: render.spp: expected an integer"), std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "render": { "spp": 0.0 } })").find("render.spp: value 0.0 is outside [1, 16777216]"), std::string::npos)
+      << error_of(R"({ "relief": 1, "render": { "spp": 0.0 } })");
+  EXPECT_NE(error_of(R"({ "relief": 2.0 })").find("relief: value 2.0 is outside [1, 1]"), std::string::npos) << error_of(R"({ "relief": 2.0 })");
+  EXPECT_NE(error_of(R"({ "relief": 1, "objects": [ { )" + cube_inline + R"(, "subdivision": { "level": 13.0 } } ] })")
+                .find("objects[0].subdivision.level: value 13.0 is outside [0, 12]"), std::string::npos);
+  // Between animation keys too: a level keyed as 3.0 is level 3 at its frame, 2 halfway from a 1.
+  const std::string animated = R"({ "relief": 1, "objects": [ { "name": "c", )" + cube_inline + R"(, "subdivision": { "adaptive": false, "level": 1 } } ],
+      "animation": { "keys": [ { "frame": 1, "objects": { "c": { "subdivision": { "level": 1 } } } },
+                               { "frame": 3, "objects": { "c": { "subdivision": { "level": 3.0 } } } } ] } })";
+  EXPECT_EQ(parse_scene_json(animated, "a.json").objects[0].subdivision.level, 1);
+  EXPECT_EQ(parse_scene_json(animated, "a.json", 2).objects[0].subdivision.level, 2);
+  EXPECT_EQ(parse_scene_json(animated, "a.json", 3).objects[0].subdivision.level, 3);
+}
+
+// A material with a height and a normal map realizes one of them (the height, under the default
+// bump): the normal map was dropped without a word.
+TEST(SceneLoader, NormalMapBesideAHeightSaysWhichIsUsed) {
+  const std::string logo = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/gltf/BoxTextured/CesiumLogoFlat.png";
+  auto warnings_of = [&](const std::string& render, const std::string& detail) {
+    clear_recorded_warnings();
+    parse_scene_json(R"({ "relief": 1, "render": { )" + render + R"( }, "textures": { "t": { "file": ")" + logo + R"(" } },
+        "materials": { "rock": { "height": { "texture": "t" }, "normal_map": { "texture": "t" } )" + detail + R"( } },
+        "objects": [ { )" + cube_inline + R"(, "material": "rock" }, { )" + cube_inline + R"(, "material": "rock" } ] })",
+                     "n.json");
+    std::vector<std::string> said;
+    for (const std::string& w : recorded_warnings())
+      if (w.find("normal_map") != std::string::npos) said.push_back(w);
+    clear_recorded_warnings();
+    return said;
+  };
+  std::vector<std::string> said = warnings_of("", "");
+  ASSERT_EQ(said.size(), 1u) << "once per material";
+  EXPECT_EQ(said[0], "n.json: materials.rock: has both a height and a normal_map: its detail is 'bump' (the default with a height), "
+                     "which realizes the height, so the normal map is not applied; give \"detail\": \"normal\" to apply the normal map "
+                     "instead (the height is then unused)");
+  said = warnings_of("", R"(, "detail": "displacement")");
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_NE(said[0].find("its detail is 'displacement', which realizes the height, so the normal map is not applied"), std::string::npos) << said[0];
+  said = warnings_of("", R"(, "detail": "none")");
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_NE(said[0].find("its detail is 'none', which applies neither, so the normal map is not applied"), std::string::npos) << said[0];
+  EXPECT_TRUE(warnings_of("", R"(, "detail": "normal")").empty());
+  EXPECT_TRUE(warnings_of(R"("detail": "normal")", "").empty()) << "render.detail normal applies the normal map";
+  said = warnings_of(R"("detail": "bump")", R"(, "detail": "normal")");
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_NE(said[0].find("render.detail 'bump' overrides every material's"), std::string::npos) << said[0];
+}
+
+// The Embree back end's warning about holes gave "up to 12% of the shape's size", a number measured
+// on other shapes (a cube with one face a hole differs by 26% of its height): it says what Embree
+// does differently instead.
+TEST(SceneLoader, EmbreeHoleWarningStatesNoUnmeasuredBound) {
+  scene_data s = parse_scene_json(R"({ "relief": 1, "camera": { "from": [0, -20, 0], "to": [0, 0, 0], "up": [0, 0, 1], "yfov": 8 },
+      "render": { "subdivision": "embree" },
+      "objects": [ { "name": "o", "mesh": { "positions": [[-1,-1,-1],[1,-1,-1],[1,1,-1],[-1,1,-1],[-1,-1,1],[1,-1,1],[1,1,1],[-1,1,1]],
+                                             "faces": [[0,3,2,1],[4,5,6,7],[0,1,5,4],[2,3,7,6],[0,4,7,3],[1,2,6,5]] },
+                     "subdivision": { "holes": [1] } } ] })",
+                                  "e.json");
+  clear_recorded_warnings();
+  prepare_render_scene(s, 16, 16, scene_prepare_options(s));
+  std::string holes;
+  for (const std::string& w : recorded_warnings())
+    if (w.find("differs from OpenSubdiv's here: holes") != std::string::npos) holes = w;
+  clear_recorded_warnings();
+  ASSERT_FALSE(holes.empty());
+  EXPECT_EQ(holes.find('%'), std::string::npos) << holes;
+  EXPECT_NE(holes.find("boundary"), std::string::npos) << holes;
 }
 
 TEST(SceneLoader, TheShippedScenesLoad) {
