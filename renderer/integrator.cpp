@@ -120,8 +120,13 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
       float sign = glm::dot(glm::cross(n, sp.dp_du), sp.dp_dv) >= 0 ? 1.0f : -1.0f;
       tangent = glm::vec4(sp.dp_du, sign);
     }
-    vec3 texel = vec3(lookup_texture(rs.textures[normal_map.texture], sp.uv, at.footprint));
-    vec3 mapped = apply_normal_map(make_tangent_frame(n, tangent), texel, eval_float(normal_map.strength, rs.textures, at),
+    const texture_binding& map = rs.textures[normal_map.texture];
+    // That frame follows the mesh's UVs; the map is read at its transform of them (rotated, mirrored,
+    // or in a mirror wrap's odd repeats), so its x and y run along increasing s and t there.
+    const tangent_frame frame = texture_tangent_frame(make_tangent_frame(n, tangent), sp.dp_du, sp.dp_dv,
+                                                      texture_st_jacobian(map, sp.uv));
+    vec3 texel = vec3(lookup_texture(map, sp.uv, at.footprint));
+    vec3 mapped = apply_normal_map(frame, texel, eval_float(normal_map.strength, rs.textures, at),
                                    normal_map.convention == normal_map_convention::directx);
     return glm::dot(mapped, n) > 0 ? mapped : n;  // a mapped normal through the surface is not kept
   }
@@ -305,19 +310,27 @@ film render_image(const render_scene& rs, const render_options& options, render_
                            : 0;
   std::atomic<uint64_t> camera_rays{0}, bounce_rays{0}, shadow_rays{0}, nonfinite{0};
   std::mutex record_mutex;
-  progress_bar progress("rendering", tile_count, options.quiet);
+  // Tiles outside the region are not part of this render: the progress, and `tiles`, count the ones inside it.
+  const pixel_region& region = options.region;
+  auto inside_region = [&](int tile) {
+    int x0 = (tile % tiles_x) * tile_size, y0 = (tile / tiles_x) * tile_size;
+    return region.whole() || (x0 < region.x1 && x0 + tile_size > region.x0 && y0 < region.y1 && y0 + tile_size > region.y0);
+  };
+  int inside = 0;
+  for (int tile = 0; tile < tile_count; ++tile) inside += inside_region(tile);
+  progress_bar progress("rendering", inside, options.quiet);
   auto start = std::chrono::steady_clock::now();
 
   std::atomic<int> tiles_rendered{0};
   std::atomic<uint64_t> pixels_rendered{0};
   auto render_tile = [&](int tile) {
     if (options.cancel && options.cancel->load()) return;
+    if (!inside_region(tile)) return;  // not counted by the progress either
     int x0 = (tile % tiles_x) * tile_size, y0 = (tile / tiles_x) * tile_size;
     int x1 = std::min(x0 + tile_size, camera.width), y1 = std::min(y0 + tile_size, camera.height);
-    if (!options.region.whole()) {
-      x0 = std::max(x0, options.region.x0), y0 = std::max(y0, options.region.y0);
-      x1 = std::min(x1, options.region.x1), y1 = std::min(y1, options.region.y1);
-      if (x1 <= x0 || y1 <= y0) return progress.advance();
+    if (!region.whole()) {
+      x0 = std::max(x0, region.x0), y0 = std::max(y0, region.y0);
+      x1 = std::min(x1, region.x1), y1 = std::min(y1, region.y1);
     }
     ray_counts tile_rays;
     std::vector<recorded_ray> tile_record;
@@ -423,13 +436,6 @@ film render_image(const render_scene& rs, const render_options& options, render_
   stats.shadow_rays = shadow_rays;
   stats.rays = camera_rays + bounce_rays + shadow_rays;
   stats.nonfinite_samples = nonfinite;
-  // Tiles outside the region are not part of this render: `tiles` counts the ones inside it.
-  int inside = 0;
-  for (int tile = 0; tile < tile_count; ++tile) {
-    int x0 = (tile % tiles_x) * tile_size, y0 = (tile / tiles_x) * tile_size;
-    const pixel_region& r = options.region;
-    inside += r.whole() || (x0 < r.x1 && x0 + tile_size > r.x0 && y0 < r.y1 && y0 + tile_size > r.y0);
-  }
   stats.tiles = inside;
   stats.tiles_rendered = tiles_rendered;
   stats.pixels_rendered = pixels_rendered;

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -19,7 +20,7 @@ namespace relief {
 
 namespace {
 
-constexpr int bake_version = 1;
+constexpr int bake_version = 2;  // 2: the height's gradient centred on the texel
 constexpr int dilation_texels = 16;
 
 // A uniform level with micro-triangles of a few texels: the surface between them is nearly flat, and
@@ -28,6 +29,28 @@ int bake_level(size_t faces, int resolution) {
   double texels_per_face_edge = resolution / std::sqrt(double(std::max<size_t>(faces, 1)));
   int level = int(std::floor(std::log2(std::max(texels_per_face_edge, 1.0)))) - 1;
   return std::clamp(level, 1, 10);
+}
+
+// Half a texel of `t` as steps along the mesh's u and v, through its UV transform (bump mode's steps).
+vec2 half_texel_steps(const texture_binding& t) {
+  const vec2 fallback(5e-4f);
+  if (t.width <= 0 || t.height <= 0) return fallback;
+  const glm::mat2 j = uv_transform_jacobian(t.transform);
+  // Texels crossed per unit of u (of v), along the texture's two axes: the step keeps both within half.
+  const float per_u = std::max(std::abs(j[0].x) * float(t.width), std::abs(j[0].y) * float(t.height));
+  const float per_v = std::max(std::abs(j[1].x) * float(t.width), std::abs(j[1].y) * float(t.height));
+  return {per_u > 0 ? 0.5f / per_u : fallback.x, per_v > 0 ? 0.5f / per_v : fallback.y};
+}
+
+// The steps of the bake's central differences along u and v: half the bake's texel (the footprint its
+// lookups are filtered to), at least half a texel of the finest texture the displacement reads, as bump
+// mode steps for the same footprint.
+vec2 gradient_steps(const material_data& m, const std::vector<texture_binding>& textures, float texel) {
+  vec2 finest(std::numeric_limits<float>::infinity());
+  for (int t : {m.height.texture, m.height.scale.texture, m.height.midlevel.texture, m.vector_displacement.texture,
+                m.vector_displacement.scale.texture})
+    if (t >= 0 && size_t(t) < textures.size()) finest = glm::min(finest, half_texel_steps(textures[size_t(t)]));
+  return glm::max(vec2(0.5f * texel), std::isinf(finest.x) ? vec2(0) : finest);
 }
 
 }  // namespace
@@ -124,6 +147,7 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
                                               " unit squares of the map (thin or stretched UV triangles), which a bake scans "
                                               "texel by texel; it scans at most " + std::to_string(int(max_scanned_squares)));
   const float texel = 1.0f / n;
+  const vec2 step = gradient_steps(material, textures, texel);
   const glm::mat3 normal_matrix = glm::transpose(glm::inverse(settings.world_from_object));
   const float mirror = glm::determinant(settings.world_from_object) < 0 ? -1.0f : 1.0f;  // flips the bitangent
   std::vector<glm::vec3> sum(size_t(n) * n, glm::vec3(0));
@@ -168,8 +192,17 @@ std::shared_ptr<texture_image> bake_normal_map(const polygon_mesh& cage, const s
         in.uv = uv[0] * b0 + uv[1] * b1 + uv[2] * b2;  // the texel centre, in the triangle's own UV range
         in.duv_du = {1, 0}, in.duv_dv = {0, 1};
         in.footprint = {{texel, 0}, {0, texel}};
-        displacement_output moved = displace(material, textures, in);
-        vec3 n_displaced = glm::cross(moved.dpdu, moved.dpdv);
+        // The displacement's derivatives come from the filtered lookup's, which are the bilinear patch's:
+        // at a texel centre, the one-sided difference of the cell beyond it (half a texel off). Averaged
+        // over the two points half a step to each side, they are central differences, as bump's.
+        auto derivatives_at = [&](vec2 offset) {
+          displacement_input at = in;
+          at.uv += offset;
+          return displace(material, textures, at);
+        };
+        const vec3 dpdu = 0.5f * (derivatives_at({-step.x, 0}).dpdu + derivatives_at({step.x, 0}).dpdu);
+        const vec3 dpdv = 0.5f * (derivatives_at({0, -step.y}).dpdv + derivatives_at({0, step.y}).dpdv);
+        vec3 n_displaced = glm::cross(dpdu, dpdv);
         if (!(glm::length(n_displaced) > 0) || !std::isfinite(glm::length(n_displaced))) continue;
         n_displaced = glm::normalize(n_displaced);
         if (glm::dot(n_displaced, n_base) < 0) n_displaced = -n_displaced;

@@ -131,6 +131,32 @@ tangent_frame make_tangent_frame(glm::vec3 interpolated_normal, glm::vec4 interp
   return {t, sign * glm::cross(n, t), n};
 }
 
+tangent_frame texture_tangent_frame(const tangent_frame& frame, glm::vec3 dp_du, glm::vec3 dp_dv, glm::mat2 st_from_uv) {
+  const glm::mat2& m = st_from_uv;
+  if (m[1][0] == 0 && m[0][1] == 0 && m[0][0] > 0 && m[1][1] > 0) return frame;  // directions unchanged
+  const float det = m[0][0] * m[1][1] - m[1][0] * m[0][1];
+  if (!(std::abs(det) > 0) || !std::isfinite(det)) return frame;
+  const glm::vec3 n = frame.n;
+  const float w = glm::dot(glm::cross(n, frame.t), frame.b) >= 0 ? 1.0f : -1.0f;
+  // The metric [dP/du dP/dv] in the frame's (t, b) coordinates, dP/du along t: its QR decomposition.
+  glm::mat2 a(1.0f);
+  const glm::vec3 du = dp_du - n * glm::dot(n, dp_du), dv = dp_dv - n * glm::dot(n, dp_dv);
+  const float du_length = glm::length(du), dv_length = glm::length(dv);
+  if (du_length > 0 && dv_length > 0 && std::isfinite(du_length * dv_length)) {
+    const glm::vec3 e1 = du / du_length, e2 = w * glm::cross(n, e1);
+    const float along = glm::dot(dv, e1), across = glm::dot(dv, e2);
+    if (across > 1e-6f * dv_length) a = glm::mat2(du_length, 0, along, across);  // else mixed handedness: none
+  }
+  // In (t, b) coordinates: dP/ds and dP/dt, the columns of A M^-1.
+  const glm::mat2 g = a * glm::inverse(m);
+  const glm::vec3 ds = g[0][0] * frame.t + g[0][1] * frame.b;
+  const float ds_length = glm::length(ds);
+  if (!(ds_length > 0) || !std::isfinite(ds_length)) return frame;
+  const glm::vec3 t = ds / ds_length;
+  const float sign = det < 0 ? -w : w;
+  return {t, sign * glm::cross(n, t), n};
+}
+
 glm::vec3 apply_normal_map(const tangent_frame& frame, glm::vec3 texel, float strength, bool green_down) {
   glm::vec3 c = 2.0f * texel - 1.0f;  // tangent space: +x along t, +y along b, +z along n
   if (green_down) c.y = -c.y;

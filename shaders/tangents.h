@@ -38,6 +38,17 @@ struct tangent_frame {
 };
 tangent_frame make_tangent_frame(glm::vec3 interpolated_normal, glm::vec4 interpolated_tangent);
 
+// The frame of a map read at st = M uv + offset (M = st_from_uv, uv_transform_jacobian) from the frame
+// of the surface's own UVs (t along increasing u, b on increasing v's side, n): the map's x and y run
+// along increasing s and t, T' = dP/ds and B' = dP/dt, [dP/ds dP/dt] = [dP/du dP/dv] M^-1. dP/du and
+// dP/dv (the triangle's, or the patch's) give the UV layout's metric: their lengths and angle, laid in
+// the frame with dP/du along t, so vertex tangents keep their direction. Without them (zero, or not on
+// the frame's side) the metric is taken as the frame's own. t' = T' (in the tangent plane),
+// normalised; b' = w' n x t', where w' is w (the frame's handedness) times the sign of det M: a
+// mirroring transform flips the handedness. The frame itself, bit for bit, when M is diagonal and
+// positive (no rotation or mirroring: t and b keep their directions), and when M is singular.
+tangent_frame texture_tangent_frame(const tangent_frame& frame, glm::vec3 dp_du, glm::vec3 dp_dv, glm::mat2 st_from_uv);
+
 // Decode a tangent-space normal-map texel (linear rgb in [0,1]): c = 2 rgb - 1; `green_down` (the
 // DirectX convention) negates c.y; `strength` scales c.x and c.y (glTF normalTexture.scale). Returns
 // normalize(c.x t + c.y b + c.z n), the unit shading normal in the frame's space (world, usually);

@@ -189,6 +189,18 @@ glm::vec4 lookup_texture(const texture_binding& texture, glm::vec2 uv, const tex
   return glm::vec4(1);
 }
 
+glm::mat2 texture_st_jacobian(const texture_binding& texture, glm::vec2 uv) {
+  glm::mat2 j = uv_transform_jacobian(texture.transform);
+  if (texture.wrap_u != texture_wrap::mirror && texture.wrap_v != texture_wrap::mirror) return j;
+  const glm::vec2 st = apply_uv_transform(texture.transform, uv);
+  // Odd repeats of a mirror wrap read the image backwards (wrap_index; OIIO alike); v runs up, the
+  // image's rows down, so the repeats of t are counted from the top (1 - t).
+  auto odd = [](float x) { return std::isfinite(x) && std::fmod(std::abs(std::floor(x)), 2.0f) == 1.0f; };
+  if (texture.wrap_u == texture_wrap::mirror && odd(st.x)) j[0][0] = -j[0][0], j[1][0] = -j[1][0];
+  if (texture.wrap_v == texture_wrap::mirror && odd(1 - st.y)) j[0][1] = -j[0][1], j[1][1] = -j[1][1];
+  return j;
+}
+
 texture_gradient lookup_texture_gradient(const texture_binding& texture, glm::vec2 uv, const texture_footprint& footprint,
                                          int channel) {
   texture_gradient g;

@@ -7,6 +7,7 @@
 #include <OpenImageIO/texture.h>
 #include <glm/glm.hpp>
 
+#include <cmath>
 #include <vector>
 
 namespace relief {
@@ -40,6 +41,15 @@ uv_transform khr_texture_transform(glm::dvec2 offset, double rotation, glm::dvec
 inline glm::vec2 apply_uv_transform(const uv_transform& transform, glm::vec2 uv) {
   if (transform.rotation == 0) return uv * transform.scale + transform.offset;  // identity and tiling: no sincos
   return rotated_uv_transform(transform, uv);
+}
+// The transform's linear part, d(st)/d(uv) = R(rotation) diag(scale): column 0 is d(st)/du, column
+// 1 d(st)/dv. Diagonal (the scale) when the rotation is 0; a mirroring scale makes its determinant
+// negative.
+inline glm::mat2 uv_transform_jacobian(const uv_transform& transform) {
+  if (transform.rotation == 0) return glm::mat2(transform.scale.x, 0, 0, transform.scale.y);
+  const float angle = glm::radians(transform.rotation);
+  const float c = std::cos(angle), s = std::sin(angle);  // as rotated_uv_transform
+  return glm::mat2(c * transform.scale.x, s * transform.scale.x, -s * transform.scale.y, c * transform.scale.y);
 }
 
 // The change of UV across the pixel footprint at a hit (the ray differentials in x and y); zero
@@ -75,6 +85,11 @@ struct texture_gradient {
 };
 texture_gradient lookup_texture_gradient(const texture_binding& texture, glm::vec2 uv, const texture_footprint& footprint,
                                          int channel);
+
+// How the texture coordinates a lookup at `uv` reads change with uv: the UV transform's Jacobian,
+// with the row of s (of t) negated where a mirror wrap reads that axis backwards (odd repeats). The
+// axes of a tangent-space map run along these directions (a normal map's x along increasing s).
+glm::mat2 texture_st_jacobian(const texture_binding& texture, glm::vec2 uv);
 
 // RGBA at `uv` (OpenGL convention), filtered over `footprint` when a TextureSystem handle is bound.
 glm::vec4 lookup_texture(const texture_binding& texture, glm::vec2 uv, const texture_footprint& footprint = {});

@@ -140,6 +140,7 @@ add_test(NAME cli.outputs_over_inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/o
 add_test(NAME cli.full_disk COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/full_disk_test.sh $<TARGET_FILE:relief> ${out})
 set_tests_properties(cli.full_disk PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME cli.sigint COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigint_test.sh $<TARGET_FILE:relief> ${out})
+add_test(NAME cli.progress_region COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/progress_region_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.region_first COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/region_first_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.regress_suite COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regress_suite_test.sh $<TARGET_FILE:relief> ${out})
 add_test(NAME cli.regress_update COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/regress_update_test.sh $<TARGET_FILE:relief> ${out})

@@ -987,3 +987,171 @@ TEST(Detail, NormalBakeKeyFollowsTheStretchOnly) {
   EXPECT_NE(key(glm::mat3(1)), key(glm::mat3(glm::scale(glm::mat4(1), vec3(3, 1, 1))))) << "a stretch";
   EXPECT_NE(key(glm::mat3(1)), key(glm::mat3(glm::scale(glm::mat4(1), vec3(-1, 1, 1))))) << "a mirror";
 }
+
+namespace {
+
+// A relief over the texture's own (s, t): h = 0.5 + 0.2 sin(2 pi a s + 0.4) + 0.2 cos(2 pi b t + 0.7)
+// with (a, b) = `periods`, whole numbers, so any transform of the UVs reads it seamlessly with the
+// repeat wrap.
+float relief_height(float s, float t, vec2 periods) {
+  const float tau = 2 * float(M_PI);
+  return 0.5f + 0.2f * std::sin(tau * periods.x * s + 0.4f) + 0.2f * std::cos(tau * periods.y * t + 0.7f);
+}
+vec2 relief_gradient(float s, float t, vec2 periods) {
+  const float tau = 2 * float(M_PI);
+  return {0.2f * tau * periods.x * std::cos(tau * periods.x * s + 0.4f), -0.2f * tau * periods.y * std::sin(tau * periods.y * t + 0.7f)};
+}
+// The tangent-space normal (x along increasing s, y along t) of the relief displaced by `scale` where
+// |dP/ds| = |dP/dt| = metric, for a height gradient g.
+vec3 relief_normal(vec2 g, float scale, float metric) { return glm::normalize(vec3(-g * scale / metric, 1)); }
+std::shared_ptr<texture_image> relief_image(int size, bool normal_map, float scale, float metric, vec2 periods = {1, 2}) {
+  auto image = std::make_shared<texture_image>();
+  image->width = image->height = size;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const float s = (x + 0.5f) / size, t = 1 - (y + 0.5f) / size;  // row 0 at the top
+      if (!normal_map) {
+        const float h = relief_height(s, t, periods);
+        image->texels.push_back(glm::vec4(h, h, h, 1));
+      } else {
+        image->texels.push_back(glm::vec4(relief_normal(relief_gradient(s, t, periods), scale, metric) * 0.5f + 0.5f, 1));
+      }
+    }
+  return image;
+}
+
+// The sine_scene plane (|dP/du| = |dP/dv| = 2) with the relief as a height (texture 0) and as the
+// normal map of the same relief (texture 1), both read through `transform`.
+scene_data relief_scene(detail_mode mode, const uv_transform& transform, subdivision_scheme scheme) {
+  scene_data s = sine_scene(0.1f, mode);
+  s.textures.assign(2, texture_data{});
+  s.textures[0].image = relief_image(128, false, 0.1f, 2);
+  s.textures[1].image = relief_image(128, true, 0.1f, 2);
+  for (texture_data& t : s.textures) t.transform = transform, t.width = t.height = 128;
+  s.materials[0].height = {0, {0.1f, -1, 0}, {0.5f, -1, 0}};
+  s.materials[0].normal_map = {1, {1, -1, 0}, normal_map_convention::opengl};
+  s.objects[0].subdivision.scheme = scheme;
+  return s;
+}
+
+// The mean length of the difference between two renders' shading normals, over the pixels both hit.
+double mean_normal_difference(const film& a, const film& b) {
+  double sum = 0;
+  size_t count = 0;
+  for (size_t i = 0; i < a.normal.size(); ++i)
+    if (a.normal[i] != vec3(0) && b.normal[i] != vec3(0)) sum += glm::length(a.normal[i] - b.normal[i]), ++count;
+  return count ? sum / count : 1e30;
+}
+
+}  // namespace
+
+// A normal map read through a rotated or mirrored UV transform tilts the normal along the texture's
+// own s and t, as bump mapping of the same relief through the same transform does: on a plain mesh (the
+// triangle's dP/du), a subdivision surface (vertex tangents) and Embree's subdivision (the limit
+// surface's UV-aligned tangent). Before, the frame ignored the transform: at 180 degrees the normal
+// map tilted against bump (by twice the detail), at 90 it tilted along the wrong axis.
+TEST(Detail, NormalMapsFollowTheUvTransform) {
+  struct transform_case {
+    const char* name;
+    float rotation;
+    vec2 scale;
+  };
+  for (subdivision_backend backend : {subdivision_backend::osd, subdivision_backend::embree})
+    for (subdivision_scheme scheme : {subdivision_scheme::none, subdivision_scheme::catmull_clark}) {
+      if (backend == subdivision_backend::embree && scheme == subdivision_scheme::none) continue;  // a plain mesh
+      for (transform_case c : {transform_case{"identity", 0, {1, 1}}, transform_case{"rotated 180", 180, {1, 1}},
+                               transform_case{"rotated 90", 90, {1, 1}}, transform_case{"rotated 30", 30, {1, 1}},
+                               transform_case{"mirrored in u", 0, {-1, 1}}, transform_case{"mirrored in v, rotated 45", 45, {1, -1}}}) {
+        uv_transform transform;
+        transform.rotation = c.rotation, transform.scale = c.scale, transform.offset = {0.25f, 0.1f};
+        auto render = [&](detail_mode mode) {
+          prepare_options options;
+          options.detail = mode;
+          options.backend = backend;
+          return render_direct(*prepare_render_scene(relief_scene(mode, transform, scheme), 48, 48, options), 2);
+        };
+        const film bump = render(detail_mode::bump), normal = render(detail_mode::normal), none = render(detail_mode::none);
+        const double mismatch = mean_normal_difference(normal, bump), detail = mean_normal_difference(none, bump);
+        std::printf("%s, %s, %s: shading normals normal map vs bump %.5f (the detail: none vs bump %.5f)\n",
+                    enum_to_name(backend), enum_to_name(scheme), c.name, mismatch, detail);
+        EXPECT_GT(detail, 0.03) << c.name;
+        EXPECT_LT(mismatch, 0.05 * detail) << enum_to_name(backend) << ", " << enum_to_name(scheme) << ", " << c.name;
+      }
+    }
+}
+
+namespace {
+
+// A height image as the renderer reads a file's: MIP-mapped, through OpenImageIO's TextureSystem,
+// whose filtered lookups give the bilinear patch's own derivatives.
+texture_data mipmapped(std::shared_ptr<texture_image> image, const std::string& name) {
+  texture_data t;
+  t.name = name;
+  t.width = image->width, t.height = image->height;
+  t.mipmap_file = make_mipmap(*image, name + "_" + stable_hash(image->texels.data(), image->texels.size() * 16), "test");
+  t.image = image;
+  return t;
+}
+
+}  // namespace
+
+// The bake's height gradient is centred on each texel: central differences of the texels, as bump's
+// half-texel steps give, not the one-sided difference of the bilinear cell beyond the texel centre
+// (OpenImageIO's derivative there, which displace() returns): that put every baked slope half a texel
+// off, and the image shifted by half a texel against bump (0.05 of the detail on this relief).
+TEST(Detail, BakedGradientIsCentredOnTheTexel) {
+  const int size = 128;
+  const float scale = 0.25f;
+  const vec2 periods(4, 3);
+  auto image = relief_image(size, false, 0, 1, periods);
+  texture_data t = mipmapped(image, "bake_centred");
+  texture_binding b = bind_texture_file(t.mipmap_file);
+  b.width = b.height = size;
+  std::vector<texture_binding> textures{b};
+  material_data m = sine_material(0, scale);
+  scene_data s = sine_scene(scale, detail_mode::normal);  // its plane: |dP/du| = |dP/dv| = 2
+  normal_bake_settings settings;
+  settings.resolution = size;
+  auto baked = bake_normal_map(s.meshes[0], s.objects[0].subdivision, m, textures, settings, "plane");
+  ASSERT_EQ(baked->width, size);
+  auto h = [&](int x, int y) { return image->texels[size_t((y + size) % size) * size + size_t((x + size) % size)].x; };
+  double central = 0, one_sided = 0, analytic = 0, detail = 0;
+  for (int y = 1; y + 1 < size; ++y)
+    for (int x = 1; x + 1 < size; ++x) {
+      const vec3 c = glm::normalize(2.0f * vec3(baked->texels[size_t(y) * size + x]) - 1.0f);
+      // Per unit of s and t; t runs up, the rows down.
+      const vec2 centred = vec2(h(x + 1, y) - h(x - 1, y), h(x, y - 1) - h(x, y + 1)) * (0.5f * size);
+      // OpenImageIO's at a texel centre: the cells to the right and below (its t runs down).
+      const vec2 beyond = vec2(h(x + 1, y) - h(x, y), h(x, y) - h(x, y + 1)) * float(size);
+      const float u = (x + 0.5f) / size, v = 1 - (y + 0.5f) / size;
+      central = std::max(central, double(glm::length(c - relief_normal(centred, scale, 2))));
+      one_sided = std::max(one_sided, double(glm::length(c - relief_normal(beyond, scale, 2))));
+      analytic = std::max(analytic, double(glm::length(c - relief_normal(relief_gradient(u, v, periods), scale, 2))));
+      detail = std::max(detail, double(glm::length(c - vec3(0, 0, 1))));
+    }
+  std::printf("baked normals, worst difference from: central differences %.2e, the analytic normal %.2e, one-sided "
+              "differences %.2e (the detail %.3f)\n", central, analytic, one_sided, detail);
+  EXPECT_GT(detail, 0.2);
+  EXPECT_LT(central, 1e-4);
+  EXPECT_LT(analytic, 0.01 * detail);
+  EXPECT_GT(one_sided, 0.02 * detail);  // the two really differ on this relief
+}
+
+// And so `normal` mode with the bake renders as bump does, on heights read through the TextureSystem:
+// the mean difference of the shading normals, against the detail's own size (none vs bump).
+TEST(Detail, NormalModeWithTheBakeMatchesBumpOnAFileTexture) {
+  auto render = [](detail_mode mode) {
+    scene_data s = sine_scene(0.08f, mode);
+    s.textures = {mipmapped(relief_image(256, false, 0, 1, {8, 6}), "bake_vs_bump")};
+    s.camera = camera_data{{0, 1.2f, 0.01f}, {0, 0, 0}, {0, 0, -1}, 30};  // a texel over a few pixels
+    prepare_options options;
+    options.detail = mode;
+    return render_direct(*prepare_render_scene(s, 96, 96, options), 4);
+  };
+  const film bump = render(detail_mode::bump), normal = render(detail_mode::normal), none = render(detail_mode::none);
+  const double mismatch = mean_normal_difference(normal, bump), detail = mean_normal_difference(none, bump);
+  std::printf("file texture: shading normals with the baked normal map vs bump %.5f (the detail: none vs bump %.5f, ratio %.4f)\n",
+              mismatch, detail, mismatch / detail);
+  EXPECT_GT(detail, 0.05);
+  EXPECT_LT(mismatch, 0.01 * detail);
+}

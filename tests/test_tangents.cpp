@@ -1,8 +1,10 @@
 // Tangent generation and normal-map decoding: a flat grid gets the UV-aligned tangent and the glTF
 // handedness, a mirrored grid the opposite sign, the dominant handedness wins at a vertex shared by
 // both; results do not depend on triangle order or index rotation; tangents are unit and orthogonal to
-// the normals; a UV sphere's tangents follow longitude; degenerate input gives no NaNs; the texel decode.
+// the normals; a UV sphere's tangents follow longitude; degenerate input gives no NaNs; the texel decode;
+// the frame of a map read through a UV transform.
 #include "tangents.h"
+#include "texture.h"
 
 #include <gtest/gtest.h>
 
@@ -331,4 +333,110 @@ TEST(NormalMap, Decode) {
 
   // A texel that decodes to zero keeps N.
   expect_near(apply_normal_map(f, {0.5f, 0.5f, 0.5f}, 1, false), f.n, 1e-6f, "zero texel", 0);
+}
+
+// A normal map read through a UV transform (rotated, scaled, mirrored) has its x along increasing s
+// and y along t: the frame texture_tangent_frame makes from the mesh-UV frame must be the one
+// generate_tangents makes from the transformed UVs themselves. On a flat grid whose UVs are stretched
+// and sheared (so the UV metric matters under a rotation), for each transform. Before, normal mapping
+// kept the untransformed frame: a map rotated by 180 degrees was lit inverted.
+TEST(TextureTangentFrame, IsTheFrameOfTheTransformedUVs) {
+  auto uv_of = [](float x, float z) { return glm::vec2(0.5f * x + 0.2f * z, 0.1f - 0.3f * z); };
+  const mesh m = make_grid(4, uv_of);
+  const std::vector<glm::vec4> plain = tangents_of(m);
+  // The grid is flat, so every triangle has the same dP/du and dP/dv.
+  glm::vec3 dp_du, dp_dv;
+  {
+    const glm::uvec3 tri = m.triangles[0];
+    const glm::vec3 e1 = m.positions[tri[1]] - m.positions[tri[0]], e2 = m.positions[tri[2]] - m.positions[tri[0]];
+    const glm::vec2 d1 = m.uvs[tri[1]] - m.uvs[tri[0]], d2 = m.uvs[tri[2]] - m.uvs[tri[0]];
+    const float det = d1.x * d2.y - d1.y * d2.x;
+    dp_du = (e1 * d2.y - e2 * d1.y) / det;
+    dp_dv = (e2 * d1.x - e1 * d2.x) / det;
+  }
+  struct transform_case {
+    const char* name;
+    glm::vec2 scale;
+    float rotation;
+  };
+  for (transform_case c : {transform_case{"rotated 90", {1, 1}, 90}, transform_case{"rotated 180", {1, 1}, 180},
+                           transform_case{"rotated 30, stretched", {1.5f, 0.7f}, 30}, transform_case{"mirrored in u", {-1, 1}, 0},
+                           transform_case{"mirrored in v, rotated 45", {1, -2}, 45}, transform_case{"both negated", {-2, -1}, 0},
+                           transform_case{"tiled", {4, 2}, 0}}) {
+    uv_transform transform;
+    transform.scale = c.scale, transform.rotation = c.rotation, transform.offset = {0.3f, -0.2f};
+    mesh moved = m;
+    for (glm::vec2& uv : moved.uvs) uv = apply_uv_transform(transform, uv);
+    const std::vector<glm::vec4> expected = tangents_of(moved);
+    for (size_t i = 0; i < m.positions.size(); ++i) {
+      const tangent_frame f = texture_tangent_frame(make_tangent_frame(m.normals[i], plain[i]), dp_du, dp_dv,
+                                                    uv_transform_jacobian(transform));
+      expect_near(f.t, glm::vec3(expected[i]), 1e-5f, c.name, i);
+      expect_near(f.b, bitangent(m.normals[i], expected[i]), 1e-5f, c.name, i);
+      expect_near(f.n, m.normals[i], 1e-6f, c.name, i);
+    }
+  }
+}
+
+// Without a rotation or a mirror (a positive scale, tiling) the frame is kept bit for bit; a singular
+// transform keeps it too; without a usable dP/du and dP/dv (a curve's) the frame's own metric serves.
+TEST(TextureTangentFrame, PlainTransformsKeepTheFrame) {
+  const tangent_frame f = make_tangent_frame(glm::normalize(glm::vec3(0.2f, 1, 0.1f)), {1, 0.1f, -0.3f, -1});
+  auto same = [&](const tangent_frame& g) { return g.t == f.t && g.b == f.b && g.n == f.n; };
+  const glm::vec3 dp_du(2, 0, 0.1f), dp_dv(0.3f, 0, -1);
+  EXPECT_TRUE(same(texture_tangent_frame(f, dp_du, dp_dv, glm::mat2(1))));
+  EXPECT_TRUE(same(texture_tangent_frame(f, dp_du, dp_dv, glm::mat2(8, 0, 0, 0.25f))));
+  EXPECT_TRUE(same(texture_tangent_frame(f, dp_du, dp_dv, glm::mat2(0))));
+  EXPECT_TRUE(same(texture_tangent_frame(f, glm::vec3(0), glm::vec3(0), glm::mat2(3, 0, 0, 2))));
+  // Rotated by 180 degrees with no metric: t and b both turn round; mirrored in u: t turns, b stays.
+  uv_transform half_turn;
+  half_turn.rotation = 180;
+  const tangent_frame r = texture_tangent_frame(f, glm::vec3(0), glm::vec3(0), uv_transform_jacobian(half_turn));
+  expect_near(r.t, -f.t, 1e-6f, "half turn t", 0);
+  expect_near(r.b, -f.b, 1e-6f, "half turn b", 0);
+  const tangent_frame mirrored = texture_tangent_frame(f, glm::vec3(0), glm::vec3(0), glm::mat2(-1, 0, 0, 1));
+  expect_near(mirrored.t, -f.t, 1e-6f, "mirrored t", 0);
+  expect_near(mirrored.b, f.b, 1e-6f, "mirrored b", 0);
+}
+
+// The Jacobian of the coordinates a lookup reads, against finite differences of lookups in ramps
+// along s and along t: through a rotated, scaled transform, and in the odd repeats of a mirror wrap,
+// which read the image backwards.
+TEST(TextureTangentFrame, StJacobianMatchesTheLookups) {
+  const int size = 64;
+  texture_image ramp_s, ramp_t;
+  ramp_s.width = ramp_t.width = ramp_s.height = ramp_t.height = size;
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) {
+      const float s = (x + 0.5f) / size, t = 1 - (y + 0.5f) / size;  // row 0 at the top: t = 1
+      ramp_s.texels.push_back(glm::vec4(s, s, s, 1));
+      ramp_t.texels.push_back(glm::vec4(t, t, t, 1));
+    }
+  for (texture_wrap wrap : {texture_wrap::mirror, texture_wrap::repeat}) {
+    texture_binding b;
+    b.wrap_u = b.wrap_v = wrap;
+    b.width = b.height = size;
+    b.transform.rotation = 30, b.transform.scale = {1.3f, -0.8f}, b.transform.offset = {0.1f, 0.2f};
+    int checked = 0;
+    for (float u = -1.9f; u < 2; u += 0.137f)
+      for (float v = -1.9f; v < 2; v += 0.151f) {
+        const glm::vec2 uv(u, v), st = apply_uv_transform(b.transform, uv);
+        // Away from the repeats' edges, where a ramp jumps or folds.
+        const glm::vec2 f = st - glm::floor(st);
+        if (f.x < 0.05f || f.x > 0.95f || f.y < 0.05f || f.y > 0.95f) continue;
+        const glm::mat2 j = texture_st_jacobian(b, uv);
+        const float h = 1e-3f;
+        for (int axis = 0; axis < 2; ++axis) {
+          b.image = axis == 0 ? &ramp_s : &ramp_t;
+          auto at = [&](glm::vec2 p) { return lookup_texture(b, p).x; };
+          const glm::vec2 gradient((at(uv + glm::vec2(h, 0)) - at(uv - glm::vec2(h, 0))) / (2 * h),
+                                   (at(uv + glm::vec2(0, h)) - at(uv - glm::vec2(0, h))) / (2 * h));
+          // d(value)/du = d(st[axis])/du: row `axis` of the Jacobian.
+          EXPECT_NEAR(gradient.x, j[0][axis], 2e-2f) << "wrap " << int(wrap) << " at " << u << "," << v << " axis " << axis;
+          EXPECT_NEAR(gradient.y, j[1][axis], 2e-2f) << "wrap " << int(wrap) << " at " << u << "," << v << " axis " << axis;
+        }
+        ++checked;
+      }
+    EXPECT_GT(checked, 100);
+  }
 }
