@@ -17,6 +17,7 @@
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
+#include <optional>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -40,21 +41,29 @@ using surface = Bfr::Surface<float>;
 constexpr int no_face = std::numeric_limits<int>::max();
 constexpr int max_smooth_valence = 255;  // vertices and faces past it are bilinear (make_surface_setup)
 
+// The unit normal du x dv, or nothing where du and dv are too near parallel for its direction to
+// mean anything: their angle's sine under 1e-3 (0.06 degrees). Bfr's float derivatives at a smooth
+// boundary corner (edge-only boundaries) are parallel but for rounding, a sine of 1e-5: their cross
+// product pointed anywhere, and flat grids got normals flipped at their corners.
+std::optional<vec3> patch_normal(vec3 du, vec3 dv) {
+  const vec3 n = glm::cross(du, dv);
+  const float length = glm::length(n), scale = glm::length(du) * glm::length(dv);
+  if (!(length > 1e-3f * scale) || !std::isfinite(length)) return std::nullopt;
+  return n / length;
+}
+
 vec3 limit_normal(const surface& s, const std::vector<float>& patch, const float uv[2], vec3 du, vec3 dv) {
-  vec3 n = glm::cross(du, dv);
-  float length = glm::length(n);
-  float scale = glm::length(du) * glm::length(dv);
-  if (length > 1e-7f * scale && length > 0) return n / length;
-  // Degenerate derivatives (an infinitely sharp corner, a collapsed patch edge): step a little
-  // towards the face centre, where the surface is regular, and take the normal there.
+  if (std::optional<vec3> n = patch_normal(du, dv)) return *n;
+  // Degenerate derivatives (an infinitely sharp corner, a smooth boundary corner, a collapsed patch
+  // edge): step a little towards the face centre, where the surface is regular, and take the normal
+  // there.
   float centre[2];
   s.GetParameterization().GetCenterCoord(centre);
-  for (float step : {1e-4f, 1e-3f, 1e-2f}) {
+  for (float step : {1e-4f, 1e-3f, 1e-2f, 1e-1f}) {
     float inset[2] = {uv[0] + step * (centre[0] - uv[0]), uv[1] + step * (centre[1] - uv[1])};
     float p[3], a[3], b[3];
     s.Evaluate(inset, patch.data(), 3, p, a, b);
-    vec3 m = glm::cross(vec3(a[0], a[1], a[2]), vec3(b[0], b[1], b[2]));
-    if (glm::length(m) > 0) return glm::normalize(m);
+    if (std::optional<vec3> m = patch_normal(vec3(a[0], a[1], a[2]), vec3(b[0], b[1], b[2]))) return *m;
   }
   return {0, 0, 1};
 }
@@ -160,11 +169,8 @@ limit_sample evaluate_limit(patch_evaluator& e, const float coord[2], const disp
   displacement_output moved = d.displace(in);
   out.p = moved.p;
   out.displacement = moved.amount;
-  vec3 n = glm::cross(moved.dpdu, moved.dpdv);
-  if (glm::length(n) > 0 && std::isfinite(glm::length(n))) {
-    n = glm::normalize(n);
-    out.n = glm::dot(n, out.n) >= 0 ? n : -n;
-  }
+  // Where the displaced derivatives degenerate (a smooth boundary corner) the limit normal stands.
+  if (std::optional<vec3> n = patch_normal(moved.dpdu, moved.dpdv)) out.n = glm::dot(*n, out.n) >= 0 ? *n : -*n;
   out.dpdu = moved.dpdu;
   out.dpdv = moved.dpdv;
   return out;

@@ -1022,3 +1022,34 @@ TEST(Tessellation, RefinedCageHasTheSameLimitSurface) {
 }
 
 }  // namespace
+
+TEST(Tessellation, FlatCagesHaveTheirPlanesNormalEverywhere) {
+  // A flat 3 x 3 grid of quads: its limit surface is the plane under every boundary rule, so every
+  // normal is the plane's. Edge-only boundaries make the corners smooth, where Bfr's derivatives are
+  // parallel but for rounding: their cross product flipped the corners' normals.
+  polygon_mesh grid;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i) grid.positions.push_back(vec3(i / 3.0f - 0.5f, 0, 0.5f - j / 3.0f));
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) {
+      grid.face_sizes.push_back(4);
+      for (int k : {j * 4 + i, j * 4 + i + 1, (j + 1) * 4 + i + 1, (j + 1) * 4 + i}) grid.face_vertices.push_back(k);
+    }
+  for (boundary_interpolation boundary :
+       {boundary_interpolation::edge_only, boundary_interpolation::edge_and_corner, boundary_interpolation::none})
+    for (bool displaced : {false, true}) {
+      subdivision_settings s = settings_for(grid, subdivision_scheme::catmull_clark);
+      s.boundary = boundary;
+      s.adaptive = false;
+      s.level = 4;
+      displacement_settings flat;  // a displacement of zero: the displaced derivatives' own normal
+      if (displaced)
+        flat.displace = [](const displacement_input& in) { return displacement_output{in.p, in.dpdu, in.dpdv, 0}; };
+      triangle_mesh m = tessellate_subdivision(grid, s, dicing_settings{}, {}, "grid", nullptr, flat);
+      ASSERT_FALSE(m.normals.empty());
+      size_t off = 0;
+      for (const vec3& n : m.normals) off += std::abs(glm::dot(glm::normalize(n), vec3(0, 1, 0)) - 1) > 1e-4f;
+      EXPECT_EQ(off, 0u) << "boundary " << int(boundary) << (displaced ? ", displaced" : "") << ": " << off << " of "
+                         << m.normals.size() << " normals off the plane's (0, 1, 0)";
+    }
+}
