@@ -62,7 +62,11 @@ displacement_output displace(const material_data& m, const std::vector<texture_b
       // The frame of normal mapping (and of Cycles' tangent-space vector displacement): T along
       // increasing texture u, B = w N x T along increasing v, N the normal. Without usable UVs, T
       // along dP/du and B on dP/dv's side.
-      const glm::vec4 tangent = uv_aligned_tangent(in.n, in.dpdu, in.dpdv, in.duv_du, in.duv_dv);
+      // The map is read at its UV transform of the UVs (rotated, mirrored, a mirror wrap's odd
+      // repeats): its axes run along increasing s and t, whose derivatives on the patch go through
+      // the transform's Jacobian (as normal maps' frames, texture_tangent_frame).
+      const glm::mat2 st_from_uv = texture_st_jacobian(map, in.uv);
+      const glm::vec4 tangent = uv_aligned_tangent(in.n, in.dpdu, in.dpdv, st_from_uv * in.duv_du, st_from_uv * in.duv_dv);
       vec3 t = vec3(tangent), b;
       if (tangent.w != 0) {
         b = tangent.w * glm::cross(in.n, t);

@@ -826,7 +826,8 @@ TEST(Detail, DisplacementScaleAndMidlevelTakeTextures) {
 
 // A tangent-space vector displacement's x runs along increasing texture u and y along v, whatever the
 // patch's own (u, v) (the README's frame, as normal maps and Cycles): on a plane with UVs rotated by 90
-// degrees (texture u along -z) or mirrored (u along -x), (0.1, 0, 0) moved 0.1 along dP/du, +x, in both.
+// degrees (texture u along -z) or mirrored (u along -x), (0.1, 0, 0) moved 0.1 along dP/du, +x, in both;
+// and the map's own UV transform turns them on (rotated 180 degrees, (0.1, 0, 0) moved along -x).
 TEST(Detail, TangentVectorDisplacementFollowsTheUVs) {
   texture_image constant;
   constant.width = constant.height = 2;
@@ -841,7 +842,14 @@ TEST(Detail, TangentVectorDisplacementFollowsTheUVs) {
   };
   for (placement p : {placement{"plain", {1, 0}, {0, 1}, {1, 0, 0}, {0, 0, -1}},
                       placement{"rotated", {0, -1}, {1, 0}, {0, 0, -1}, {-1, 0, 0}},
-                      placement{"mirrored", {-1, 0}, {0, 1}, {-1, 0, 0}, {0, 0, -1}}}) {
+                      placement{"mirrored", {-1, 0}, {0, 1}, {-1, 0, 0}, {0, 0, -1}},
+                      // The map's own transform turns its axes too: rotated 180 degrees, its s
+                      // runs along -u and its t along -v (as the texels it reads there).
+                      placement{"map rotated 180", {1, 0}, {0, 1}, {-1, 0, 0}, {0, 0, 1}},
+                      placement{"map mirrored in s", {1, 0}, {0, 1}, {-1, 0, 0}, {0, 0, -1}}}) {
+    textures[0].transform = {};
+    if (std::string(p.name) == "map rotated 180") textures[0].transform.rotation = 180;
+    if (std::string(p.name) == "map mirrored in s") textures[0].transform.scale = {-1, 1};
     displacement_input in;
     in.p = {0, 0, 0}, in.n = {0, 1, 0}, in.dpdu = {1, 0, 0}, in.dpdv = {0, 0, -1};
     in.uv = {0.5f, 0.5f}, in.duv_du = p.duv_du, in.duv_dv = p.duv_dv;
