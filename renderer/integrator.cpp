@@ -377,9 +377,13 @@ film render_image(const render_scene& rs, const render_options& options, render_
           first_hit aov;
           vec3 L = trace_path(rs, rays[size_t(lane)], samplers[size_t(lane)], options, pixel_spread, aov, tile_rays,
                               &first_hits[size_t(lane)]);
-          if (!is_finite(L)) {
+          // A NaN or an infinity (a poisoned material, say) drops the whole sample, its AOVs with
+          // it: the albedo AOV is that very colour.
+          if (!is_finite(L) || !is_finite(aov.albedo) || !is_finite(aov.normal) || !is_finite(aov.geometric_normal) ||
+              !std::isfinite(aov.displacement) || !std::isfinite(aov.depth)) {
             ++tile_nonfinite;
             L = vec3(0);
+            aov = first_hit{};
           }
           color += glm::dvec3(L);
           albedo += glm::dvec3(aov.albedo);

@@ -1108,6 +1108,11 @@ TEST(Render, NoNanOrInfReachesTheFilm) {
   film f = render_image(*rs, options, stats);
   EXPECT_GT(stats.nonfinite_samples, 0u);
   for (const vec3& c : f.color) ASSERT_TRUE(std::isfinite(c.x + c.y + c.z));
+  // The AOVs too: the albedo is the NaN colour itself, even where the beauty's NaN was dropped.
+  for (const std::vector<vec3>* aov : {&f.albedo, &f.normal, &f.geometric_normal})
+    for (const vec3& c : *aov) ASSERT_TRUE(std::isfinite(c.x + c.y + c.z));
+  for (float v : f.depth) ASSERT_TRUE(std::isfinite(v) || v == background_depth);
+  for (float v : f.displacement) ASSERT_TRUE(std::isfinite(v));
 }
 
 TEST(Render, EmissiveQuadLightsLikeTheEquivalentRectLight) {
