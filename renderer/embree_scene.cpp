@@ -40,14 +40,18 @@ embree_scene::embree_scene() {
 static subdivision_point interpolate(RTCGeometry geometry, bool has_uv, unsigned face, float u, float v);
 
 // Displacement must move a point shared by several faces to one place, or the surface cracks: a UV
-// seam gives each face its own texture coordinates there. So each point on a quad's edge or corner
-// is evaluated from one owner face (the lowest-numbered quad around it, as in the OpenSubdiv path),
-// mapped into that face's (u, v). Points on other faces' edges keep their own evaluation.
+// seam gives each face its own texture coordinates there. So each point on a cage edge or at a cage
+// vertex is evaluated from one owner face (the lowest-numbered face with a surface around it, as in
+// the OpenSubdiv path), mapped into that face's (u, v). Faces of any size: Embree splits a face of
+// n != 4 vertices into n quads around its centre (sub-patch i: corner 0 at vertex i, u towards the
+// midpoint of edge i, v towards that of edge i - 1, the centre at (1, 1)) and encodes the sub-patch in
+// (u, v) (rtcSetGeometryDisplacementFunction and RTC_GEOMETRY_TYPE_SUBDIVISION's "Parametrization").
+// Points on the edges between two sub-patches, and the centre, are evaluated from one sub-patch too.
 struct shared_point_owners {
   std::vector<uint32_t> face_first, face_size;
   std::vector<int> edge_face, edge_local;  // per face corner: the owner of the edge to the next corner
   std::vector<char> edge_reversed;         // whether the owner walks that edge the other way
-  std::vector<int> vertex_face, vertex_local;  // per vertex: the owner quad and the vertex's corner in it
+  std::vector<int> vertex_face, vertex_local;  // per vertex: the owner face and the vertex's corner in it
 
   void build(const embree_subdivision_cage& cage) {
     size_t faces = cage.face_sizes.size();
@@ -62,11 +66,12 @@ struct shared_point_owners {
     vertex_face.assign(cage.positions.size(), -1), vertex_local.assign(cage.positions.size(), 0);
     std::map<std::pair<uint32_t, uint32_t>, std::pair<int, int>> owner;  // unordered edge -> (face, local edge)
     for (size_t f = 0; f < faces; ++f) {
-      if (face_size[f] != 4 || hole[f]) continue;
-      for (int k = 0; k < 4; ++k) {
-        uint32_t a = cage.indices[face_first[f] + k], b = cage.indices[face_first[f] + (k + 1) % 4];
-        owner.emplace(std::make_pair(std::min(a, b), std::max(a, b)), std::make_pair(int(f), k));  // first = lowest
-        if (vertex_face[a] < 0) vertex_face[a] = int(f), vertex_local[a] = k;
+      if (hole[f]) continue;
+      const uint32_t n = face_size[f];
+      for (uint32_t k = 0; k < n; ++k) {
+        uint32_t a = cage.indices[face_first[f] + k], b = cage.indices[face_first[f] + (k + 1) % n];
+        owner.emplace(std::make_pair(std::min(a, b), std::max(a, b)), std::make_pair(int(f), int(k)));  // first = lowest
+        if (a < vertex_face.size() && vertex_face[a] < 0) vertex_face[a] = int(f), vertex_local[a] = int(k);
       }
     }
     for (size_t f = 0; f < faces; ++f)
@@ -80,41 +85,85 @@ struct shared_point_owners {
       }
   }
 
-  // A quad's (u, v) at parameter t along its edge k (from corner k to corner k + 1).
-  static void edge_point(int k, float t, float& u, float& v) {
-    switch (k) {
-      case 0: u = t, v = 0; break;
-      case 1: u = 1, v = t; break;
-      case 2: u = 1 - t, v = 1; break;
-      default: u = 0, v = 1 - t; break;
+  // Embree's (u, v) of sub-patch i of a non-quad face at local (s, t) in [0, 1]^2.
+  static void encode(uint32_t i, float s, float t, float& u, float& v) {
+    u = 2.0f * float(i % 4) + 0.5f + s, v = 2.0f * float(i / 4) + 0.5f + t;
+  }
+
+  // A face's (u, v) at its corner k.
+  static void corner_point(uint32_t n, int k, float& u, float& v) {
+    if (n == 4) {
+      const float corner_u[4] = {0, 1, 1, 0}, corner_v[4] = {0, 0, 1, 1};
+      u = corner_u[k], v = corner_v[k];
+    } else {
+      encode(uint32_t(k), 0, 0, u, v);
+    }
+  }
+
+  // A face's (u, v) at parameter t along its edge k (from corner k to corner k + 1). On a non-quad
+  // face the first half lies on sub-patch k's v = 0 edge, the second on sub-patch k + 1's u = 0 edge.
+  static void edge_point(uint32_t n, int k, float t, float& u, float& v) {
+    if (n == 4) {
+      switch (k) {
+        case 0: u = t, v = 0; break;
+        case 1: u = 1, v = t; break;
+        case 2: u = 1 - t, v = 1; break;
+        default: u = 0, v = 1 - t; break;
+      }
+    } else if (t <= 0.5f) {
+      encode(uint32_t(k), 2 * t, 0, u, v);
+    } else {
+      encode((uint32_t(k) + 1) % n, 0, 2 * (1 - t), u, v);
     }
   }
 
   // Moves (face, u, v) to the owner's evaluation of the same point.
   void remap(unsigned& face, float& u, float& v, const std::vector<uint32_t>& indices) const {
-    if (face >= face_size.size() || face_size[face] != 4) return;
-    const float eps = 1e-6f;
-    bool u0 = u <= eps, u1 = u >= 1 - eps, v0 = v <= eps, v1 = v >= 1 - eps;
-    if ((u0 || u1) && (v0 || v1)) {
-      int corner = u0 ? (v0 ? 0 : 3) : (v0 ? 1 : 2);
-      uint32_t vertex = indices[face_first[face] + corner];
-      if (vertex_face[vertex] < 0) return;
+    if (face >= face_size.size()) return;
+    const uint32_t n = face_size[face];
+    // Embree's encoded corners of a non-quad face's sub-patches can be an ulp or two off (measured:
+    // under 1e-6 in the sub-patch's own coordinates), hence the wider eps there.
+    const float eps = n == 4 ? 1e-6f : 1e-5f;
+    int corner = -1, k = -1;  // the point's cage corner, or its cage edge and parameter t on it
+    float t = 0;
+    if (n == 4) {
+      bool u0 = u <= eps, u1 = u >= 1 - eps, v0 = v <= eps, v1 = v >= 1 - eps;
+      if ((u0 || u1) && (v0 || v1)) corner = u0 ? (v0 ? 0 : 3) : (v0 ? 1 : 2);
+      else if (v0) k = 0, t = u;
+      else if (u1) k = 1, t = v;
+      else if (v1) k = 2, t = 1 - u;
+      else if (u0) k = 3, t = 1 - v;
+      else return;
+    } else {
+      // Decoded as Embree's documentation does: sub-patch i, local (s, r) in [0, 1].
+      if (!(u >= 0 && v >= 0)) return;
+      float hu = 0.5f * u, hv = 0.5f * v;
+      uint32_t i = 4 * uint32_t(std::floor(hv)) + uint32_t(std::floor(hu));
+      if (i >= n) return;
+      float s = 2 * (hu - std::floor(hu)) - 0.5f, r = 2 * (hv - std::floor(hv)) - 0.5f;
+      bool s0 = s <= eps, s1 = s >= 1 - eps, r0 = r <= eps, r1 = r >= 1 - eps;
+      if (s0 && r0) corner = int(i);
+      else if (r0) k = int(i), t = s1 ? 0.5f : 0.5f * s;
+      else if (s0) k = int((i + n - 1) % n), t = r1 ? 0.5f : 1 - 0.5f * r;
+      else {
+        // Inside the cage face: the centre, and the edges between sub-patches (sub-patch i's u = 1
+        // edge is sub-patch i + 1's v = 1 edge), go to one sub-patch of the same face.
+        if (s1 && r1) encode(0, 1, 1, u, v);
+        else if (r1) encode((i + n - 1) % n, 1, s, u, v);
+        return;
+      }
+    }
+    if (corner >= 0) {
+      uint32_t vertex = indices[face_first[face] + uint32_t(corner)];
+      if (vertex >= vertex_face.size() || vertex_face[vertex] < 0) return;
       face = unsigned(vertex_face[vertex]);
-      const float corner_u[4] = {0, 1, 1, 0}, corner_v[4] = {0, 0, 1, 1};
-      u = corner_u[vertex_local[vertex]], v = corner_v[vertex_local[vertex]];
+      corner_point(face_size[face], vertex_local[vertex], u, v);
       return;
     }
-    int k;
-    float t;
-    if (v0) k = 0, t = u;
-    else if (u1) k = 1, t = v;
-    else if (v1) k = 2, t = 1 - u;
-    else if (u0) k = 3, t = 1 - v;
-    else return;
     uint32_t c = face_first[face] + uint32_t(k);
     if (edge_face[c] < 0) return;
     face = unsigned(edge_face[c]);
-    edge_point(edge_local[c], edge_reversed[c] ? 1 - t : t, u, v);
+    edge_point(face_size[face], edge_local[c], edge_reversed[c] ? 1 - t : t, u, v);
   }
 };
 

@@ -70,9 +70,10 @@ class embree_scene {
 
   // Object `object` must have been added by add_subdivision_object.
   subdivision_point evaluate_subdivision(int object, unsigned face, float u, float v) const;
-  // Where the displacement callback puts (face, u, v): points on a quad's edges and corners are
-  // evaluated by one owner face, so both faces of a UV seam move them to the same place. The object
-  // must have been added with a displacement.
+  // Where the displacement callback puts (face, u, v): points on a cage face's edges and corners
+  // (triangles and n-gons in Embree's sub-patch encoding too) are evaluated by one owner face, so both
+  // faces of a UV seam move them to the same place. The object must have been added with a
+  // displacement.
   vec3 displaced_point(int object, unsigned face, float u, float v) const;
 
   ray_hit intersect(vec3 origin, vec3 direction, float tmin, float tmax) const;

@@ -4,7 +4,9 @@
 // a displaced object agree within the seed-to-seed noise, and their depth AOVs within 0.5% on 99% of
 // covered pixels; the level buffer holds the OpenSubdiv path's edge rates, equal on both halves of every
 // edge; Loop and bilinear objects fall back to OpenSubdiv with a warning naming them; a cage reusing `vt`
-// indices at other vertices gets OpenSubdiv's UVs; edge-only boundary corners, which differ, warn.
+// indices at other vertices gets OpenSubdiv's UVs; edge-only boundary corners, which differ, warn;
+// displaced UV seams move shared points once, on quads and on the sub-patches of triangles and
+// n-gons, and rays from inside such a displaced cage do not escape through its seams.
 #include "integrator.h"
 #include "log.h"
 #include "obj_loader.h"
@@ -476,4 +478,178 @@ TEST(EmbreeSubdivision, WarnsWhereEdgeOnlyCornersDiffer) {
   std::printf("  4x4 grid, infinitely sharp corners: worst %.2e\n", sharp.position);
   EXPECT_LT(sharp.position, 1e-5);
   EXPECT_TRUE(none.empty()) << none[0];
+}
+
+namespace {
+
+// A closed cage whose every face is its own UV chart, so that every edge is a UV seam.
+struct seam_cage {
+  const char* name;
+  std::vector<vec3> positions;
+  std::vector<std::vector<int>> faces;
+};
+
+std::vector<seam_cage> seam_cages() {
+  std::vector<seam_cage> cages;
+  cages.push_back({"tetrahedron", {{1, 1, 1}, {-1, -1, 1}, {-1, 1, -1}, {1, -1, -1}}, {{0, 1, 2}, {0, 3, 1}, {0, 2, 3}, {1, 3, 2}}});
+  seam_cage prism{"pentagonal prism", {}, {}};
+  for (int i = 0; i < 5; ++i) {
+    float a = 6.2831853f * float(i) / 5;
+    prism.positions.push_back({1.2f * std::cos(a), -0.9f, 1.2f * std::sin(a)});
+  }
+  for (int i = 0; i < 5; ++i) prism.positions.push_back(prism.positions[size_t(i)] + vec3(0, 1.8f, 0));
+  prism.faces.push_back({4, 3, 2, 1, 0});
+  prism.faces.push_back({5, 6, 7, 8, 9});
+  for (int i = 0; i < 5; ++i) prism.faces.push_back({i, (i + 1) % 5, 5 + (i + 1) % 5, 5 + i});
+  cages.push_back(prism);
+  cages.push_back({"square pyramid", {{-1, -0.7f, -1}, {1, -0.7f, -1}, {1, -0.7f, 1}, {-1, -0.7f, 1}, {0, 1.2f, 0}},
+                   {{3, 2, 1, 0}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}}});
+  return cages;
+}
+
+// Writes the cage as an OBJ (each face its own `vt` chart) and a scene displacing it through the
+// Embree back end; returns the prepared render scene.
+std::unique_ptr<render_scene> displaced_seam_scene(const seam_cage& c, const std::filesystem::path& dir, scene_data& s) {
+  std::filesystem::create_directories(dir);
+  std::FILE* obj = std::fopen((dir / "cage.obj").string().c_str(), "w");
+  for (const vec3& p : c.positions) std::fprintf(obj, "v %.7f %.7f %.7f\n", p.x, p.y, p.z);
+  for (size_t f = 0; f < c.faces.size(); ++f)
+    for (size_t k = 0; k < c.faces[f].size(); ++k) {
+      float a = 6.2831853f * float(k) / float(c.faces[f].size()) + float(f);
+      std::fprintf(obj, "vt %.7f %.7f\n", (float(f % 3) + 0.5f) / 3 + 0.12f * std::cos(a), (float(f / 3) + 0.5f) / 3 + 0.12f * std::sin(a));
+    }
+  int vt = 1;
+  for (const auto& face : c.faces) {
+    std::fprintf(obj, "f");
+    for (int v : face) std::fprintf(obj, " %d/%d", v + 1, vt++);
+    std::fprintf(obj, "\n");
+  }
+  std::fclose(obj);
+  std::FILE* json = std::fopen((dir / "scene.json").string().c_str(), "w");
+  std::fprintf(json, R"({ "relief": 1,
+  "camera": { "from": [2.3, 1.9, 3.0], "to": [0, 0, 0], "yfov": 40 },
+  "render": { "spp": 1, "dicing_rate": 1 },
+  "textures": { "h": { "file": "%s/scenes/assets/textures/cgbookcase_scratched_gold_01/Scratched_gold_01_1K_Height.png",
+                       "colorspace": "linear" } },
+  "materials": { "m": { "type": "diffuse", "height": { "texture": "h", "scale": 0.15, "midlevel": 0.5 }, "detail": "displacement" } },
+  "objects": [ { "mesh": "cage.obj", "material": "m", "subdivision": { "scheme": "catmull-clark" } } ] })",
+               RELIEF_SOURCE_DIR);
+  std::fclose(json);
+  s = load_scene((dir / "scene.json").string());
+  prepare_options options;
+  options.dicing = scene_dicing_settings(s);
+  options.detail = s.render.detail;
+  options.backend = subdivision_backend::embree;
+  return prepare_render_scene(s, 200, 200, options);
+}
+
+// Embree's (u, v) on a face of n vertices at parameter t along its edge k (corner k to k + 1). A
+// face of n != 4 vertices is n quads around its centre, sub-patch i encoded in (u, v) as Embree's
+// documentation gives (u = 2 (i % 4) + 0.5 + local u, v = 2 (i / 4) + 0.5 + local v); its corner 0
+// is vertex i, local u runs towards the midpoint of edge i, local v towards that of edge i - 1.
+vec2 sub_patch_uv(int i, float s, float r) { return {2.0f * float(i % 4) + 0.5f + s, 2.0f * float(i / 4) + 0.5f + r}; }
+vec2 face_edge_uv(int n, int k, float t) {
+  if (n == 4) {
+    switch (k) {
+      case 0: return {t, 0};
+      case 1: return {1, t};
+      case 2: return {1 - t, 1};
+      default: return {0, 1 - t};
+    }
+  }
+  return t <= 0.5f ? sub_patch_uv(k, 2 * t, 0) : sub_patch_uv((k + 1) % n, 0, 2 * (1 - t));
+}
+
+}  // namespace
+
+TEST(EmbreeSubdivision, DisplacedSeamsOfTrianglesAndNgonsMoveSharedPointsOnce) {
+  // Embree splits triangles and n-gons into quads around their centre; a point of a cage edge or
+  // vertex must still be displaced once (from one owner face), or the two faces of a UV seam put it
+  // in different places and the surface cracks (measured before the fix: 1-7 through-hole pixels at
+  // 600x600, and here 95-169 rays of each cage escaped; the OpenSubdiv back end and quad-only cages
+  // had no holes).
+  // Checked two ways: every face's evaluation of every shared point is the same, bit for bit; and rays
+  // from inside the closed surface, aimed through the seams at the heights the faces' edges may lie
+  // at, all hit it.
+  int cage_index = 0;
+  for (const seam_cage& c : seam_cages()) {
+    SCOPED_TRACE(c.name);
+    scene_data s;
+    auto rs = displaced_seam_scene(c, std::filesystem::temp_directory_path() /
+                                          ("relief_embree_ngon_seams_" + std::to_string(cage_index++)), s);
+    ASSERT_TRUE(rs->objects[0].embree_subdivision);
+    const embree_scene& embree = *rs->embree;
+    ASSERT_EQ(s.meshes[0].face_sizes.size(), c.faces.size());  // faces kept in order: face f is Embree's primitive f
+    vec3 centroid(0);
+    for (const vec3& p : c.positions) centroid += p / float(c.positions.size());
+
+    std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> edge_sides;  // edge -> (face, local edge)
+    for (int f = 0; f < int(c.faces.size()); ++f)
+      for (int k = 0; k < int(c.faces[size_t(f)].size()); ++k) {
+        int a = c.faces[size_t(f)][size_t(k)], b = c.faces[size_t(f)][(size_t(k) + 1) % c.faces[size_t(f)].size()];
+        edge_sides[{std::min(a, b), std::max(a, b)}].push_back({f, k});
+      }
+    size_t compared = 0, rays = 0, escaped = 0;
+    double moved = 0, limit_gap = 0;
+    for (const auto& [edge, sides] : edge_sides) {
+      ASSERT_EQ(sides.size(), 2u);
+      auto [f, k] = sides[0];
+      auto [g, j] = sides[1];
+      int nf = int(c.faces[size_t(f)].size()), ng = int(c.faces[size_t(g)].size());
+      bool reversed = c.faces[size_t(g)][size_t(j)] != c.faces[size_t(f)][size_t(k)];
+      for (int step = 0; step <= 32; ++step) {
+        float t = float(step) / 32;
+        vec2 a = face_edge_uv(nf, k, t), b = face_edge_uv(ng, j, reversed ? 1 - t : t);
+        subdivision_point q = embree.evaluate_subdivision(0, unsigned(f), a.x, a.y);
+        // The parametrization above is Embree's: both faces' limit points agree before displacement.
+        limit_gap = std::max(limit_gap, double(glm::length(q.p - embree.evaluate_subdivision(0, unsigned(g), b.x, b.y).p)));
+        vec3 pa = embree.displaced_point(0, unsigned(f), a.x, a.y);
+        vec3 pb = embree.displaced_point(0, unsigned(g), b.x, b.y);
+        EXPECT_EQ(pa, pb) << "edge " << edge.first << "-" << edge.second << " t " << t;
+        moved = std::max(moved, double(glm::length(pa - q.p)));
+        ++compared;
+        if (step < 3 || step > 29) continue;  // rays away from the cage's vertices, where the surface is a tip
+        vec3 n = glm::normalize(glm::cross(q.dpdu, q.dpdv));
+        if (glm::dot(n, q.p - centroid) < 0) n = -n;
+        for (int side : {f, g}) {
+          // From under one face, 0.3 inside, through the seam at heights -0.1..0.1 along the normal.
+          vec3 face_centre(0);
+          for (int v : c.faces[size_t(side)]) face_centre += c.positions[size_t(v)] / float(c.faces[size_t(side)].size());
+          vec3 across = face_centre - q.p;
+          across = glm::normalize(across - glm::dot(across, n) * n);
+          vec3 origin = q.p - 0.3f * n + 0.3f * across;
+          // Slightly off the plane of (n, across): at t = 0.5 that plane holds the edge between two of
+          // a triangle's sub-patches (a tetrahedron's plane of symmetry), and Embree's grid intersector
+          // lets about 1 in 100 rays lying exactly in a shared grid edge through (the vertices there
+          // are bit-identical; 1e-6 off, none pass). Rays through a crack from a seam pass anyway.
+          vec3 along = glm::normalize(glm::cross(n, across));
+          for (int h = -20; h <= 20; ++h) {
+            vec3 target = q.p + 0.005f * float(h) * n + 1e-3f * along;
+            ray_hit hit = embree.intersect(origin, glm::normalize(target - origin), 0, 1e30f);
+            ++rays;
+            escaped += hit.object < 0;
+          }
+        }
+      }
+    }
+    // Where two sub-patches of one face meet, and at its centre, one evaluation too.
+    for (int f = 0; f < int(c.faces.size()); ++f) {
+      int n = int(c.faces[size_t(f)].size());
+      if (n == 4) continue;
+      for (int i = 0; i < n; ++i) {
+        for (float r : {0.25f, 0.5f, 0.75f}) {
+          vec2 a = sub_patch_uv(i, 1, r), b = sub_patch_uv((i + 1) % n, r, 1);
+          EXPECT_EQ(embree.displaced_point(0, unsigned(f), a.x, a.y), embree.displaced_point(0, unsigned(f), b.x, b.y))
+              << "face " << f << " sub-patches " << i << "-" << (i + 1) % n << " at " << r;
+        }
+        vec2 centre = sub_patch_uv(i, 1, 1), first = sub_patch_uv(0, 1, 1);
+        EXPECT_EQ(embree.displaced_point(0, unsigned(f), centre.x, centre.y), embree.displaced_point(0, unsigned(f), first.x, first.y));
+      }
+    }
+    std::printf("  %s: %zu shared points, limit gap %.1e, displaced up to %.3f; %zu of %zu rays through the seams escaped\n",
+                c.name, compared, limit_gap, moved, escaped, rays);
+    EXPECT_LT(limit_gap, 1e-5);
+    EXPECT_GT(moved, 0.01);  // the points really are displaced
+    EXPECT_EQ(escaped, 0u);
+  }
 }
