@@ -28,8 +28,7 @@ inline uint64_t mix64(uint64_t z) {  // SplitMix64's finalizer: a good 64-bit bi
 namespace sobol {
 
 inline uint32_t reverse_bits(uint32_t x) {
-  x = (x << 16) | (x >> 16);
-  x = ((x & 0x00ff00ffu) << 8) | ((x & 0xff00ff00u) >> 8);
+  x = __builtin_bswap32(x);  // the bytes reversed (GCC's and Clang's), then the bits within them
   x = ((x & 0x0f0f0f0fu) << 4) | ((x & 0xf0f0f0f0u) >> 4);
   x = ((x & 0x33333333u) << 2) | ((x & 0xccccccccu) >> 2);
   return ((x & 0x55555555u) << 1) | ((x & 0xaaaaaaaau) >> 1);
@@ -51,12 +50,34 @@ inline uint32_t owen_scramble(uint32_t x, uint32_t seed) { return reverse_bits(l
 
 // The Sobol sequence's second dimension (primitive polynomial x + 1): the generator matrix's columns
 // are 2^31, and each next one is the last one xor itself shifted right once (Pascal's triangle mod 2).
-inline uint32_t second_dimension(uint32_t index) {
-  uint32_t x = 0, column = 0x80000000u;
-  for (; index; index >>= 1, column ^= column >> 1)
-    if (index & 1) x ^= column;
-  return x;
-}
+// The xor of the columns an index selects, a byte of the index at a time from tables: a loop over
+// the bits of a shuffled index (random bits) mispredicted half its branches, and made renders 20-40%
+// slower.
+// `reversed`: the value's bits reversed, as Owen scrambling takes it.
+struct second_dimension_tables {
+  uint32_t byte[4][256] = {};
+  constexpr explicit second_dimension_tables(bool reversed) {
+    uint32_t columns[32] = {};
+    uint32_t column = 0x80000000u;
+    for (int bit = 0; bit < 32; ++bit, column ^= column >> 1) {
+      uint32_t c = column;
+      if (reversed) {
+        c = 0;
+        for (int k = 0; k < 32; ++k) c |= (column >> k & 1u) << (31 - k);
+      }
+      columns[bit] = c;
+    }
+    for (int b = 0; b < 4; ++b)
+      for (int value = 0; value < 256; ++value)
+        for (int bit = 0; bit < 8; ++bit)
+          if (value & (1 << bit)) byte[b][value] ^= columns[8 * b + bit];
+  }
+  uint32_t operator()(uint32_t index) const {
+    return byte[0][index & 0xff] ^ byte[1][(index >> 8) & 0xff] ^ byte[2][(index >> 16) & 0xff] ^ byte[3][index >> 24];
+  }
+};
+inline constexpr second_dimension_tables second_dimension{false};
+inline constexpr second_dimension_tables reversed_second_dimension{true};  // reverse_bits(second_dimension(i))
 
 inline float to_unit(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // 24 bits: in [0, 1) as a float
 
@@ -69,24 +90,27 @@ class pixel_sampler {
                 sample_pattern pattern = sample_pattern::independent)
       : pixel_(mix64(mix64(uint64_t(seed) + 0x9e3779b97f4a7c15ULL) ^ (uint64_t(x) << 32 | y))),
         stream_(mix64(pixel_ ^ sample_index)),
-        index_(sample_index),
+        reversed_index_(sobol::reverse_bits(sample_index)),
         pattern_(pattern) {}
 
   float next_1d() {
     if (pattern_ == sample_pattern::independent) return unit_float(next_bits());
+    // The first dimension of Sobol is the reversed index: of the shuffled index, the reversed
+    // permutation itself; then scrambled.
     const uint64_t h = dimension_hash();
-    // The first dimension of Sobol is the reversed index; shuffled, then scrambled.
-    return sobol::to_unit(sobol::owen_scramble(sobol::reverse_bits(shuffled_index(h)), uint32_t(h >> 32)));
+    return sobol::to_unit(sobol::owen_scramble(reversed_shuffled_index(h), uint32_t(h >> 32)));
   }
   glm::vec2 next_2d() {
     if (pattern_ == sample_pattern::independent) {
       float a = next_1d();
       return {a, next_1d()};
     }
+    // owen_scramble(x) = reverse(permute(reverse(x))): where the reversed value is at hand (the
+    // shuffled index, the table's reversed column sums), the scramble starts from it.
     const uint64_t h = dimension_hash();
-    const uint32_t i = shuffled_index(h), scramble = uint32_t(mix64(h) >> 32);
-    return {sobol::to_unit(sobol::owen_scramble(sobol::reverse_bits(i), uint32_t(h >> 32))),
-            sobol::to_unit(sobol::owen_scramble(sobol::second_dimension(i), scramble))};
+    const uint32_t i = sobol::reverse_bits(reversed_shuffled_index(h)), scramble = uint32_t(mix64(h) >> 32);
+    return {sobol::to_unit(sobol::reverse_bits(sobol::laine_karras_permutation(i, uint32_t(h >> 32)))),
+            sobol::to_unit(sobol::reverse_bits(sobol::laine_karras_permutation(sobol::reversed_second_dimension(i), scramble)))};
   }
   // 64 random bits (seeds for random walks), white noise in either pattern; uses up a dimension.
   uint64_t next_bits() { return mix64(stream_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
@@ -98,13 +122,13 @@ class pixel_sampler {
   static float unit_float(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // 24 random bits: uniform in [0, 1)
   // The pixel's hash for the next dimension: the same for all of the pixel's samples.
   uint64_t dimension_hash() { return mix64(pixel_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
-  // The sample's place in this dimension's order: the index Owen-scrambled, which keeps every
-  // power-of-two prefix of the samples stratified (Burley 2020, section 4).
-  uint32_t shuffled_index(uint64_t h) const { return sobol::owen_scramble(index_, uint32_t(h)); }
+  // The sample's place in this dimension's order, bits reversed: the index Owen-scrambled, which
+  // keeps every power-of-two prefix of the samples stratified (Burley 2020, section 4).
+  uint32_t reversed_shuffled_index(uint64_t h) const { return sobol::laine_karras_permutation(reversed_index_, uint32_t(h)); }
 
   uint64_t pixel_ = 0;
   uint64_t stream_ = 0;
-  uint32_t index_ = 0;
+  uint32_t reversed_index_ = 0;
   sample_pattern pattern_ = sample_pattern::independent;
   uint64_t dimension_ = 0;
   uint64_t texture_dimension_ = 0;

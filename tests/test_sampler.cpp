@@ -101,3 +101,23 @@ TEST(Sampler, TheSamePixelSampleAndDimensionGiveTheSameValue) {
   pixel_sampler other_seed(2, 2, 3, 4, sample_pattern::sobol), fresh(1, 2, 3, 4, sample_pattern::sobol);
   EXPECT_NE(other_seed.next_2d(), fresh.next_2d());
 }
+
+TEST(Sampler, BitsReverse) {
+  EXPECT_EQ(sobol::reverse_bits(1u), 0x80000000u);
+  EXPECT_EQ(sobol::reverse_bits(0x12345678u), 0x1e6a2c48u);
+  for (uint32_t x : {0u, 3u, 0xdeadbeefu}) EXPECT_EQ(sobol::reverse_bits(sobol::reverse_bits(x)), x);
+}
+
+TEST(Sampler, SecondSobolDimensionIsTheXorOfItsGeneratorColumns) {
+  // The matrix's columns: 2^31, then each the last xor itself shifted right once.
+  for (uint32_t index : {0u, 1u, 2u, 3u, 5u, 255u, 256u, 0x12345678u, 0xdeadbeefu, 0xffffffffu}) {
+    uint32_t expected = 0, column = 0x80000000u;
+    for (int bit = 0; bit < 32; ++bit, column ^= column >> 1)
+      if (index >> bit & 1) expected ^= column;
+    EXPECT_EQ(sobol::second_dimension(index), expected) << index;
+    EXPECT_EQ(sobol::reversed_second_dimension(index), sobol::reverse_bits(expected)) << index;
+  }
+  // Its first points in index order (not Gray-code order): 0, 1/2, 3/4, 1/4, 5/8, 1/8.
+  const float first[6] = {0, 0.5f, 0.75f, 0.25f, 0.625f, 0.125f};
+  for (uint32_t i = 0; i < 6; ++i) EXPECT_EQ(sobol::to_unit(sobol::second_dimension(i)), first[i]) << i;
+}
