@@ -355,6 +355,7 @@ film render_image(const render_scene& rs, const render_options& options, render_
         // Camera rays go to Embree eight at a time: one pixel's samples are coherent rays, which a
         // packet traverses about 3x faster. Paths then continue one by one, in sample order.
         std::array<pixel_sampler, packet_size> samplers;
+        pixel_dimension_hashes dimension_hashes;  // this pixel's, shared by its samples
         std::array<ray_data, packet_size> rays;
         std::array<ray_hit, packet_size> first_hits;
         for (int s = 0; s < options.spp; ++s) {
@@ -363,7 +364,8 @@ film render_image(const render_scene& rs, const render_options& options, render_
             const int count = std::min(packet_size, options.spp - s);
             std::array<vec3, packet_size> origins, directions;
             for (int k = 0; k < count; ++k) {
-              pixel_sampler& sampler = samplers[size_t(k)] = pixel_sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s + k), options.sampler);
+              pixel_sampler& sampler = samplers[size_t(k)] = pixel_sampler(options.seed, uint32_t(x), uint32_t(y), uint32_t(s + k), options.sampler,
+                                                                                     &dimension_hashes);
               glm::vec2 film_position = glm::vec2(x, y) + sampler.next_2d();  // 1-pixel box filter
               glm::vec2 lens = sampler.next_2d();
               rays[size_t(k)] = generate_camera_ray(camera, film_position, lens);

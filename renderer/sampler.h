@@ -83,21 +83,50 @@ inline float to_unit(uint32_t x) { return float(x >> 8) * 0x1p-24f; }  // 24 bit
 
 }  // namespace sobol
 
+// The hashes of a pixel's Sobol dimensions, shared by its samples: each sample draws the same
+// dimensions, so they are made once a pixel (on first use) instead of once a sample; the values do
+// not change. One per pixel at a time, on one thread.
+class pixel_dimension_hashes {
+ public:
+  static constexpr int cached = 64;
+  struct hashes {
+    uint64_t h;         // shuffles the index (low 32 bits) and scrambles the first coordinate (high)
+    uint32_t scramble;  // scrambles a 2D draw's second coordinate
+  };
+  static hashes make(uint64_t pixel, uint64_t dimension) {
+    const uint64_t h = mix64(pixel ^ (0x9e3779b97f4a7c15ULL * dimension));
+    return {h, uint32_t(mix64(h) >> 32)};
+  }
+  // `dimension` from 1; `pixel` the same for every call until reset().
+  const hashes& get(uint64_t pixel, uint64_t dimension) {
+    const int i = int(dimension - 1);
+    if (!(made_ >> i & 1)) made_ |= uint64_t(1) << i, at_[i] = make(pixel, dimension);
+    return at_[i];
+  }
+  void reset() { made_ = 0; }
+
+ private:
+  uint64_t made_ = 0;
+  hashes at_[cached];
+};
+
 class pixel_sampler {
  public:
   pixel_sampler() = default;
+  // `shared`: the pixel's dimension hashes, kept by the caller across the pixel's samples (optional).
   pixel_sampler(uint32_t seed, uint32_t x, uint32_t y, uint32_t sample_index,
-                sample_pattern pattern = sample_pattern::independent)
+                sample_pattern pattern = sample_pattern::independent, pixel_dimension_hashes* shared = nullptr)
       : pixel_(mix64(mix64(uint64_t(seed) + 0x9e3779b97f4a7c15ULL) ^ (uint64_t(x) << 32 | y))),
         stream_(mix64(pixel_ ^ sample_index)),
         reversed_index_(sobol::reverse_bits(sample_index)),
-        pattern_(pattern) {}
+        pattern_(pattern),
+        shared_(shared) {}
 
   float next_1d() {
     if (pattern_ == sample_pattern::independent) return unit_float(next_bits());
     // The first dimension of Sobol is the reversed index: of the shuffled index, the reversed
     // permutation itself; then scrambled.
-    const uint64_t h = dimension_hash();
+    const uint64_t h = dimension_hashes().h;
     return sobol::to_unit(sobol::owen_scramble(reversed_shuffled_index(h), uint32_t(h >> 32)));
   }
   glm::vec2 next_2d() {
@@ -107,8 +136,9 @@ class pixel_sampler {
     }
     // owen_scramble(x) = reverse(permute(reverse(x))): where the reversed value is at hand (the
     // shuffled index, the table's reversed column sums), the scramble starts from it.
-    const uint64_t h = dimension_hash();
-    const uint32_t i = sobol::reverse_bits(reversed_shuffled_index(h)), scramble = uint32_t(mix64(h) >> 32);
+    const pixel_dimension_hashes::hashes d = dimension_hashes();
+    const uint64_t h = d.h;
+    const uint32_t i = sobol::reverse_bits(reversed_shuffled_index(h)), scramble = d.scramble;
     return {sobol::to_unit(sobol::reverse_bits(sobol::laine_karras_permutation(i, uint32_t(h >> 32)))),
             sobol::to_unit(sobol::reverse_bits(sobol::laine_karras_permutation(sobol::reversed_second_dimension(i), scramble)))};
   }
@@ -120,8 +150,12 @@ class pixel_sampler {
 
  private:
   static float unit_float(uint64_t bits) { return float(bits >> 40) * 0x1p-24f; }  // 24 random bits: uniform in [0, 1)
-  // The pixel's hash for the next dimension: the same for all of the pixel's samples.
-  uint64_t dimension_hash() { return mix64(pixel_ ^ (0x9e3779b97f4a7c15ULL * ++dimension_)); }
+  // The pixel's hashes for the next dimension: the same for all of the pixel's samples.
+  pixel_dimension_hashes::hashes dimension_hashes() {
+    ++dimension_;
+    if (shared_ && dimension_ <= uint64_t(pixel_dimension_hashes::cached)) return shared_->get(pixel_, dimension_);
+    return pixel_dimension_hashes::make(pixel_, dimension_);
+  }
   // The sample's place in this dimension's order, bits reversed: the index Owen-scrambled, which
   // keeps every power-of-two prefix of the samples stratified (Burley 2020, section 4).
   uint32_t reversed_shuffled_index(uint64_t h) const { return sobol::laine_karras_permutation(reversed_index_, uint32_t(h)); }
@@ -130,6 +164,7 @@ class pixel_sampler {
   uint64_t stream_ = 0;
   uint32_t reversed_index_ = 0;
   sample_pattern pattern_ = sample_pattern::independent;
+  pixel_dimension_hashes* shared_ = nullptr;
   uint64_t dimension_ = 0;
   uint64_t texture_dimension_ = 0;
 };

@@ -121,3 +121,16 @@ TEST(Sampler, SecondSobolDimensionIsTheXorOfItsGeneratorColumns) {
   const float first[6] = {0, 0.5f, 0.75f, 0.25f, 0.625f, 0.125f};
   for (uint32_t i = 0; i < 6; ++i) EXPECT_EQ(sobol::to_unit(sobol::second_dimension(i)), first[i]) << i;
 }
+
+TEST(Sampler, SharedDimensionHashesGiveTheSameValues) {
+  // A pixel's samples share its dimensions' hashes (made once); past the cache's 64 they are made
+  // each time. Either way the values are those of a sampler on its own.
+  pixel_dimension_hashes shared;
+  for (uint32_t index = 0; index < 8; ++index) {
+    pixel_sampler alone(5, 17, 3, index, sample_pattern::sobol), with(5, 17, 3, index, sample_pattern::sobol, &shared);
+    for (int d = 0; d < 40; ++d) {
+      ASSERT_EQ(alone.next_2d(), with.next_2d()) << "index " << index << ", draw " << d;
+      ASSERT_EQ(alone.next_1d(), with.next_1d()) << "index " << index << ", draw " << d;
+    }
+  }
+}
