@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -66,6 +67,35 @@ inline bool json_nests_deeper(const nlohmann::json& j, size_t limit = max_json_n
     for (const nlohmann::json& element : *value) pending.emplace_back(&element, depth + 1);
   }
   return false;
+}
+
+// A JSON number read as an integer of [lo, hi], for the scene loader and the regression suite alike.
+// A number with a whole value is an integer: Python's json module writes a float 64 as 64.0. So is a
+// whole number past 64 bits, which reads as a double (1e23): out of range, not "not an integer".
+enum class json_integer_fault { none, not_a_number, not_whole, outside };
+struct json_integer {
+  long long value = 0;
+  json_integer_fault fault = json_integer_fault::none;
+};
+inline json_integer read_json_integer(const nlohmann::json& j, long long lo, long long hi) {
+  if (j.is_number_float()) {
+    const double v = j.get<double>();
+    if (!std::isfinite(v) || std::floor(v) != v) return {0, json_integer_fault::not_whole};
+    if (v < double(lo) || v > double(hi)) return {0, json_integer_fault::outside};
+    return {(long long)v, json_integer_fault::none};
+  }
+  if (!j.is_number_integer()) return {0, json_integer_fault::not_a_number};
+  // A value of 2^63 or more read as a long long wraps (2^64 became -1): those compare unsigned.
+  bool inside;
+  if (j.is_number_unsigned()) {
+    const unsigned long long v = j.get<unsigned long long>();
+    inside = hi >= 0 && v <= (unsigned long long)hi && (lo <= 0 || v >= (unsigned long long)lo);
+  } else {
+    const long long v = j.get<long long>();
+    inside = v >= lo && v <= hi;
+  }
+  if (!inside) return {0, json_integer_fault::outside};
+  return {j.get<long long>(), json_integer_fault::none};
 }
 
 // Text as the line-based readers (OBJ, Bezier patches) take it: a UTF-8 byte-order mark, which some

@@ -87,10 +87,12 @@ struct suite_reader {
   }
   // The same ranges as the scene file and the command line: unchecked, a width of -4 failed deep in
   // the renderer and an spp of 99999999999 wrapped to a render of hours.
+  // A whole-number float (64.0, as Python's json writes it) is an integer, as in a scene file.
   long long integer_in(const json& v, const std::string& at, long long lo, long long hi) const {
-    if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
+    const json_integer n = read_json_integer(v, lo, hi);
+    if (n.fault != json_integer_fault::none)
       fail(at, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], not " + shown(v));
-    return v.get<long long>();
+    return n.value;
   }
   double non_negative(const json& v, const std::string& at) const {
     if (!v.is_number() || !(v.get<double>() >= 0)) fail(at, "expected a number, 0 or more, not " + shown(v));
@@ -148,9 +150,10 @@ std::vector<regress_case> read_suite(const std::string& suite) {
       const std::string at = where + ".render";
       check_keys(path, at, j["render"], {"width", "height", "detail", "subdivision", "dicing_rate", "max_bounces"});
       c.render = j["render"];
-      if (c.render.contains("width")) r.integer_in(c.render["width"], at + ".width", 1, 1 << 15);
-      if (c.render.contains("height")) r.integer_in(c.render["height"], at + ".height", 1, 1 << 15);
-      if (c.render.contains("max_bounces")) r.integer_in(c.render["max_bounces"], at + ".max_bounces", 0, 1024);
+      // Kept as integers: 64.0 and 64 are one override (plan_updates compares them, messages show them).
+      if (c.render.contains("width")) c.render["width"] = r.integer_in(c.render["width"], at + ".width", 1, 1 << 15);
+      if (c.render.contains("height")) c.render["height"] = r.integer_in(c.render["height"], at + ".height", 1, 1 << 15);
+      if (c.render.contains("max_bounces")) c.render["max_bounces"] = r.integer_in(c.render["max_bounces"], at + ".max_bounces", 0, 1024);
       if (c.render.contains("dicing_rate")) {
         const json& v = c.render["dicing_rate"];
         if (!v.is_number() || !(v.get<double>() >= 1e-3 && v.get<double>() <= 1e4))

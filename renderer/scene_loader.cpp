@@ -92,30 +92,15 @@ struct json_reader {
   // An integer in [lo, hi], which may be past an int's range (render.max_triangles: 3e9 wrapped to a
   // negative int, read back as 1.8e19).
   long long whole_in(const json& j, const std::string& path, long long lo, long long hi) const {
-    auto outside = [&] { fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]"); };
-    // A number with a whole value is an integer: Python's json module writes a float 64 as 64.0. So
-    // is a whole number past 64 bits, which reads as a double (1e23): out of range, not "expected an
-    // integer". Between animation keys a value of a key written 3.0 is a double too.
-    if (j.is_number_float()) {
-      const double v = j.get<double>();
-      if (!std::isfinite(v) || std::floor(v) != v)
-        fail(path, context.empty() ? std::string("expected an integer")
-                                   : "value " + j.dump() + " is not a whole number: an integer keyed between frames must be one at every frame");
-      if (v < double(lo) || v > double(hi)) outside();
-      return (long long)v;
-    }
-    if (!j.is_number_integer()) fail(path, "expected an integer");
-    // A value of 2^63 or more read as a long long wraps (2^64 became -1): those compare unsigned.
-    bool inside;
-    if (j.is_number_unsigned()) {
-      const unsigned long long v = j.get<unsigned long long>();
-      inside = hi >= 0 && v <= (unsigned long long)hi && (lo <= 0 || v >= (unsigned long long)lo);
-    } else {
-      const long long v = j.get<long long>();
-      inside = v >= lo && v <= hi;
-    }
-    if (!inside) outside();
-    return j.get<long long>();
+    // 64.0 is 64 (read_json_integer). Between animation keys a value of a key written 3.0 is a double too.
+    const json_integer n = read_json_integer(j, lo, hi);
+    if (n.fault == json_integer_fault::not_a_number || (n.fault == json_integer_fault::not_whole && context.empty()))
+      fail(path, "expected an integer");
+    if (n.fault == json_integer_fault::not_whole)
+      fail(path, "value " + j.dump() + " is not a whole number: an integer keyed between frames must be one at every frame");
+    if (n.fault == json_integer_fault::outside)
+      fail(path, "value " + j.dump() + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return n.value;
   }
   int integer_in(const json& j, const std::string& path, long long lo, long long hi) const {
     return int(whole_in(j, path, std::max<long long>(lo, std::numeric_limits<int>::min()),

@@ -25,6 +25,19 @@ refused() {
 }
 suite spp_string '"spp": "x", "compare": { "metric": "rmse", "fail": 1 }'
 refused spp_string "$out/spp_string.json: case 'm'\.spp: expected an integer in \[1, 16777216\], not \"x\""
+# Whole numbers written as floats (Python's json writes 64.0) are integers, as in a scene; fractions are not.
+suite spp_fraction '"spp": 64.5, "compare": { "metric": "rmse", "fail": 1 }'
+refused spp_fraction "$out/spp_fraction.json: case 'm'\.spp: expected an integer in \[1, 16777216\], not 64\.5"
+suite downsample_fraction '"compare": { "metric": "rmse", "fail": 1, "downsample": 2.5 }'
+refused downsample_fraction "downsample_fraction.json: case 'm'\.compare\.downsample: expected an integer in \[1, 1024\], not 2\.5"
+suite width_fraction '"render": { "width": 16.5 }, "compare": { "metric": "rmse", "fail": 1 }'
+refused width_fraction "width_fraction.json: case 'm'\.render\.width: expected an integer in \[1, 32768\], not 16\.5"
+printf '{ "relief_suite": 1.0, "cases": [ { "name": "m", "scene": "%s", "reference": "floats.exr", "spp": 1.0, "seed": 3.0,
+  "reference_spp": 1.0, "full_spp": 2.0, "render": { "width": 16.0, "height": 12.0, "max_bounces": 2.0 },
+  "compare": { "metric": "idiff", "fail": 1, "failpercent": 100, "downsample": 2.0 } } ] }\n' "$scene" > "$out/floats.json"
+"$relief" regress "$out/floats.json" --update --quiet > "$out/floats_update.log" 2>&1 || fail "whole floats, --update: $(cat "$out/floats_update.log")"
+"$relief" regress "$out/floats.json" > "$out/floats.log" 2>&1 || fail "whole floats: $(cat "$out/floats.log")"
+grep -q "1 cases: 1 passed" "$out/floats.log" || fail "whole floats: $(cat "$out/floats.log")"
 suite fail_string '"compare": { "metric": "rmse", "fail": "0.1" }'
 refused fail_string "fail_string.json: case 'm'\.compare\.fail: expected a number, 0 or more, not \"0\.1\""
 printf '{ "relief_suite": 1, "cases": [ { "name": 5, "scene": "%s", "reference": "m.exr" } ] }\n' "$scene" > "$out/name_number.json"
@@ -46,5 +59,5 @@ printf '{ "relief_suite": 1, "cases": [ { "name": "m", "scene": "%s", "reference
 (cd "$out" && "$relief" regress update.json --update --quiet) || fail "--update failed"
 recorded=$(oiiotool --info -v "$out/here.exr" | grep 'relief:scene:')
 echo "$recorded" | grep -q 'scenes/tests/materials.json"' || fail "--update recorded the scene as: $recorded"
-echo "wrong types, a deep patch, a breaking patch, no cases and a file as --output refused naming the suite and key;"\
+echo "whole floats read as integers, fractions refused; wrong types, a deep patch, a breaking patch, no cases and a file as --output refused naming the suite and key;"\
   "--update beside the suite records its scene"
