@@ -219,21 +219,37 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
   r.relmse = npixels ? relmse_sum / double(npixels * nc) : 0;
   r.metric_value = options.metric == diff_metric::relmse ? r.relmse : options.metric == diff_metric::flip ? r.flip : r.rmse;
 
-  if (r.nonfinite_a + r.nonfinite_b > 0 || (options.hardfail >= 0 && r.max_pixel_error > options.hardfail)) {
-    r.verdict = diff_verdict::fail;
-  } else if (per_pixel) {
+  // Every check is made and said, whichever fails first: a hardfail or a NaN used to leave the
+  // percentage over the threshold at 0, and the report said "0% over" of an image that was all over.
+  if (per_pixel) {
     r.percent_over_fail = npixels ? 100.0 * double(r.pixels_over_fail) / double(npixels) : 0;
     r.percent_over_warn = npixels ? 100.0 * double(r.pixels_over_warn) / double(npixels) : 0;
+  }
+  auto said = [](auto&&... parts) {
+    std::ostringstream o;
+    o.precision(6);
+    (o << ... << parts);
+    return o.str();
+  };
+  std::vector<std::string> failed, warned;
+  if (r.nonfinite_a > 0) failed.push_back(said(r.nonfinite_a, " NaN/Inf value(s) in a"));
+  if (r.nonfinite_b > 0) failed.push_back(said(r.nonfinite_b, " NaN/Inf value(s) in b"));
+  if (options.hardfail >= 0 && r.max_pixel_error > options.hardfail)
+    failed.push_back(said("a pixel differs by ", r.max_pixel_error, ", over hardfail ", options.hardfail));
+  if (per_pixel) {
     if (options.fail >= 0 && r.percent_over_fail > options.failpercent)
-      r.verdict = diff_verdict::fail;
+      failed.push_back(said(r.percent_over_fail, "% of pixels over fail ", options.fail, ", allowed ", options.failpercent, "%"));
     else if (options.warn >= 0 && r.percent_over_warn > options.failpercent)
-      r.verdict = diff_verdict::warn;
+      warned.push_back(said(r.percent_over_warn, "% of pixels over warn ", options.warn, ", allowed ", options.failpercent, "%"));
   } else {
     if (options.fail >= 0 && r.metric_value > options.fail)
-      r.verdict = diff_verdict::fail;
+      failed.push_back(said(to_string(options.metric), " ", r.metric_value, " over fail ", options.fail));
     else if (options.warn >= 0 && r.metric_value > options.warn)
-      r.verdict = diff_verdict::warn;
+      warned.push_back(said(to_string(options.metric), " ", r.metric_value, " over warn ", options.warn));
   }
+  r.verdict = !failed.empty() ? diff_verdict::fail : !warned.empty() ? diff_verdict::warn : diff_verdict::pass;
+  r.reasons = failed;
+  r.reasons.insert(r.reasons.end(), warned.begin(), warned.end());
 
   if (!options.out.empty() && !flip_map.empty()) {
     // The FLIP map itself, one channel.
@@ -277,7 +293,9 @@ std::string format_diff_report(const diff_result& r, const diff_options& o) {
     if (o.warn >= 0) s << "  warn > " << o.warn;
     s << "\n";
   }
-  s << "  verdict: " << to_string(r.verdict) << "\n";
+  s << "  verdict: " << to_string(r.verdict);
+  for (size_t i = 0; i < r.reasons.size(); ++i) s << (i ? "; " : " (") << r.reasons[i];
+  s << (r.reasons.empty() ? "" : ")") << "\n";
   return s.str();
 }
 

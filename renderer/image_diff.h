@@ -41,6 +41,9 @@ struct diff_result {
   double max_pixel_error = 0;  // the largest per-pixel error (max over channels; FLIP with metric flip)
   long nonfinite_a = 0, nonfinite_b = 0;  // NaN/Inf values in compared channels; any forces fail
   diff_verdict verdict = diff_verdict::pass;
+  // Each check that made the verdict FAIL or WARN, in words with its figures ("a pixel differs by 0.9,
+  // over hardfail 0.5"): several can fail at once, and a hardfail does not mean the percentage was 0.
+  std::vector<std::string> reasons;
 };
 
 struct image_error : std::runtime_error {

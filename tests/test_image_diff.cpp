@@ -253,6 +253,45 @@ TEST_F(ImageDiffTest, NanFails) {
   EXPECT_EQ(diff_images(b, a, o).verdict, diff_verdict::fail);
 }
 
+// A comparison that fails first on a hard fail or a NaN still counts the pixels over the threshold
+// and says why it failed: it reported "0 pixel(s) (0%) over fail" of an image that was all over.
+TEST_F(ImageDiffTest, HardfailAndNanStillCountPixelsOver) {
+  std::string a = rgb("a.exr", [](int x, int y, int c) { return ramp(x, y, c) + (x == 1 && y == 1 ? 1.0f : 0.3f); });
+  std::string b = rgb("b.exr", ramp);
+  diff_options o;
+  o.fail = 0.1;
+  o.failpercent = 50;
+  o.hardfail = 0.5;
+  relief::diff_result r = diff_images(a, b, o);
+  EXPECT_EQ(r.verdict, diff_verdict::fail);
+  EXPECT_EQ(r.pixels_over_fail, 64);
+  EXPECT_NEAR(r.percent_over_fail, 100.0, 1e-9);
+  std::string report = relief::format_diff_report(r, o);
+  EXPECT_NE(report.find("64 pixel(s) (100%) over fail 0.1"), std::string::npos) << report;
+  EXPECT_NE(report.find("verdict: FAIL (a pixel differs by 1"), std::string::npos) << report;
+  EXPECT_NE(report.find("over hardfail 0.5; 100% of pixels over fail 0.1, allowed 50%)"), std::string::npos) << report;
+
+  // Under the percentage, the hard fail alone is the reason.
+  o.failpercent = 100;
+  r = diff_images(a, b, o);
+  EXPECT_EQ(r.verdict, diff_verdict::fail);
+  ASSERT_EQ(r.reasons.size(), 1u);
+  EXPECT_NE(r.reasons[0].find("over hardfail 0.5"), std::string::npos) << r.reasons[0];
+
+  std::string nan = rgb("nan.exr", [](int x, int y, int c) {
+    return x == 6 && y == 2 && c == 0 ? std::numeric_limits<float>::quiet_NaN() : ramp(x, y, c) + (x < 4 ? 0.3f : 0.0f);
+  });
+  o = diff_options();
+  o.fail = 0.1;
+  o.failpercent = 10;
+  r = diff_images(nan, b, o);
+  EXPECT_EQ(r.verdict, diff_verdict::fail);
+  EXPECT_EQ(r.pixels_over_fail, 32);  // the left half; the NaN is no difference over a threshold, but a failure of its own
+  EXPECT_NEAR(r.percent_over_fail, 50.0, 1e-9);
+  report = relief::format_diff_report(r, o);
+  EXPECT_NE(report.find("verdict: FAIL (1 NaN/Inf value(s) in a; 50% of pixels over fail 0.1, allowed 10%)"), std::string::npos) << report;
+}
+
 TEST_F(ImageDiffTest, FlipThroughDiff) {
   // Identical images: 0 everywhere. A changed region: mean FLIP grows with the change, and the FLIP
   // map written by --out is the error, largest where the images differ.
