@@ -10,6 +10,8 @@
 #include <opensubdiv/bfr/surface.h>
 #include <opensubdiv/bfr/surfaceFactoryCache.h>
 #include <opensubdiv/bfr/tessellation.h>
+#include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/topologyDescriptor.h>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/blocked_range.h>
@@ -25,6 +27,7 @@
 #include <mutex>
 #include <numeric>
 #include <shared_mutex>
+#include <sstream>
 
 namespace relief {
 
@@ -304,6 +307,112 @@ class subdivision_evaluator : public patch_evaluator {
   bool uv_ok_ = false, uv_shares_weights_ = false;
 };
 
+// How far the valence-2 fallback moves the surface: the largest distance, over the faces marked in
+// `fallback`, between their bilinear surface and the cage's smooth limit at the same (u, v), sampled
+// at the vertices of `levels` uniform refinements (81 points of a quad at 3; between samples it can
+// be a little more). Far's uniform refinement and limit masks are not Bfr, whose 3.5.0 bug the
+// fallback avoids, and they take valence-2 vertices. Only those faces and the faces around their
+// vertices, on which alone their limit surface depends, are refined. Negative when OpenSubdiv will
+// not take that part of the cage alone.
+double valence_2_fallback_distance(const Far::TopologyLevel& base, const polygon_mesh& cage, const subdivision_settings& settings,
+                                   const std::vector<char>& fallback, int levels = 3) {
+  const int face_count = base.GetNumFaces();
+  std::vector<int> ring_face(face_count, -1), ring_vertex(base.GetNumVertices(), -1);
+  std::vector<int> faces;  // the part's faces, as cage faces
+  for (int f = 0; f < face_count; ++f)
+    if (fallback[f])
+      for (Far::Index v : base.GetFaceVertices(f))
+        for (Far::Index g : base.GetVertexFaces(v))
+          if (ring_face[g] < 0) ring_face[g] = int(faces.size()), faces.push_back(g);
+  std::sort(faces.begin(), faces.end());  // the cage's order, so the part's face f is faces[f]
+  std::vector<vec3> positions;
+  std::vector<int> sizes, indices;
+  for (size_t i = 0; i < faces.size(); ++i) {
+    ring_face[faces[i]] = int(i);
+    Far::ConstIndexArray vertices = base.GetFaceVertices(faces[i]);
+    sizes.push_back(vertices.size());
+    for (Far::Index v : vertices) {
+      if (ring_vertex[v] < 0) ring_vertex[v] = int(positions.size()), positions.push_back(cage.positions[size_t(v)]);
+      indices.push_back(ring_vertex[v]);
+    }
+  }
+  // The tags on the part: creases on its edges (OpenSubdiv warns of one on no edge), its corners and holes.
+  auto part_edge = [&](int v0, int v1) {
+    const Far::Index e = base.FindEdge(v0, v1);
+    if (e < 0) return false;
+    for (Far::Index g : base.GetEdgeFaces(e))
+      if (ring_face[g] >= 0) return true;
+    return false;
+  };
+  std::vector<int> crease_pairs, corner_vertices, holes;
+  std::vector<float> crease_weights, corner_weights;
+  auto in_part = [&](int v) { return v >= 0 && v < int(ring_vertex.size()) && ring_vertex[v] >= 0; };
+  for (const crease_data& c : settings.creases)
+    if (in_part(c.v0) && in_part(c.v1) && part_edge(c.v0, c.v1))
+      crease_pairs.insert(crease_pairs.end(), {ring_vertex[c.v0], ring_vertex[c.v1]}), crease_weights.push_back(c.sharpness);
+  for (const corner_data& c : settings.corners)
+    if (in_part(c.vertex)) corner_vertices.push_back(ring_vertex[c.vertex]), corner_weights.push_back(c.sharpness);
+  for (int h : settings.holes)
+    if (h >= 0 && h < face_count && ring_face[h] >= 0) holes.push_back(ring_face[h]);
+  Far::TopologyDescriptor desc;
+  desc.numVertices = int(positions.size());
+  desc.numFaces = int(sizes.size());
+  desc.numVertsPerFace = sizes.data();
+  desc.vertIndicesPerFace = indices.data();
+  desc.numCreases = int(crease_weights.size());
+  desc.creaseVertexIndexPairs = crease_pairs.data();
+  desc.creaseWeights = crease_weights.data();
+  desc.numCorners = int(corner_weights.size());
+  desc.cornerVertexIndices = corner_vertices.data();
+  desc.cornerWeights = corner_weights.data();
+  desc.numHoles = int(holes.size());
+  desc.holeIndices = holes.data();
+  std::unique_ptr<Far::TopologyRefiner> refiner(Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Create(
+      desc, Far::TopologyRefinerFactory<Far::TopologyDescriptor>::Options(sdc_scheme(settings.scheme), make_sdc_options(settings))));
+  if (!refiner) return -1;
+  Far::TopologyRefiner::UniformOptions uniform(levels);
+  uniform.fullTopologyInLastLevel = true;  // Limit needs the last level's edges too
+  refiner->RefineUniform(uniform);
+
+  // Smooth: the scheme's rules, then the limit. Bilinear: Far's varying interpolation, which is linear
+  // (edge midpoints, face centroids), as the fallback's bilinear surface is.
+  struct point {
+    vec3 p{0};
+    void Clear(void* = nullptr) { p = vec3(0); }
+    void AddWithWeight(const point& from, float weight) { p += weight * from.p; }
+  };
+  std::vector<point> smooth(positions.size()), linear(positions.size()), next;
+  for (size_t i = 0; i < positions.size(); ++i) smooth[i].p = linear[i].p = positions[i];
+  Far::PrimvarRefiner primvar(*refiner);
+  std::vector<int> base_face(faces.size());  // each face's face of the part, level by level
+  std::iota(base_face.begin(), base_face.end(), 0);
+  for (int level = 1; level <= levels; ++level) {
+    const Far::TopologyLevel& refined = refiner->GetLevel(level);
+    next.assign(size_t(refined.GetNumVertices()), {});
+    point* to = next.data();
+    primvar.Interpolate(level, smooth.data(), to);
+    std::swap(smooth, next);
+    next.assign(size_t(refined.GetNumVertices()), {});
+    to = next.data();
+    primvar.InterpolateVarying(level, linear.data(), to);
+    std::swap(linear, next);
+    std::vector<int> child_base(size_t(refined.GetNumFaces()));
+    for (int f = 0; f < refined.GetNumFaces(); ++f) child_base[size_t(f)] = base_face[size_t(refined.GetFaceParentFace(f))];
+    base_face = std::move(child_base);
+  }
+  std::vector<point> limit(smooth.size());
+  point* to = limit.data();
+  primvar.Limit(smooth.data(), to);
+  const Far::TopologyLevel& last = refiner->GetLevel(levels);
+  double largest = 0;
+  for (int f = 0; f < last.GetNumFaces(); ++f) {
+    const int cage_face = faces[size_t(base_face[size_t(f)])];
+    if (!fallback[cage_face] || base.IsFaceHole(cage_face)) continue;
+    for (Far::Index v : last.GetFaceVertices(f)) largest = std::max(largest, double(glm::length(limit[v].p - linear[v].p)));
+  }
+  return largest;
+}
+
 surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_settings& settings, const std::string& object_name) {
   surface_setup setup;
   setup.refiner = build_topology_refiner(cage, settings, object_name);
@@ -326,12 +435,13 @@ surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_set
   // are bilinear too, with a warning, rather than a render that seems to hang.
   setup.bilinear_face.assign(face_count, 0);
   size_t valence_2_faces = 0, huge_faces = 0;
+  std::vector<char> valence_2_face(face_count, 0);
   auto make_bilinear = [&](int f, size_t& count) { count += !setup.bilinear_face[f], setup.bilinear_face[f] = 1; };
   if (setup.refiner->GetSchemeType() != Sdc::SCHEME_BILINEAR) {
     for (int v = 0; v < vertex_count; ++v) {
       const int valence = base.GetVertexEdges(v).size();
       if (!base.IsVertexBoundary(v) && valence == 2)
-        for (Far::Index f : base.GetVertexFaces(v)) make_bilinear(f, valence_2_faces);
+        for (Far::Index f : base.GetVertexFaces(v)) make_bilinear(f, valence_2_faces), valence_2_face[f] = 1;
       if (valence > max_smooth_valence)
         for (Far::Index f : base.GetVertexFaces(v)) make_bilinear(f, huge_faces);
     }
@@ -345,9 +455,21 @@ surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_set
     setup.bilinear_factory = std::make_unique<surface_factory>(*setup.bilinear_refiner, factory_options);
   }
   const std::string where = cage.source + ": object '" + object_name + "': ";
-  if (valence_2_faces > 0)
+  if (valence_2_faces > 0) {
+    // How much the shape changes, against the object's size: a bilinear face can be far from its
+    // smooth limit (a coarse cage) or indistinguishable (a dense one).
+    std::ostringstream change;
+    change.precision(2);
+    const double distance = valence_2_fallback_distance(base, cage, settings, valence_2_face);
+    vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+    for (const vec3& p : cage.positions) lo = glm::min(lo, p), hi = glm::max(hi, p);
+    const double diagonal = cage.positions.empty() ? 0 : double(glm::length(hi - lo));
+    if (distance >= 0 && diagonal > 0)
+      change << ": the surface there lies up to " << distance << " (" << 100 * distance / diagonal
+             << "% of the cage's bounding-box diagonal) from the smooth limit surface";
     log_warning(where + std::to_string(valence_2_faces) +
-                " faces around valence-2 interior vertices are tessellated bilinearly (OpenSubdiv 3.5.0 bug)");
+                " faces around valence-2 interior vertices are tessellated bilinearly (OpenSubdiv 3.5.0 bug)" + change.str());
+  }
   if (huge_faces > 0)
     log_warning(where + std::to_string(huge_faces) + " faces of more than " + std::to_string(max_smooth_valence) +
                 " vertices, or around a vertex of more than " + std::to_string(max_smooth_valence) +

@@ -2,6 +2,7 @@
 // vertices on OpenSubdiv's limit surface, creases, holes, Loop, determinism, and every regression
 // shape of OpenSubdiv loads (or fails with a clear message).
 #include "camera.h"
+#include "lecture_subdivision.h"
 #include "log.h"
 #include "obj_loader.h"
 #include "render_mesh.h"
@@ -21,6 +22,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -824,6 +826,16 @@ TEST(Tessellation, BigFacesAreSharedOutWithTheSameBits) {
   }
 }
 
+namespace {
+// "... the surface there lies up to D (P% of the cage's bounding-box diagonal) ...": D and P, or -1s.
+std::pair<double, double> fallback_change(const std::string& warning) {
+  double distance = -1, percent = -1;
+  const size_t at = warning.find("lies up to ");
+  if (at == std::string::npos || std::sscanf(warning.c_str() + at, "lies up to %lf (%lf%%", &distance, &percent) != 2) return {-1, -1};
+  return {distance, percent};
+}
+}  // namespace
+
 TEST(Tessellation, ValenceTwoInteriorVerticesDoNotCrash) {
   // OpenSubdiv 3.5.0's Bfr crashed here about every other run (a valence-2 interior vertex next to
   // a boundary and semi-sharp creases); those faces are tessellated bilinearly instead.
@@ -839,6 +851,59 @@ TEST(Tessellation, ValenceTwoInteriorVerticesDoNotCrash) {
   auto warnings = recorded_warnings();
   ASSERT_FALSE(warnings.empty());
   EXPECT_NE(warnings[0].find("19 faces around valence-2 interior vertices are tessellated bilinearly"), std::string::npos);
+  // Embree's smooth limit differs from this tessellation by up to 8.4% of the shape's size
+  // (test_embree_subdivision): the warning's own figure is of that order.
+  const double percent = fallback_change(warnings[0]).second;
+  EXPECT_GT(percent, 1) << warnings[0];
+  EXPECT_LT(percent, 30) << warnings[0];
+}
+
+// The valence-2 fallback's warning says how much it changes the surface, measured on the faces it
+// changes. On a cube with one face split in two through a valence-2 vertex m, the bilinear faces
+// pass through m, so the change is at least m's distance from its smooth limit point, found here by
+// the lecture's own Catmull-Clark (not OpenSubdiv) refined 7 times.
+TEST(Tessellation, ValenceTwoFallbackSaysHowMuchTheSurfaceChanges) {
+  polygon_mesh cube;
+  cube.source = "split_cube";
+  cube.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}, {0.5f, 0.5f, 1.2f}};
+  cube.face_sizes = {4, 4, 4, 4, 4, 4, 4};
+  cube.face_vertices = {0, 3, 2, 1,  0, 1, 5, 4,  1, 2, 6, 5,  2, 3, 7, 6,  3, 0, 4, 7,
+                        4, 5, 6, 8,  6, 7, 4, 8};  // the top face, split through m = 8
+  subdivision_settings s;
+  s.scheme = subdivision_scheme::catmull_clark;
+  s.adaptive = false;
+  s.level = 2;
+  auto change_of = [&](const polygon_mesh& cage) {
+    clear_recorded_warnings();
+    tessellate_subdivision(cage, s, dicing_settings{}, {}, "split");
+    auto warnings = recorded_warnings();
+    EXPECT_EQ(warnings.size(), 1u);
+    if (warnings.empty()) return std::pair<double, double>(-1, -1);
+    EXPECT_NE(warnings[0].find("2 faces around valence-2 interior vertices are tessellated bilinearly"), std::string::npos) << warnings[0];
+    EXPECT_NE(warnings[0].find("% of the cage's bounding-box diagonal) from the smooth limit surface"), std::string::npos) << warnings[0];
+    return fallback_change(warnings[0]);
+  };
+  const auto [distance, percent] = change_of(cube);
+  const double diagonal = std::sqrt(1 + 1 + 1.2 * 1.2);
+  EXPECT_NEAR(percent, 100 * distance / diagonal, 0.05 * percent);  // both said to 2 digits
+
+  std::vector<glm::ivec4> quads;
+  for (size_t f = 0; f < cube.face_sizes.size(); ++f)
+    quads.push_back({cube.face_vertices[4 * f], cube.face_vertices[4 * f + 1], cube.face_vertices[4 * f + 2], cube.face_vertices[4 * f + 3]});
+  const auto refined = subdivide_catmullclark(quads, cube.positions, 7, false);
+  const double at_m = glm::length(refined.second[8] - cube.positions[8]);
+  std::printf("valence-2 fallback: up to %g (%g%%); m alone moves %g\n", distance, percent, at_m);
+  EXPECT_GT(at_m, 0.02);
+  EXPECT_GE(distance, 0.95 * at_m);
+  EXPECT_LT(distance, 0.25 * diagonal);  // a change of the surface, not of its size
+
+  // The figure scales with the cage; its share of the cage's size does not.
+  polygon_mesh bigger = cube;
+  for (vec3& p : bigger.positions) p *= 7.0f;
+  const auto [big_distance, big_percent] = change_of(bigger);
+  EXPECT_NEAR(big_distance, 7 * distance, 0.05 * 7 * distance);
+  EXPECT_NEAR(big_percent, percent, 0.05 * percent);
+  clear_recorded_warnings();
 }
 
 TEST(Tessellation, HugeValencesAndFacesAreBilinear) {
