@@ -420,9 +420,10 @@ void repair_polygon_faces(polygon_mesh& mesh, const std::string& where) {
   if (repaired)
     log_warning(source + ": " + std::to_string(repaired) + " face(s) repeat a vertex: the repeats are dropped" +
                 (dropped ? ", and " + std::to_string(dropped) + " face(s) left with fewer than 3 vertices are removed" : std::string()));
+  // The loader does not know whether the scene subdivides the mesh, so the words hold either way.
   if (zero_area)
-    log_warning(source + ": " + std::to_string(zero_area) + " face(s) have zero area: kept (a subdivision cage may need them), "
-                "but nothing can hit them");
+    log_warning(source + ": " + std::to_string(zero_area) + " face(s) have zero area: kept (a subdivision cage may need them); "
+                "unsubdivided, no ray can hit them, but subdivided, their limit patches have area and may be hit");
 }
 
 polygon_mesh load_obj(const std::string& path) {

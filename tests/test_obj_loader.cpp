@@ -219,6 +219,10 @@ TEST(ObjLoader, ABowtieIsNotOfZeroArea) {
   parse_obj("v 0 0 0\nv 1 0 0\nv 2 0 0\nv 3 0 0\nf 1 2 3 4\n", "line.obj");
   ASSERT_EQ(recorded_warnings().size(), 1u);
   EXPECT_NE(recorded_warnings()[0].find("line.obj: 1 face(s) have zero area"), std::string::npos) << recorded_warnings()[0];
+  // True whether or not the scene subdivides it: a subdivided cage's limit patches there have area.
+  EXPECT_EQ(recorded_warnings()[0].find("nothing can hit them"), std::string::npos) << recorded_warnings()[0];
+  EXPECT_NE(recorded_warnings()[0].find("unsubdivided, no ray can hit them, but subdivided, their limit patches have area and may be hit"),
+            std::string::npos) << recorded_warnings()[0];
   clear_recorded_warnings();
 }
 
