@@ -422,9 +422,8 @@ surface_setup make_surface_setup(const polygon_mesh& cage, const subdivision_set
 
   surface_factory::Options factory_options;
   factory_options.SetDefaultFVarID(0);
-  // Measured: approximation level 2 (the default) leaves points near extraordinary vertices 2.7e-3
-  // (relative) off the limit surface; level 4 is within 1e-7.
-  factory_options.SetApproxLevelSmooth(4);
+  factory_options.SetApproxLevelSmooth(bfr_smooth_level);
+  factory_options.SetApproxLevelSharp(bfr_sharp_level);
   setup.smooth_factory = std::make_unique<surface_factory>(*setup.refiner, factory_options);
 
   // OpenSubdiv 3.5.0's Bfr can crash, or write out of bounds, building the surface of a face with a

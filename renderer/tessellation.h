@@ -40,6 +40,14 @@ struct tessellation_stats {
   double seconds = 0;
 };
 
+// How far Bfr refines around irregular features before it approximates with patches (its defaults are
+// 2 and 6), measured against Far's exact limit. Smooth level 2 left points next to extraordinary
+// vertices 2.7e-3 (relative) off, level 4 1e-7 on the cube and up to 1.6e-4 on some of OpenSubdiv's
+// shapes; level 6 made the faces around such vertices disagree on their normals (5.7e-3). Sharp
+// level 6 cut creases of sharpness 6 to 10 short (a cube creased at 7.5: points 3.8e-3 of its size
+// off, normals 50 degrees); level 10, where sharpness is infinite, is within 1.6e-7.
+constexpr int bfr_smooth_level = 4, bfr_sharp_level = 10;
+
 // Where the object is seen from; camera == nullptr, or a non-adaptive object, gives uniform rates.
 struct dicing_view {
   const camera_model* camera = nullptr;

@@ -491,8 +491,10 @@ TEST(Tessellation, AFaceLargerThanTheViewIsDicedAsItsInteriorIsSeen) {
   }
 }
 
-// Exact limit positions of the uniformly refined vertices, from Far (stencils, no patches).
-std::vector<vec3> far_limit_points(const polygon_mesh& cage, const subdivision_settings& s, int level) {
+// Exact limit positions (and, when asked, normals) of the uniformly refined vertices, from Far
+// (stencils, no patches).
+std::vector<vec3> far_limit_points(const polygon_mesh& cage, const subdivision_settings& s, int level,
+                                   std::vector<vec3>* normals = nullptr) {
   using namespace OpenSubdiv;
   auto refiner = build_topology_refiner(cage, s, "cube");
   Far::TopologyRefiner::UniformOptions options(level);
@@ -512,9 +514,17 @@ std::vector<vec3> far_limit_points(const polygon_mesh& cage, const subdivision_s
     primvar.Interpolate(l, src, dst);
     src = dst;
   }
-  std::vector<point> limit(refiner->GetLevel(level).GetNumVertices());
+  const size_t count = size_t(refiner->GetLevel(level).GetNumVertices());
+  std::vector<point> limit(count), du(count), dv(count);
   point* limit_out = limit.data();
-  primvar.Limit(src, limit_out);
+  if (normals) {
+    point *du_out = du.data(), *dv_out = dv.data();
+    primvar.Limit(src, limit_out, du_out, dv_out);
+    normals->clear();
+    for (size_t i = 0; i < count; ++i) normals->push_back(glm::normalize(glm::cross(du[i].p, dv[i].p)));
+  } else {
+    primvar.Limit(src, limit_out);
+  }
   std::vector<vec3> out;
   for (const point& p : limit) out.push_back(p.p);
   return out;
@@ -625,7 +635,8 @@ TEST(Tessellation, UVsMatchBfrsOwnEvaluation) {
       auto refiner = build_topology_refiner(cage, s, file);
       Bfr::RefinerSurfaceFactory<>::Options options;
       options.SetDefaultFVarID(0);
-      options.SetApproxLevelSmooth(4);  // the dicer's (its irregular faces are Bfr's own evaluation)
+      options.SetApproxLevelSmooth(bfr_smooth_level);  // the dicer's (its irregular faces are Bfr's own evaluation)
+      options.SetApproxLevelSharp(bfr_sharp_level);
       Bfr::RefinerSurfaceFactory<> factory(*refiner, options);
       std::vector<float> cage_uvs;
       for (const vec2& t : cage.uvs) cage_uvs.insert(cage_uvs.end(), {t.x, t.y});
@@ -1117,4 +1128,75 @@ TEST(Tessellation, FlatCagesHaveTheirPlanesNormalEverywhere) {
       EXPECT_EQ(off, 0u) << "boundary " << int(boundary) << (displaced ? ", displaced" : "") << ": " << off << " of "
                          << m.normals.size() << " normals off the plane's (0, 1, 0)";
     }
+}
+
+// How far a uniform tessellation's points and normals are from Far's limit after `far_level` uniform
+// steps (exact once every crease's sharpness has run out): the largest distance relative to the
+// bounding box's diagonal, and the largest angle in degrees. Each point is matched to the nearest of
+// Far's, found in a grid of cells as big as the tolerance, so a point farther than that reads as 1.
+std::pair<double, double> distance_from_far_limit(const polygon_mesh& cage, const subdivision_settings& s, int far_level) {
+  triangle_mesh m = tessellate_subdivision(cage, s, dicing_settings{}, {}, "semisharp");
+  std::vector<vec3> exact_normals;
+  std::vector<vec3> exact = far_limit_points(cage, s, far_level, &exact_normals);
+  vec3 lo(1e30f), hi(-1e30f);
+  for (const vec3& p : exact) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  const float diagonal = glm::length(hi - lo), cell = 1e-3f * diagonal;
+  auto key = [&](glm::ivec3 c) { return std::tuple<int, int, int>(c.x, c.y, c.z); };
+  auto cell_of = [&](vec3 p) { return glm::ivec3(glm::floor((p - lo) / cell)); };
+  std::map<std::tuple<int, int, int>, std::vector<size_t>> grid;
+  for (size_t i = 0; i < exact.size(); ++i) grid[key(cell_of(exact[i]))].push_back(i);
+  double worst = 0, worst_degrees = 0;
+  for (size_t v = 0; v < m.positions.size(); ++v) {
+    float nearest_distance = cell;
+    size_t nearest = exact.size();
+    const glm::ivec3 c = cell_of(m.positions[v]);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          auto found = grid.find(key(c + glm::ivec3(dx, dy, dz)));
+          if (found == grid.end()) continue;
+          for (size_t i : found->second) {
+            float d = glm::length(m.positions[v] - exact[i]);
+            if (d < nearest_distance) nearest = i, nearest_distance = d;
+          }
+        }
+    if (nearest == exact.size()) return {1.0, 180.0};
+    worst = std::max(worst, double(nearest_distance / diagonal));
+    float cosine = std::abs(glm::dot(glm::normalize(m.normals[v]), exact_normals[nearest]));  // Far's may face inward
+    worst_degrees = std::max(worst_degrees, glm::degrees(std::acos(std::min(1.0, double(cosine)))));
+  }
+  return {worst, worst_degrees};
+}
+
+TEST(Tessellation, SemiSharpCreasesReachTheLimit) {
+  // A crease of sharpness s is sharp for s subdivision steps, then smooth: Far's limit after
+  // ceil(s) uniform steps is exact. The dicer's patches (Bfr) must match it, on a cube creased at
+  // 7.5 and on OpenSubdiv's semi-sharp shapes (sharpness up to 7, Catmull-Clark and Loop).
+  polygon_mesh cube = load_obj(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/cube.obj");
+  subdivision_settings s;
+  s.scheme = subdivision_scheme::catmull_clark;
+  crease_every_cube_edge(s, 7.5f);
+  struct shape_case {
+    std::string name;
+    polygon_mesh cage;
+    subdivision_settings settings;
+    int far_level;
+  };
+  std::vector<shape_case> cases = {{"cube creased at 7.5", cube, s, 8}};
+  for (const char* file : {"catmark_cubes_semisharp.obj", "loop_cubes_semisharp.obj"}) {
+    polygon_mesh cage = load_obj(shapes + file);
+    cases.push_back({file, cage, settings_for(cage, scheme_of(file)), 7});
+  }
+  for (shape_case& c : cases) {
+    c.settings.adaptive = false;
+    c.settings.level = 3;
+    auto [distance, degrees] = distance_from_far_limit(c.cage, c.settings, c.far_level);
+    std::printf("%s: tessellated points within %.3g of the diagonal from Far's limit, normals within %.3g degrees\n",
+                c.name.c_str(), distance, degrees);
+    // Measured: within 1.6e-7, and 0.02 to 0.035 degrees but for 0.35 next to the catmark cubes'
+    // valence-3 corners (Bfr's smooth level). At Bfr's default sharp level (6) the cube was 3.8e-3 of
+    // its size and 50 degrees off, the Loop cubes 8.5e-4 and 0.79 degrees.
+    EXPECT_LT(distance, 1e-5) << c.name;
+    EXPECT_LT(degrees, 0.5) << c.name;
+  }
 }
