@@ -1,5 +1,7 @@
 #include "camera.h"
 
+#include <algorithm>
+
 namespace relief {
 
 camera_model make_camera_model(const camera_data& camera, int width, int height) {
@@ -14,7 +16,18 @@ camera_model make_camera_model(const camera_data& camera, int width, int height)
   m.aspect = float(width) / float(height);
   m.lens_radius = camera.aperture * 0.5f;
   m.focus_distance = camera.focus_distance > 0 ? camera.focus_distance : glm::length(camera.to - camera.from);
+  m.near_clip = camera.near_clip;
   return m;
+}
+
+film_size requested_film_size(const scene_data& scene, int width, int height) {
+  film_size size{width > 0 ? width : scene.film.width, height > 0 ? height : scene.film.height};
+  const double aspect = scene.camera ? scene.camera->aspect_ratio : 0;
+  if (!(aspect > 0) || (width > 0) == (height > 0)) return size;
+  constexpr double largest = 1 << 15;  // the largest film side --width and a scene file's film take
+  if (width > 0) size.height = int(std::clamp(std::round(width / aspect), 1.0, largest));
+  else size.width = int(std::clamp(std::round(height * aspect), 1.0, largest));
+  return size;
 }
 
 }  // namespace relief

@@ -65,14 +65,14 @@ struct import_context {
   std::map<int, std::vector<mat4>> joint_matrices;  // skin -> joint world * inverse bind matrix
   using primitive_key = std::tuple<int, int, std::vector<float>, int>;  // mesh, primitive, morph weights, skin
   std::map<primitive_key, int> primitive_meshes;                    // -> scene mesh, -1: skipped
-  using texture_key =
-      std::tuple<int, texture_colorspace, texture_wrap, texture_wrap, float, float, float, float, float>;
+  using texture_key = std::tuple<int, texture_colorspace, texture_wrap, texture_wrap, texture_interpolation, float, float,
+                                 float, float, float>;
   std::map<texture_key, int> textures;  // -> scene texture
+  std::vector<int> material_uv_sets;    // per glTF material: the n of the TEXCOORD_n its textures read
   std::map<std::pair<int, texture_colorspace>, std::shared_ptr<const texture_image>> decoded;
   undecoded_images undecoded;  // images tinygltf could not decode (load_model)
 
   std::set<int> warned_modes;  // points and lines, which are skipped
-  bool warned_texcoord = false;
   bool warned_no_uvs = false;
   bool warned_skin_weights = false;
   bool warned_morph_attribute = false;
@@ -1018,6 +1018,14 @@ vec3 skinned_normal(const mat4& m, vec3 n) {
   return own > 0 ? n / own : n;
 }
 
+// The UV set a primitive's mesh carries: the one its material's textures read (material_uv_set).
+int primitive_uv_set(const import_context& ctx, const tinygltf::Primitive& primitive) {
+  if (ctx.options.material_override >= 0 || primitive.material < 0 ||
+      size_t(primitive.material) >= ctx.material_uv_sets.size())
+    return 0;
+  return ctx.material_uv_sets[size_t(primitive.material)];
+}
+
 // One polygon_mesh per (mesh, primitive, morph weights, skin), shared by every node that instances the
 // mesh with those weights (none: all zero) and skin (-1: none; `joints` its joint matrices, from
 // skin_joint_matrices). A skinned mesh's vertices are posed in the file's root space. Returns the
@@ -1174,8 +1182,9 @@ int import_primitive(import_context& ctx, int mesh_index, int primitive_index, c
   for (size_t i = 0; i < vertex_count; ++i)
     mesh.positions[i] = {positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]};
 
-  if (attribute("TEXCOORD_0") >= 0) {
-    std::vector<float> uvs = read_attribute("TEXCOORD_0", TINYGLTF_TYPE_VEC2);
+  const std::string uv_attribute = "TEXCOORD_" + std::to_string(primitive_uv_set(ctx, primitive));
+  if (attribute(uv_attribute.c_str()) >= 0) {
+    std::vector<float> uvs = read_attribute(uv_attribute.c_str(), TINYGLTF_TYPE_VEC2);
     mesh.uvs.resize(vertex_count);
     // glTF puts v = 0 at the top of the image, Relief at the bottom.
     for (size_t i = 0; i < vertex_count; ++i) mesh.uvs[i] = {uvs[2 * i], 1 - uvs[2 * i + 1]};
@@ -1304,6 +1313,18 @@ texture_wrap wrap_from_gl(int mode) {
   }
 }
 
+// glTF's sampler filters as a texel interpolation, as Blender's importer reads them (Closest when the
+// filters given, their MIP part set aside, are NEAREST), except that a NEAREST magFilter alone decides:
+// it is what shows texels larger than pixels (three.js's pixel art pairs it with LINEAR_MIPMAP_LINEAR).
+// The MIP part is not followed: the footprint picks the levels, as for every texture.
+texture_interpolation interpolation_from_gl(int mag_filter, int min_filter) {
+  const bool nearest_min = min_filter == TINYGLTF_TEXTURE_FILTER_NEAREST ||
+                           min_filter == TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_NEAREST ||
+                           min_filter == TINYGLTF_TEXTURE_FILTER_NEAREST_MIPMAP_LINEAR;
+  const bool nearest = mag_filter == TINYGLTF_TEXTURE_FILTER_NEAREST || (mag_filter < 0 && nearest_min);
+  return nearest ? texture_interpolation::closest : texture_interpolation::linear;
+}
+
 bool read_number(const tinygltf::Value& object, const char* key, double& out) {
   if (!object.Has(key)) return true;  // absent: keep the default
   const tinygltf::Value& v = object.Get(key);
@@ -1320,11 +1341,16 @@ bool read_vec2(const tinygltf::Value& object, const char* key, glm::dvec2& out) 
   return std::isfinite(out.x) && std::isfinite(out.y);
 }
 
+// The UV set (the n of TEXCOORD_n) each textureInfo of one material reads, with the textureInfo's
+// JSON path, in import order: base colour first.
+using uv_set_uses = std::vector<std::pair<std::string, int>>;
+
 // A textureInfo (or normalTextureInfo) as a scene texture, one per (image, colorspace, wrap,
-// transform). `where` is the textureInfo's JSON path. Returns -1 when there is no texture.
-int import_texture(import_context& ctx, int texture_index, int tex_coord,
+// interpolation, transform). `where` is the textureInfo's JSON path; the UV set it reads is added to
+// `uv_sets`. Returns -1 when there is no texture.
+int import_texture(import_context& ctx, int texture_index, double tex_coord,
                    const tinygltf::ExtensionMap& extensions, texture_colorspace colorspace,
-                   const std::string& where) {
+                   const std::string& where, uv_set_uses& uv_sets) {
   if (texture_index < 0) return -1;
   const tinygltf::Model& model = ctx.model;
   if (size_t(texture_index) >= model.textures.size())
@@ -1336,12 +1362,14 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
          "the texture has no image that Relief can read (images in extensions are not supported)");
 
   texture_wrap wrap_u = texture_wrap::repeat, wrap_v = texture_wrap::repeat;
+  texture_interpolation interpolation = texture_interpolation::linear;
   if (texture.sampler >= 0) {
     if (size_t(texture.sampler) >= model.samplers.size())
       fail(ctx, texture_where + ".sampler", "sampler " + std::to_string(texture.sampler) + " does not exist");
     const tinygltf::Sampler& sampler = model.samplers[size_t(texture.sampler)];
     wrap_u = wrap_from_gl(sampler.wrapS);
     wrap_v = wrap_from_gl(sampler.wrapT);
+    interpolation = interpolation_from_gl(sampler.magFilter, sampler.minFilter);
   }
 
   uv_transform transform;
@@ -1365,17 +1393,17 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
       // Radians, any number of turns: reduced to one turn, so that no float (in degrees) overflows.
       rotation = std::fmod(rotation, 2 * glm::pi<double>());
       transform = khr_texture_transform(offset, rotation, scale);
-      tex_coord = set != 0;  // only "TEXCOORD_0 or not" matters; int(2^63) was undefined
+      tex_coord = set;
     } else {
       warn(ctx, where + ".extensions.KHR_texture_transform is malformed; ignored");
     }
   }
-  if (tex_coord != 0)
-    warn_once(ctx, ctx.warned_texcoord,
-              "only TEXCOORD_0 is supported; textures that use another set read TEXCOORD_0 (first: " +
-                  where + ")");
+  // A non-negative integer (check_unsigned_members); past 2^30 no primitive has the set, and int(2^63)
+  // was undefined.
+  uv_sets.emplace_back(where, int(std::min(tex_coord, double(1 << 30))));
 
-  import_context::texture_key key{texture.source, colorspace, wrap_u, wrap_v, transform.offset.x,
+  import_context::texture_key key{texture.source,     colorspace,        wrap_u,
+                                  wrap_v,             interpolation,     transform.offset.x,
                                   transform.offset.y, transform.scale.x, transform.scale.y,
                                   transform.rotation};
   auto existing = ctx.textures.find(key);
@@ -1391,6 +1419,7 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
   data.colorspace = colorspace;
   data.wrap_u = wrap_u;
   data.wrap_v = wrap_v;
+  data.interpolation = interpolation;
   data.transform = transform;
   data.image = decode_image(ctx, texture.source, colorspace);
   ctx.scene.textures.push_back(std::move(data));
@@ -1403,20 +1432,20 @@ int import_texture(import_context& ctx, int texture_index, int tex_coord,
 // tinygltf keeps as JSON: its index, texCoord and extensions (KHR_texture_transform) go through
 // import_texture as a core textureInfo's do. `where` is the textureInfo's JSON path; -1 when absent.
 int import_extension_texture(import_context& ctx, const tinygltf::Value& extension, const char* key,
-                             texture_colorspace colorspace, const std::string& where) {
+                             texture_colorspace colorspace, const std::string& where, uv_set_uses& uv_sets) {
   if (!extension.Has(key)) return -1;
   const tinygltf::Value& info = extension.Get(key);
   if (!info.IsObject() || !info.Get("index").IsNumber()) {  // ids are non-negative integers: check_unsigned_members
     warn(ctx, where + " is not a textureInfo with an index; ignored");
     return -1;
   }
-  int tex_coord = 0;
-  if (info.Get("texCoord").IsNumber()) tex_coord = info.Get("texCoord").GetNumberAsDouble() != 0 ? 1 : 0;  // only 0 or not
+  double tex_coord = 0;
+  if (info.Get("texCoord").IsNumber()) tex_coord = info.Get("texCoord").GetNumberAsDouble();
   tinygltf::ExtensionMap extensions;
   const tinygltf::Value& listed = info.Get("extensions");
   if (listed.IsObject())
     for (const std::string& name : listed.Keys()) extensions[name] = listed.Get(name);
-  return import_texture(ctx, info.Get("index").GetNumberAsInt(), tex_coord, extensions, colorspace, where);
+  return import_texture(ctx, info.Get("index").GetNumberAsInt(), tex_coord, extensions, colorspace, where, uv_sets);
 }
 
 // ---- materials ----
@@ -1454,6 +1483,22 @@ vec3 color_from(const import_context& ctx, const std::vector<double>& values, co
   return color;
 }
 
+// Relief's meshes carry one UV set: the one the material's textures read (occlusion, which Relief does
+// not import, often reads its own). Where they disagree the first, base colour's, is read, with a
+// warning naming them.
+int material_uv_set(const import_context& ctx, const uv_set_uses& uv_sets, const std::string& where,
+                    const std::string& name) {
+  if (uv_sets.empty()) return 0;
+  const int first = uv_sets.front().second;
+  if (std::all_of(uv_sets.begin(), uv_sets.end(), [&](const auto& use) { return use.second == first; })) return first;
+  std::string uses;
+  for (const auto& [texture, set] : uv_sets)
+    uses += (uses.empty() ? "" : ", ") + texture.substr(where.size() + 1) + " TEXCOORD_" + std::to_string(set);
+  warn(ctx, where + (name.empty() ? "" : " (\"" + name + "\")") + ": its textures read different UV sets (" + uses +
+                "); Relief meshes carry one, so all read TEXCOORD_" + std::to_string(first));
+  return first;
+}
+
 material_data import_material(import_context& ctx, int index) {
   const tinygltf::Material& gltf = ctx.model.materials[size_t(index)];
   std::string where = indexed("materials", size_t(index));
@@ -1465,17 +1510,18 @@ material_data import_material(import_context& ctx, int index) {
       ctx, gltf.name.empty() ? ctx.file_name + "#material" + std::to_string(index) : gltf.name);
   material.type = material_type::pbr;
 
+  uv_set_uses uv_sets;
   material.base_color.factor = color_from(ctx, pbr.baseColorFactor, pbr_where + ".baseColorFactor");
   material.base_color.texture =
       import_texture(ctx, pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
                      pbr.baseColorTexture.extensions, texture_colorspace::srgb,
-                     pbr_where + ".baseColorTexture");
+                     pbr_where + ".baseColorTexture", uv_sets);
 
   // glTF packs metallic in blue and roughness in green of one linear texture.
   int metal_rough = import_texture(ctx, pbr.metallicRoughnessTexture.index,
                                    pbr.metallicRoughnessTexture.texCoord,
                                    pbr.metallicRoughnessTexture.extensions, texture_colorspace::linear,
-                                   pbr_where + ".metallicRoughnessTexture");
+                                   pbr_where + ".metallicRoughnessTexture", uv_sets);
   material.metallic = {factor_in(ctx, pbr.metallicFactor, pbr_where + ".metallicFactor", 0, 1), metal_rough, 2};
   material.roughness = {factor_in(ctx, pbr.roughnessFactor, pbr_where + ".roughnessFactor", 0, 1), metal_rough, 1};
 
@@ -1492,7 +1538,7 @@ material_data import_material(import_context& ctx, int index) {
   }
   material.emission.texture =
       import_texture(ctx, gltf.emissiveTexture.index, gltf.emissiveTexture.texCoord,
-                     gltf.emissiveTexture.extensions, texture_colorspace::srgb, where + ".emissiveTexture");
+                     gltf.emissiveTexture.extensions, texture_colorspace::srgb, where + ".emissiveTexture", uv_sets);
 
   // Cut-outs: base colour alpha (factor times the base colour texture's alpha).
   if (gltf.alphaMode != "OPAQUE" && gltf.alphaMode != "MASK" && gltf.alphaMode != "BLEND")
@@ -1510,7 +1556,8 @@ material_data import_material(import_context& ctx, int index) {
     double factor = 0;
     read_number(transmission->second, "transmissionFactor", factor);
     const int texture = import_extension_texture(ctx, transmission->second, "transmissionTexture", texture_colorspace::linear,
-                                                 where + ".extensions.KHR_materials_transmission.transmissionTexture");
+                                                 where + ".extensions.KHR_materials_transmission.transmissionTexture",
+                                                 uv_sets);
     material.transmission = {factor_in(ctx, factor, where + ".extensions.KHR_materials_transmission.transmissionFactor", 0, 1),
                              texture, 0};  // the red channel
   }
@@ -1523,7 +1570,7 @@ material_data import_material(import_context& ctx, int index) {
 
   const tinygltf::NormalTextureInfo& normal = gltf.normalTexture;
   int normal_texture = import_texture(ctx, normal.index, normal.texCoord, normal.extensions,
-                                      texture_colorspace::linear, where + ".normalTexture");
+                                      texture_colorspace::linear, where + ".normalTexture", uv_sets);
   if (normal_texture >= 0) {
     const std::string scale_where = where + ".normalTexture.scale";
     const float scale = to_float(ctx, normal.scale, scale_where);
@@ -1535,6 +1582,7 @@ material_data import_material(import_context& ctx, int index) {
     material.normal_map = {normal_texture, {scale, -1, 0}, normal_map_convention::opengl};
     material.detail = detail_mode::normal;
   }
+  ctx.material_uv_sets[size_t(index)] = material_uv_set(ctx, uv_sets, where, gltf.name);
   return material;
 }
 
@@ -1691,7 +1739,7 @@ std::vector<float> morph_weights(const import_context& ctx, int node_index) {
   return weights;
 }
 
-// The textureInfo a material maps with TEXCOORD_0 ("pbrMetallicRoughness.baseColorTexture"), or "".
+// The first textureInfo a material maps ("pbrMetallicRoughness.baseColorTexture"), or "".
 std::string first_texture_of(const tinygltf::Material& material) {
   const tinygltf::PbrMetallicRoughness& pbr = material.pbrMetallicRoughness;
   if (pbr.baseColorTexture.index >= 0) return "pbrMetallicRoughness.baseColorTexture";
@@ -1705,8 +1753,8 @@ std::string first_texture_of(const tinygltf::Material& material) {
   return "";
 }
 
-// A textured material on a primitive without TEXCOORD_0 has nothing to map its textures with: they
-// rendered as a blurred average of the image, without a word.
+// A textured material on a primitive without the UV set its textures read has nothing to map them
+// with: they rendered as a blurred average of the image, without a word.
 void warn_texture_without_uvs(import_context& ctx, const tinygltf::Primitive& primitive, const polygon_mesh& mesh,
                               const std::string& where) {
   if (ctx.warned_no_uvs || !mesh.uvs.empty() || ctx.options.material_override >= 0 || primitive.material < 0) return;
@@ -1715,7 +1763,8 @@ void warn_texture_without_uvs(import_context& ctx, const tinygltf::Primitive& pr
   if (texture.empty()) return;
   const std::string material_where = indexed("materials", size_t(primitive.material));
   warn_once(ctx, ctx.warned_no_uvs,
-            where + " has no TEXCOORD_0, but its material " + material_where +
+            where + " has no TEXCOORD_" + std::to_string(primitive_uv_set(ctx, primitive)) + ", but its material " +
+                material_where +
                 (material.name.empty() ? "" : " (\"" + material.name + "\")") + " has textures (" + material_where + "." +
                 texture + "): without UVs they cannot be mapped, and render as a blurred average (first such primitive)");
 }
@@ -1776,7 +1825,9 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
     fail(ctx, where, "camera " + std::to_string(node.camera) + " does not exist");
   const tinygltf::Camera& camera = ctx.model.cameras[size_t(node.camera)];
   if (camera.type != "perspective") {
-    warn(ctx, where + ": " + camera.type + " cameras are not supported; skipped");
+    // Relief's camera is perspective only: its dicing rates and ray cones assume one.
+    warn(ctx, where + ": " + camera.type + " cameras are not supported; skipped (a later perspective camera, else a "
+                                          "default one framing the model, is used)");
     return;
   }
   double yfov = camera.perspective.yfov;  // radians, in (0, pi): check_cameras
@@ -1790,6 +1841,9 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
   data.to = data.from - *z;  // glTF cameras look down their local -Z, with +Y up
   data.up = *y;
   data.yfov = float(glm::degrees(yfov));
+  // In world units, as the axes above leave a camera node's scale out.
+  data.near_clip = to_float(ctx, camera.perspective.znear, indexed("cameras", size_t(node.camera)) + ".perspective.znear");
+  data.aspect_ratio = float(camera.perspective.aspectRatio);  // > 0 where given, else 0: check_cameras
   ctx.scene.camera = data;
 
   // The camera's aspectRatio (width / height; absent: the viewport's) shapes a film still at its default
@@ -1988,6 +2042,7 @@ void import_gltf(const std::string& path, scene_data& scene, const gltf_import_o
   // Materials first, in the file's order, so that glTF material i is scene material first + i.
   if (options.material_override < 0) {
     ctx.first_material = int(scene.materials.size());
+    ctx.material_uv_sets.assign(model.materials.size(), 0);
     for (size_t i = 0; i < model.materials.size(); ++i) {
       material_data material = import_material(ctx, int(i));
       scene.materials.push_back(std::move(material));

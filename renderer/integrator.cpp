@@ -136,7 +136,9 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
 vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sampler& sampler, const render_options& options,
                 float pixel_spread, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit) {
   const int max_bounces = options.max_bounces;
-  float cone_width = 0, cone_spread = pixel_spread;
+  // Camera rays start on the near clip plane: the cone is already that wide there.
+  const float near_distance = rs.camera.near_clip > 0 ? rs.camera.near_clip / glm::dot(camera_ray.direction, rs.camera.forward) : 0;
+  float cone_width = pixel_spread * near_distance, cone_spread = pixel_spread;
   vec3 radiance(0), throughput(1);
   vec3 origin = camera_ray.origin, direction = camera_ray.direction;
   float previous_pdf = 0;      // solid-angle pdf of the BSDF sample that made this ray (inf: no MIS)
@@ -206,7 +208,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
       // In world units: the scale along the displaced normal, where the height went along the base one
       // (the same under a uniform scale).
       aov.displacement = sp.displacement * object_height_scale(rs.objects[sp.object], sp.shading_normal);
-      aov.depth = (crossed + hit.t) * glm::dot(direction, rs.camera.forward);  // from the camera, through cut-outs
+      aov.depth = (near_distance + crossed + hit.t) * glm::dot(direction, rs.camera.forward);  // from the camera, through cut-outs
       aov.object = hit.object, aov.triangle = hit.triangle;
     }
     if (depth > max_bounces) break;

@@ -5,6 +5,7 @@
 #include "atomic_write.h"
 #include "animation.h"
 #include "bench.h"
+#include "camera.h"
 #include "compare.h"
 #include "film.h"
 #include "image_diff.h"
@@ -103,8 +104,9 @@ struct scene_options {
   }
   scene_data load(std::optional<int> frame = std::nullopt) const {
     scene_data s = load_scene(scene, frame);
-    if (width > 0) s.film.width = width;
-    if (height > 0) s.film.height = height;
+    const film_size size = requested_film_size(s, width, height);  // one side asked for keeps a glTF camera's shape
+    s.film.width = size.width;
+    s.film.height = size.height;
     if (dicing_rate > 0) s.render.dicing_rate = dicing_rate;
     if (!detail.empty()) s.render.detail = *enum_from_name<detail_mode>(detail);
     if (!subdivision.empty()) s.render.subdivision = *enum_from_name<subdivision_backend>(subdivision);

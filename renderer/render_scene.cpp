@@ -259,7 +259,8 @@ static normal_map_data baked_normal_map(render_scene& rs, const render_object& r
     identities.push_back(identity + "@" + std::to_string(b.transform.offset.x) + "," +
                          std::to_string(b.transform.offset.y) + "," + std::to_string(b.transform.scale.x) + "," +
                          std::to_string(b.transform.scale.y) + "," + std::to_string(b.transform.rotation) + "," +
-                         std::to_string(int(b.wrap_u)) + std::to_string(int(b.wrap_v)));
+                         std::to_string(int(b.wrap_u)) + std::to_string(int(b.wrap_v)) +
+                         std::to_string(int(b.interpolation)));
   }
   settings.resolution = 256;
   while (settings.resolution < std::min(detail_texels, 2048)) settings.resolution *= 2;
@@ -295,6 +296,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     b.height = t.image ? t.image->height : t.height;
     b.wrap_u = t.wrap_u;
     b.wrap_v = t.wrap_v;
+    b.interpolation = t.interpolation;
     b.transform = t.transform;
     rs->textures.push_back(b);
   }

@@ -120,6 +120,10 @@ template <> struct enum_table<texture_wrap> {
                                                         {texture_wrap::clamp, "clamp"},
                                                         {texture_wrap::mirror, "mirror"}};
 };
+template <> struct enum_table<texture_interpolation> {
+  static constexpr enum_name<texture_interpolation> entries[] = {{texture_interpolation::linear, "linear"},
+                                                                 {texture_interpolation::closest, "closest"}};
+};
 
 // ---- camera, film, render settings ----
 
@@ -130,6 +134,12 @@ struct camera_data {
   float yfov = 35;           // degrees, full vertical field of view
   float aperture = 0;        // lens diameter; 0 = pinhole
   float focus_distance = 0;  // 0 = distance from `from` to `to`
+  // Extension: camera rays see nothing nearer than this, measured along the view direction (glTF's
+  // znear, Blender's clip start); 0 sees everything.
+  float near_clip = 0;
+  // The width / height the camera was made for (glTF's aspectRatio), which shapes a film given only
+  // its width or only its height; 0: none. The film's own size decides the render.
+  float aspect_ratio = 0;
 };
 
 struct film_settings {
@@ -165,6 +175,7 @@ struct texture_data {
   texture_colorspace colorspace = texture_colorspace::srgb;
   texture_wrap wrap_u = texture_wrap::repeat;  // "wrap" in the scene file sets both
   texture_wrap wrap_v = texture_wrap::repeat;
+  texture_interpolation interpolation = texture_interpolation::linear;
   uv_transform transform;
   int width = 0, height = 0;
   // Decoded linear RGBA. Kept for the environment map (importance sampling reads its texels);

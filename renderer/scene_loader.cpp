@@ -156,7 +156,7 @@ void require_mesh_file(const json_reader& r, const std::string& file, const std:
 }
 
 camera_data read_camera(const json_reader& r, const json& j) {
-  r.check_keys(j, "camera", {"from", "to", "up", "yfov", "aperture", "focus_distance"});
+  r.check_keys(j, "camera", {"from", "to", "up", "yfov", "aperture", "focus_distance", "near_clip"});
   camera_data c;
   if (j.contains("from")) c.from = r.vector<3>(j["from"], "camera.from");
   if (j.contains("to")) c.to = r.vector<3>(j["to"], "camera.to");
@@ -165,6 +165,7 @@ camera_data read_camera(const json_reader& r, const json& j) {
   if (j.contains("aperture")) c.aperture = r.number_in(j["aperture"], "camera.aperture", 0, 1e6);
   if (j.contains("focus_distance"))
     c.focus_distance = r.number_in(j["focus_distance"], "camera.focus_distance", 0, 1e9);
+  if (j.contains("near_clip")) c.near_clip = r.number_in(j["near_clip"], "camera.near_clip", 0, 1e9);
   if (glm::length(c.to - c.from) <= 0) r.fail("camera", "'from' and 'to' are the same point");
   if (!std::isfinite(glm::length(c.to - c.from)))
     r.fail("camera", "'from' and 'to' are too far apart: their distance overflows a float");
@@ -249,7 +250,7 @@ texture_colorspace default_colorspace(const std::string& file, texture_use use) 
 
 texture_data read_texture(const json_reader& r, const std::string& name, const json& j, texture_use use) {
   std::string path = "textures." + name;
-  r.check_keys(j, path, {"file", "colorspace", "wrap", "offset", "scale", "rotation"});
+  r.check_keys(j, path, {"file", "colorspace", "wrap", "interpolation", "offset", "scale", "rotation"});
   if (!j.contains("file")) r.fail(path, "missing key 'file'");
   texture_data t;
   t.name = name;
@@ -265,6 +266,8 @@ texture_data read_texture(const json_reader& r, const std::string& name, const j
                    "which bends a map's values; give \"colorspace\"");
   }
   if (j.contains("wrap")) t.wrap_u = t.wrap_v = r.enumeration<texture_wrap>(j["wrap"], path + ".wrap");
+  if (j.contains("interpolation"))
+    t.interpolation = r.enumeration<texture_interpolation>(j["interpolation"], path + ".interpolation");
   // As KHR_texture_transform (the contract's words): numbers copied from a glTF material map the
   // same, in glTF's v-down UVs about their top-left corner. Taken as Relief's v-up UVs they read the
   // lower-right quadrant where glTF reads the lower-left one.

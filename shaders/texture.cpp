@@ -55,6 +55,25 @@ glm::vec4 sample_bilinear(const texture_image& image, glm::vec2 uv, texture_wrap
   return top * (1 - ty) + bottom * ty;
 }
 
+glm::vec4 sample_closest(const texture_image& image, glm::vec2 uv, texture_wrap wrap_u, texture_wrap wrap_v) {
+  if (image.width <= 0 || image.height <= 0) return glm::vec4(0);
+  if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = glm::vec2(0);
+  // Texel i covers [i, i + 1) in continuous texel coordinates; flip v to image rows.
+  double limit = 1 << 30;
+  int x = int(std::fmax(-limit, std::fmin(limit, std::floor(double(uv.x) * image.width))));
+  int y = int(std::fmax(-limit, std::fmin(limit, std::floor((1 - double(uv.y)) * image.height))));
+  x = wrap_index(x, image.width, wrap_u);
+  y = wrap_index(y, image.height, wrap_v);
+  return image.texels[size_t(y) * size_t(image.width) + size_t(x)];
+}
+
+// The in-memory lookup a binding asks for.
+static glm::vec4 sample_image(const texture_binding& texture, glm::vec2 st) {
+  return texture.interpolation == texture_interpolation::closest
+             ? sample_closest(*texture.image, st, texture.wrap_u, texture.wrap_v)
+             : sample_bilinear(*texture.image, st, texture.wrap_u, texture.wrap_v);
+}
+
 static OIIO::TextureOpt::Wrap oiio_wrap(texture_wrap wrap) {
   switch (wrap) {
     case texture_wrap::clamp: return OIIO::TextureOpt::WrapClamp;
@@ -144,7 +163,10 @@ static bool filtered_lookup(const texture_binding& texture, glm::vec2 uv, const 
   OIIO::TextureOpt options;
   options.swrap = oiio_wrap(texture.wrap_u);
   options.twrap = oiio_wrap(texture.wrap_v);
-  options.interpmode = OIIO::TextureOpt::InterpBilinear;  // the same kernel as the unfiltered path
+  // The same kernel as the unfiltered path. Closest is OIIO's nearest texel in each MIP level the
+  // footprint picks: crisp up close, and still filtered (no aliasing) far away.
+  options.interpmode = texture.interpolation == texture_interpolation::closest ? OIIO::TextureOpt::InterpClosest
+                                                                              : OIIO::TextureOpt::InterpBilinear;
   options.firstchannel = first;
   options.fill = 1;
   options.rnd = footprint.level_sample;
@@ -185,7 +207,7 @@ glm::vec4 lookup_texture(const texture_binding& texture, glm::vec2 uv, const tex
     return {rgba[0], rgba[1], rgba[2], rgba[3]};
   }
   glm::vec2 st = apply_uv_transform(texture.transform, uv);
-  if (texture.image) return sample_bilinear(*texture.image, st, texture.wrap_u, texture.wrap_v);
+  if (texture.image) return sample_image(texture, st);
   return glm::vec4(1);
 }
 
@@ -220,7 +242,12 @@ texture_gradient lookup_texture_gradient(const texture_binding& texture, glm::ve
     float value = 0, ds = 0, dt = 0;
     if (!filtered_lookup(texture, uv, footprint, channel, 1, &value, &ds, &dt)) return g;
     g.value = value;
+    // Nearest texels are piecewise constant: no gradient (OIIO's closest lookups still return one).
+    if (texture.interpolation == texture_interpolation::closest) return g;
     d_dst = {ds, -dt};  // OIIO's t runs down
+  } else if (texture.image && texture.interpolation == texture_interpolation::closest) {
+    g.value = sample_image(texture, st)[channel];  // piecewise constant: no gradient
+    return g;
   } else if (texture.image) {
     const texture_image& image = *texture.image;
     float hu = 0.5f / image.width, hv = 0.5f / image.height;

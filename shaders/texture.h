@@ -14,6 +14,9 @@ namespace relief {
 
 enum class texture_colorspace { linear, srgb };
 enum class texture_wrap { repeat, clamp, mirror };
+// Within a MIP level: bilinear, or the nearest texel (pixel art; glTF's NEAREST magFilter, Blender's
+// Closest). MIP levels are chosen from the footprint either way.
+enum class texture_interpolation { linear, closest };
 
 // Linear RGBA floats, row 0 at the TOP of the image (as image files store it).
 struct texture_image {
@@ -74,6 +77,7 @@ struct texture_binding {
   int channels = 4;           // in the TextureSystem's file: 1 grey, 3 opaque colour, 4 RGBA (bind_texture_file)
   texture_wrap wrap_u = texture_wrap::repeat;
   texture_wrap wrap_v = texture_wrap::repeat;
+  texture_interpolation interpolation = texture_interpolation::linear;
   uv_transform transform;
 };
 
@@ -96,6 +100,8 @@ glm::vec4 lookup_texture(const texture_binding& texture, glm::vec2 uv, const tex
 
 // Bilinear lookup; uv in the OpenGL convention (v = 0 at the bottom row), texel centres at (i + 0.5) / W.
 glm::vec4 sample_bilinear(const texture_image& image, glm::vec2 uv, texture_wrap wrap_u, texture_wrap wrap_v);
+// The texel that contains uv (the same convention).
+glm::vec4 sample_closest(const texture_image& image, glm::vec2 uv, texture_wrap wrap_u, texture_wrap wrap_v);
 
 float srgb_to_linear(float c);
 

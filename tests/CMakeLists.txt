@@ -200,6 +200,10 @@ relief_cli_test(output_under_a_file 1 "materials.exr/out.exr: reference_images/m
 # Integer options say so (CLI::Range said "1e3 not in range 1 to 16777216").
 relief_cli_test(spp_not_an_integer 2 "--spp: '1e3' is not an integer" render scenes/tests/materials.json --spp 1e3 -o ${out}/spp_not_an_integer.exr)
 relief_cli_test(width_not_an_integer 2 "--width: '1.5' is not an integer" info scenes/tests/materials.json --width 1.5)
+# One side of the film asked for: a glTF camera's aspectRatio (16:9) gives the other, as it gives both
+# when neither is asked for (the other side came from the default film: 960x480).
+relief_cli_test(gltf_width_keeps_camera_aspect 0 "gltf_wide_camera.gltf: 960x540," info tests/scenes/gltf_wide_camera.gltf --width 960)
+relief_cli_test(gltf_height_keeps_camera_aspect 0 "gltf_wide_camera.gltf: 1920x1080," info tests/scenes/gltf_wide_camera.gltf --height 1080)
 # CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
 relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)

@@ -1,18 +1,25 @@
 #include "gltf_loader.h"
 
+#include "camera.h"
+#include "embree_scene.h"
 #include "log.h"
+#include "render_scene.h"
+#include "scene_loader.h"
 #include "scene_error.h"
 #include "scene_info.h"
 
 #include <gtest/gtest.h>
 
+#include <OpenImageIO/imagebuf.h>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -1361,9 +1368,10 @@ TEST_F(GltfLoaderTest, TransmissionTextureKeepsItsTransformAndTexCoord) {
   EXPECT_FLOAT_EQ(transform.offset.y, expected.offset.y);
   EXPECT_FLOAT_EQ(transform.rotation, 0);
   EXPECT_TRUE(scene.textures[size_t(plain.texture)].transform.is_identity());
+  // The texture reads TEXCOORD_1 (its texCoord), which the primitive lacks.
   EXPECT_TRUE(any_warning_contains(
-      "only TEXCOORD_0 is supported; textures that use another set read TEXCOORD_0 (first: "
-      "materials[0].extensions.KHR_materials_transmission.transmissionTexture)"));
+      "meshes[0].primitives[0] has no TEXCOORD_1, but its material materials[0] has textures "
+      "(materials[0].extensions.KHR_materials_transmission.transmissionTexture)"));
 }
 
 // Extensions the file uses but does not require were ignored silently: KHR_materials_unlit rendered lit.
@@ -1564,6 +1572,220 @@ TEST_F(GltfLoaderTest, SkinnedMeshesArePosedByTheirJoints) {
     std::string message = import_error(write("bad_skin.gltf", bad.file));
     EXPECT_NE(message.find(bad.message), std::string::npos) << message;
   }
+}
+
+// ---- samplers' filters, camera znear and aspect, UV sets, orthographic cameras ----
+
+// A 4 x 4 black and white checkerboard PNG (texel (x, y), row 0 at the top, white when x + y is odd).
+void write_checks_png(const fs::path& path) {
+  OIIO::ImageBuf image(OIIO::ImageSpec(4, 4, 3, OIIO::TypeDesc::UINT8));
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 4; ++x) {
+      const float v = (x + y) % 2 ? 1.0f : 0.0f, rgb[3] = {v, v, v};
+      image.setpixel(x, y, rgb);
+    }
+  ASSERT_TRUE(image.write(path.string())) << image.geterror();
+}
+
+// The quad, its base colour the checkerboard through sampler 0 (`sampler`, a JSON object).
+std::string checks_gltf(const std::string& sampler) {
+  quad_buffer buffer;
+  return quad_gltf(buffer, 4, textured_mesh,
+                   R"("materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+                      "textures": [{"source": 0, "sampler": 0}], "images": [{"uri": "checks.png"}],
+                      "samplers": [)" + sampler + R"(], "nodes": [{"mesh": 0}])");
+}
+
+// Samplers' magFilter and minFilter were ignored: a pixel-art texture that Blender's importer shows
+// with Closest interpolation (magFilter NEAREST) rendered blurred. Now a NEAREST magFilter, or a
+// NEAREST minFilter without a magFilter, reads the nearest texel up close; far away the footprint still
+// picks a MIP level, so the checks average to grey instead of aliasing.
+TEST_F(GltfLoaderTest, NearestSamplerReadsTheNearestTexel) {
+  write_checks_png(dir_ / "checks.png");
+  // uv 0.2 of a texel from texel (1, 2)'s left edge and 0.3 from its top, in Relief's v-up UVs: the
+  // texel is white, a bilinear lookup a blend with its black neighbours.
+  const glm::vec2 uv = {1.2f / 4, 1 - 2.3f / 4};
+  texture_footprint up_close;  // a hundredth of a texel
+  up_close.duv_dx = {0.0025f, 0};
+  up_close.duv_dy = {0, 0.0025f};
+  texture_footprint far_away;  // the whole image
+  far_away.duv_dx = {1, 0};
+  far_away.duv_dy = {0, 1};
+  auto lookups = [&](const std::string& name, const std::string& sampler) {
+    const std::string path = write(name, checks_gltf(sampler));
+    scene_data scene = load_scene(path);
+    auto rs = prepare_render_scene(scene, 16, 16);
+    const texture_binding& texture = rs->textures.at(size_t(scene.materials.at(0).base_color.texture));
+    return std::array<float, 3>{lookup_texture(texture, uv).x, lookup_texture(texture, uv, up_close).x,
+                                lookup_texture(texture, uv, far_away).x};
+  };
+  for (const char* sampler : {R"({"magFilter": 9728, "minFilter": 9984})", R"({"magFilter": 9728, "minFilter": 9986})",
+                              R"({"magFilter": 9728, "minFilter": 9987})", R"({"magFilter": 9728})",
+                              R"({"minFilter": 9728})", R"({"minFilter": 9984})"}) {
+    const auto [unfiltered, close, far] = lookups("nearest.gltf", sampler);
+    EXPECT_EQ(unfiltered, 1) << sampler;
+    EXPECT_EQ(close, 1) << sampler;
+    EXPECT_NEAR(far, 0.5f, 0.05f) << sampler << ": a far lookup is filtered";
+  }
+  for (const char* sampler : {R"({"magFilter": 9729, "minFilter": 9728})", R"({"magFilter": 9729, "minFilter": 9987})",
+                              R"({"minFilter": 9987})", R"({})"}) {
+    const auto [unfiltered, close, far] = lookups("linear.gltf", sampler);
+    EXPECT_GT(unfiltered, 0.2f) << sampler;
+    EXPECT_LT(unfiltered, 0.8f) << sampler << ": bilinear";
+    EXPECT_NEAR(close, unfiltered, 1e-3f) << sampler;
+    EXPECT_NEAR(far, 0.5f, 0.05f) << sampler;
+  }
+}
+
+// Two samplers on one image that differ only in their filters are two textures.
+TEST_F(GltfLoaderTest, SamplerFiltersSetTheTexturesInterpolation) {
+  write_checks_png(dir_ / "checks.png");
+  quad_buffer buffer;
+  const std::string meshes = R"({"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "mode": 5, "material": 0}]},
+      {"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "mode": 5, "material": 1}]})";
+  scene_data scene;
+  import_gltf(write("two_samplers.gltf",
+                    quad_gltf(buffer, 4, meshes,
+                              R"("materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}},
+                                               {"pbrMetallicRoughness": {"baseColorTexture": {"index": 1}}}],
+                                 "textures": [{"source": 0, "sampler": 0}, {"source": 0, "sampler": 1}],
+                                 "images": [{"uri": "checks.png"}],
+                                 "samplers": [{"magFilter": 9728, "minFilter": 9986}, {"magFilter": 9729}],
+                                 "nodes": [{"mesh": 0}, {"mesh": 1}])")),
+              scene, {});
+  ASSERT_EQ(scene.textures.size(), 2u);
+  EXPECT_EQ(scene.textures[size_t(scene.materials[0].base_color.texture)].interpolation, texture_interpolation::closest);
+  EXPECT_EQ(scene.textures[size_t(scene.materials[1].base_color.texture)].interpolation, texture_interpolation::linear);
+}
+
+// A camera's znear was ignored: camera rays started at the camera and saw a quad 2 units away through a
+// clip start of 2.5. Now they start on the near plane, znear along the view direction, at every pixel.
+TEST_F(GltfLoaderTest, CameraRaysStartAtZnear) {
+  quad_buffer buffer;
+  const std::string path = write("znear.gltf", quad_gltf(buffer, 4, strip_mesh, R"(
+      "cameras": [{"type": "perspective", "perspective": {"yfov": 0.3, "znear": 2.5, "aspectRatio": 1}}],
+      "nodes": [{"mesh": 0, "translation": [0, 0, 1]}, {"mesh": 0}, {"camera": 0, "translation": [0.5, 0.5, 3]}])"));
+  scene_data scene = load_scene(path);
+  auto rs = prepare_render_scene(scene, 16, 16);
+  const camera_model& camera = rs->camera;
+  for (glm::vec2 film : {glm::vec2(8, 8), glm::vec2(0.5f, 0.5f), glm::vec2(15.5f, 3.5f)}) {
+    const ray_data ray = generate_camera_ray(camera, film, {0.5f, 0.5f});
+    EXPECT_NEAR(glm::dot(ray.origin - camera.position, camera.forward), 2.5f, 1e-5f);
+    const ray_hit hit = rs->embree->intersect(ray.origin, ray.direction, 0, std::numeric_limits<float>::infinity());
+    ASSERT_GE(hit.object, 0);
+    EXPECT_NEAR((ray.origin + hit.t * ray.direction).z, 0, 1e-4f) << "the quad at z = 1 is nearer than znear";
+  }
+}
+
+// With --width or --height alone, the other side came from the default film (640 x 480), not from the
+// camera's aspectRatio: --width 960 of a 16:9 camera gave 960 x 480.
+TEST_F(GltfLoaderTest, OneFilmSideKeepsTheCamerasAspectRatio) {
+  quad_buffer buffer;
+  scene_data scene;
+  import_gltf(write("wide_camera.gltf", quad_gltf(buffer, 4, strip_mesh, R"(
+      "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1, "aspectRatio": 1.7777778}}],
+      "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0, 0, 3]}])")),
+              scene, {});
+  auto expect_size = [&](int width, int height, int expected_width, int expected_height) {
+    const film_size size = requested_film_size(scene, width, height);
+    EXPECT_EQ(size.width, expected_width) << width << " x " << height;
+    EXPECT_EQ(size.height, expected_height) << width << " x " << height;
+  };
+  expect_size(0, 0, 853, 480);
+  expect_size(960, 0, 960, 540);
+  expect_size(0, 1080, 1920, 1080);
+  expect_size(100, 100, 100, 100);  // both given: as given
+  expect_size(32768, 0, 32768, 18432);
+  expect_size(0, 32768, 32768, 32768);  // the other side within 2^15
+  scene_data json_like = scene;  // a camera without a shape (a scene file's) leaves the film's other side
+  json_like.camera->aspect_ratio = 0;
+  const film_size size = requested_film_size(json_like, 960, 0);
+  EXPECT_EQ(size.width, 960);
+  EXPECT_EQ(size.height, 480);
+}
+
+// A buffer for the quad with a second UV set: positions at 0, TEXCOORD_0 at 48, indices at 80,
+// TEXCOORD_1 at 88 (each UV of set 1 is set 0's plus (0.5, 0)).
+std::string two_uv_sets_gltf(const std::string& materials, const std::string& attributes) {
+  quad_buffer buffer;
+  std::vector<unsigned char> bytes = buffer.bytes();
+  std::vector<float> second = buffer.uvs;
+  for (size_t i = 0; i < second.size(); i += 2) second[i] += 0.5f;
+  append(bytes, second);
+  return R"({ "asset": {"version": "2.0"},
+  "buffers": [{"byteLength": )" + std::to_string(bytes.size()) + R"(, "uri": "data:application/octet-stream;base64,)" +
+         base64(bytes) + R"("}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 32},
+                  {"buffer": 0, "byteOffset": 80, "byteLength": 8}, {"buffer": 0, "byteOffset": 88, "byteLength": 32}],
+  "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3"},
+                {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+                {"bufferView": 2, "componentType": 5123, "count": 4, "type": "SCALAR"},
+                {"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC2"}],
+  "meshes": [{"primitives": [{"attributes": )" + attributes + R"(, "indices": 2, "mode": 5, "material": 0}]}],
+  "materials": [)" + materials + R"(],
+  "textures": [{"source": 0}], "images": [{"uri": "logo.png"}], "nodes": [{"mesh": 0}] })";
+}
+
+// texCoord was read as "0 or not": a material whose textures all map TEXCOORD_1 read TEXCOORD_0, with
+// a warning that named no material. Relief meshes carry one UV set: now the one the material's
+// textures read; where they disagree, the base colour's, and a warning names the file, the material
+// and each texture's set.
+TEST_F(GltfLoaderTest, TexturesOnTexcoord1ReadTexcoord1) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  const std::string both = R"({"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 3})";
+  auto first_u = [](const scene_data& scene) { return scene.meshes.at(0).uvs.at(1).x; };  // vertex 1: u 1, or 1.5 in set 1
+  scene_data second;
+  import_gltf(write("set1.gltf", two_uv_sets_gltf(R"({"name": "lightmapped", "pbrMetallicRoughness": {"baseColorTexture":
+                {"index": 0, "texCoord": 1}}, "normalTexture": {"index": 0, "texCoord": 1},
+                "emissiveTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"texCoord": 1}}}})", both)),
+              second, {});
+  EXPECT_FLOAT_EQ(first_u(second), 1.5f);
+  EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings()[0];
+  scene_data first;  // texCoord 0 (or none) reads TEXCOORD_0, as before
+  import_gltf(write("set0.gltf", two_uv_sets_gltf(R"({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}})", both)),
+              first, {});
+  EXPECT_FLOAT_EQ(first_u(first), 1.0f);
+  scene_data untextured;
+  import_gltf(write("plain.gltf", two_uv_sets_gltf("{}", both)), untextured, {});
+  EXPECT_FLOAT_EQ(first_u(untextured), 1.0f);
+  EXPECT_TRUE(recorded_warnings().empty());
+  scene_data mixed;
+  import_gltf(write("mixed.gltf", two_uv_sets_gltf(R"({"name": "mixed", "pbrMetallicRoughness": {"baseColorTexture":
+                {"index": 0, "texCoord": 1}}, "normalTexture": {"index": 0}})", both)),
+              mixed, {});
+  EXPECT_FLOAT_EQ(first_u(mixed), 1.5f);  // the base colour's set
+  EXPECT_TRUE(any_warning_contains("mixed.gltf: materials[0] (\"mixed\"): its textures read different UV sets "
+                                   "(pbrMetallicRoughness.baseColorTexture TEXCOORD_1, normalTexture TEXCOORD_0); "
+                                   "Relief meshes carry one, so all read TEXCOORD_1"))
+      << (recorded_warnings().empty() ? "" : recorded_warnings()[0]);
+  clear_recorded_warnings();
+  scene_data missing;  // set 1 on a primitive without it: no UVs, and the warning names the set
+  import_gltf(write("missing.gltf", two_uv_sets_gltf(R"({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1}}})",
+                                                    R"({"POSITION": 0, "TEXCOORD_0": 1})")),
+              missing, {});
+  EXPECT_TRUE(missing.meshes.at(0).uvs.empty());
+  EXPECT_TRUE(any_warning_contains("missing.gltf: meshes[0].primitives[0] has no TEXCOORD_1, but its material materials[0] has "
+                                   "textures (materials[0].pbrMetallicRoughness.baseColorTexture)"));
+}
+
+// Relief's camera is perspective only (its dicing and ray cones assume one): an orthographic camera is
+// skipped with a warning that says what is used instead, and a perspective camera after it is used.
+TEST_F(GltfLoaderTest, OrthographicCamerasAreSkippedForTheNextPerspectiveOne) {
+  quad_buffer buffer;
+  const std::string cameras = R"("cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}},
+                                            {"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],)";
+  scene_data scene;
+  import_gltf(write("ortho_then_perspective.gltf",
+                    quad_gltf(buffer, 4, strip_mesh,
+                              cameras + R"("nodes": [{"mesh": 0}, {"camera": 0}, {"camera": 1, "translation": [0, 0, 7]}])")),
+              scene, {});
+  ASSERT_TRUE(scene.camera.has_value());
+  expect_near(scene.camera->from, {0, 0, 7});
+  EXPECT_TRUE(any_warning_contains("ortho_then_perspective.gltf: nodes[1].camera: orthographic cameras are not supported; skipped "
+                                   "(a later perspective camera, else a default one framing the model, is used)"));
+  scene_data alone;
+  import_gltf(write("ortho.gltf", quad_gltf(buffer, 4, strip_mesh, cameras + R"("nodes": [{"mesh": 0}, {"camera": 0}])")), alone, {});
+  EXPECT_FALSE(alone.camera.has_value());  // load_scene then frames the model with a default camera
 }
 
 }  // namespace

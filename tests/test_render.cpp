@@ -92,6 +92,33 @@ TEST(Camera, RaysThroughCentreAndCorners) {
   }
 }
 
+// The near clip is a plane: every camera ray, pinhole or through a thin lens, starts near_clip along
+// the view direction, on the line it would have had. A scene file says it as camera.near_clip.
+TEST(Camera, RaysStartOnTheNearClipPlane) {
+  camera_data c = parse_scene_json(R"({ "relief": 1, "camera": { "from": [0, 0, 5], "to": [0, 0, 0], "yfov": 90,
+                                         "near_clip": 1.5 } })", "near.json").camera.value();
+  EXPECT_FLOAT_EQ(c.near_clip, 1.5f);
+  for (float aperture : {0.0f, 0.5f}) {
+    c.aperture = aperture;
+    c.near_clip = 0;
+    const camera_model unclipped = make_camera_model(c, 200, 100);
+    c.near_clip = 1.5f;
+    const camera_model clipped = make_camera_model(c, 200, 100);
+    for (glm::vec2 film : {glm::vec2(100, 50), glm::vec2(0, 0), glm::vec2(170, 20)}) {
+      const ray_data from = generate_camera_ray(unclipped, film, {0.3f, 0.6f}), r = generate_camera_ray(clipped, film, {0.3f, 0.6f});
+      EXPECT_NEAR(5 - r.origin.z, 1.5f, 1e-5f) << "aperture " << aperture;
+      EXPECT_NEAR(glm::dot(r.direction, from.direction), 1, 1e-6f);
+      EXPECT_NEAR(glm::length(glm::cross(r.origin - from.origin, from.direction)), 0, 1e-5f);  // on the same line
+    }
+  }
+  try {
+    parse_scene_json(R"({ "relief": 1, "camera": { "near_clip": -1 } })", "negative_near.json");
+    ADD_FAILURE() << "a negative near_clip was taken";
+  } catch (const scene_error& e) {
+    EXPECT_NE(std::string(e.what()).find("camera.near_clip"), std::string::npos) << e.what();
+  }
+}
+
 double mean_color(const film& f) {
   double sum = 0;
   for (const vec3& c : f.color) sum += c.x + c.y + c.z;
@@ -163,6 +190,36 @@ TEST(Render, DiffusePlaneUnderPointLight) {
   EXPECT_NEAR(f.depth[4 * 8 + 4], 3, 1e-3);
   EXPECT_NEAR(f.normal[0].y, 1, 1e-5);
   EXPECT_NEAR(f.albedo[0].x, rho, 1e-6);
+}
+
+TEST(Render, NearClipHidesNearGeometryAndKeepsDepthFromTheCamera) {
+  // A cover 1 above the floor, under a camera 3 above it: with the near clip past the cover the floor
+  // is seen, and its depth (Z) is still measured from the camera, not from the clip plane.
+  scene_data s;
+  s.meshes.push_back(ground_quad(10));
+  polygon_mesh cover = ground_quad(10);
+  for (vec3& p : cover.positions) p.y = 2;
+  s.meshes.push_back(cover);
+  s.materials.push_back(diffuse(vec3(0.5f)));
+  for (int mesh : {0, 1}) {
+    object_data o;
+    o.mesh = mesh;
+    o.material = 0;
+    s.objects.push_back(o);
+  }
+  s.camera = camera_data{{0, 3, 0}, {0, 0, 0}, {0, 0, -1}, 2};
+  render_options options;
+  options.spp = 4;
+  options.max_bounces = 0;
+  options.quiet = true;
+  render_stats stats;
+  for (float near_clip : {0.0f, 0.5f, 1.5f}) {
+    s.camera->near_clip = near_clip;
+    auto rs = prepare_render_scene(s, 8, 8);
+    film f = render_image(*rs, options, stats);
+    const float expected = near_clip > 1 ? 3 : 1;  // the floor, or the cover
+    EXPECT_NEAR(f.depth[4 * 8 + 4], expected, 1e-3) << "near_clip " << near_clip;
+  }
 }
 
 // A Lambert plane (albedo rho) seen from straight above through a narrow camera, lit by `light`

@@ -394,6 +394,42 @@ TEST(Textures, WrapModesAndUvTransform) {
   EXPECT_NEAR(lookup_texture(tiled, inside / 4.0f + glm::vec2(0.25f, 0)).x, expected, 1e-5f);
 }
 
+// `interpolation: closest` reads the texel a UV falls in, through the TextureSystem and from the
+// decoded image alike; linear blends the four nearest.
+TEST(Textures, ClosestInterpolationReadsOneTexel) {
+  fs::path dir = temp_dir();
+  std::string ramp = write_ramp("closest.exr", 8, 8, OIIO::TypeDesc::FLOAT);
+  auto interpolation_of = [&](const std::string& value) {
+    std::ofstream(dir / "closest.json") << R"({ "relief": 1, "textures": { "t": { "file": ")" << ramp
+                                        << R"(", "interpolation": )" << value << R"( } } })";
+    return load_scene((dir / "closest.json").string()).textures.at(0).interpolation;
+  };
+  EXPECT_EQ(interpolation_of(R"("closest")"), texture_interpolation::closest);
+  EXPECT_EQ(interpolation_of(R"("linear")"), texture_interpolation::linear);
+  EXPECT_THROW(interpolation_of(R"("nearest")"), scene_error);
+  const glm::vec2 uv = {2.2f / 8, 0.5f};  // in texel 2, a fifth of a texel from texel 1
+  texture_binding filtered = bind_texture(ramp, texture_colorspace::linear);
+  EXPECT_NEAR(lookup_texture(filtered, uv).x, 1.7f / 8, 1e-5f);
+  filtered.interpolation = texture_interpolation::closest;
+  EXPECT_EQ(lookup_texture(filtered, uv).x, 2.0f / 8);
+  texture_footprint close;  // a tenth of a texel
+  close.duv_dx = {0.0125f, 0};
+  close.duv_dy = {0, 0.0125f};
+  for (const texture_footprint& footprint : {texture_footprint{}, close}) {
+    const texture_gradient g = lookup_texture_gradient(filtered, uv, footprint, 0);
+    EXPECT_EQ(g.value, 2.0f / 8);
+    EXPECT_EQ(g.d_duv, glm::vec2(0)) << "nearest texels are piecewise constant";
+  }
+  auto image = load_texture_image(ramp, texture_colorspace::linear, "test", "texture");
+  texture_binding decoded;
+  decoded.image = image.get();
+  decoded.interpolation = texture_interpolation::closest;
+  EXPECT_EQ(lookup_texture(decoded, uv).x, 2.0f / 8);
+  EXPECT_EQ(lookup_texture_gradient(decoded, uv, {}, 0).d_duv, glm::vec2(0));
+  decoded.interpolation = texture_interpolation::linear;
+  EXPECT_NEAR(lookup_texture(decoded, uv).x, 1.7f / 8, 1e-5f);
+}
+
 // A scene file's texture transform is KHR_texture_transform's, as the contract says: the extension's
 // own example (offset (0, 1), rotation 90 degrees, scale 0.5) shows the image's lower-left quadrant,
 // which is u and Relief's v in [0, 0.5]. Taken in Relief's v-up UVs the same numbers showed the
