@@ -348,8 +348,11 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
       // A vector displacement tears at UV seams, where each face's own frame and texels move a shared
       // point differently (its one owner places it): a neighbour's analytic normal there belongs to
       // another surface (dark streaks along the seams, measured). Normals from the displaced triangles
-      // follow the geometry as placed.
-      displacement.normals = material.smooth_displaced_normals || material.vector_displacement.texture >= 0
+      // follow the geometry as placed. So do they for a `closest` height map: its steps have no slope
+      // to make an analytic normal of, and their walls would shade as flat as the treads.
+      const bool stepped_height = material.height.texture >= 0 &&
+                                  rs->textures[size_t(material.height.texture)].interpolation == texture_interpolation::closest;
+      displacement.normals = material.smooth_displaced_normals || material.vector_displacement.texture >= 0 || stepped_height
                                  ? displaced_normals::smooth
                                  : displaced_normals::analytic;
       // A plain mesh is displaced on its own flat patches: a bilinear "subdivision" diced for the view.

@@ -525,6 +525,29 @@ TEST(Detail, DirectxConventionWithAFlippedMapMatchesOpengl) {
   EXPECT_GT(different, 0.1);
 }
 
+TEST(Detail, ClosestHeightMapsDisplaceIntoStepsWithWalls) {
+  // Two texels, 0 and 1, read `closest`: displaced, the plane is a step. Its analytic normals would
+  // come from a slope of 0 everywhere (the wall shaded as flat as the treads: all normals straight
+  // up); the normals follow the displaced triangles instead, so the walls face sideways.
+  scene_data s = sine_scene(0.2f, detail_mode::displacement);
+  auto step = std::make_shared<texture_image>();
+  step->width = 2;
+  step->height = 1;
+  step->texels = {glm::vec4(0, 0, 0, 1), glm::vec4(1, 1, 1, 1)};
+  s.textures[0].image = step;
+  s.textures[0].interpolation = texture_interpolation::closest;
+  auto rs = prepare_render_scene(s, 64, 64);
+  const triangle_mesh& mesh = rs->objects[0].mesh;
+  float sideways = 0, lowest = 1e30f, highest = -1e30f;
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    sideways = std::max(sideways, std::abs(glm::normalize(mesh.normals[v]).x));
+    lowest = std::min(lowest, mesh.positions[v].y), highest = std::max(highest, mesh.positions[v].y);
+  }
+  std::printf("closest step: heights %.3f .. %.3f, the most sideways normal %.3f\n", lowest, highest, sideways);
+  EXPECT_NEAR(highest - lowest, 0.2f, 0.01f);
+  EXPECT_GT(sideways, 0.5f) << "the step's walls face along the plane (x)";
+}
+
 TEST(Detail, DisplacementChangesTheSilhouetteAndBumpDoesNot) {
   // A Catmull-Clark blob with the sine height, seen against the sky.
   auto coverage = [](detail_mode mode) {
