@@ -1201,6 +1201,14 @@ scene_data load_scene(const std::string& path, std::optional<int> frame) {
       object.name = fs::path(path).stem().string();
       object.mesh = 0;
       object.subdivision = settings_from_tags(scene.meshes[0].tags);
+      // Rendered directly, an OBJ is its flat cage (as Blender imports one): its subdivision tags,
+      // OpenSubdiv's shapes' creases among them, would be dropped without a word.
+      const subdivision_settings& tagged = object.subdivision;
+      if (!tagged.creases.empty() || !tagged.corners.empty() || !tagged.holes.empty())
+        log_warning(path + ": its " + std::to_string(tagged.creases.size()) + " crease, " + std::to_string(tagged.corners.size()) +
+                    " corner and " + std::to_string(tagged.holes.size()) +
+                    " hole tags apply only when it is subdivided; rendered directly it is not (a scene file with a "
+                    "\"subdivision\" block subdivides it)");
       scene.objects.push_back(object);
     } else {
       import_gltf(path, scene, gltf_import_options{});

@@ -41,6 +41,9 @@ relief_cli_test(embree_valence 0 "object 'cone': Embree drops the faces around a
 relief_cli_test(embree_boundary_creases 0 "object 'grid': Embree's subdivision surface differs from OpenSubdiv's here: creases on boundary edges under boundary none"
                 info tests/scenes/boundary_creases.json --subdivision embree)
 # A face wound against its neighbours is named (OpenSubdiv creased its edges without a word).
+# An OBJ rendered directly is its flat cage: its crease tags are named as unused, not dropped in silence.
+relief_cli_test(direct_obj_tags_unused 0 "catmark_cubes_semisharp.obj: its [0-9]+ crease, [0-9]+ corner and 0 hole tags apply only when it is subdivided"
+                info scenes/assets/subdiv/opensubdiv/catmark_cubes_semisharp.obj)
 relief_cli_test(reversed_face 0 "reversed_face.obj: object 'cube': 4 edge\\(s\\) between faces wound against each other \\(face 0, most likely, is reversed\\)"
                 info tests/scenes/reversed_face.json)
 relief_cli_test(unknown_command 2 "unknown command 'frobnicate' \\(the commands: render, info" frobnicate)
