@@ -1081,6 +1081,9 @@ scene_data parse_scene_json(const std::string& text, const std::string& path, st
         if (written.contains(key))
           r.warn("environment.texture", "texture '" + name + "' is given '" + key +
                                             "', which the sky does not use (it maps directions; turn it with environment.rotation)");
+      if (written.contains("interpolation") && sky.interpolation != texture_interpolation::linear)
+        r.warn("environment.texture", "texture '" + name + "' is given 'interpolation' '" + enum_to_name(sky.interpolation) +
+                                          "', which the sky does not use (it is read bilinearly)");
       if (!sky.image) sky.image = load_texture_image(sky.file, sky.colorspace, r.file, "textures." + name + ".file");
       if (sky.image->negative_texels > 0)
         r.warn("environment.texture", std::to_string(sky.image->negative_texels) + " texel(s) of " + sky.file +

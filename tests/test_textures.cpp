@@ -394,6 +394,21 @@ TEST(Textures, WrapModesAndUvTransform) {
   EXPECT_NEAR(lookup_texture(tiled, inside / 4.0f + glm::vec2(0.25f, 0)).x, expected, 1e-5f);
 }
 
+// The sky is read bilinearly whatever its texture asks: `closest` on it says so rather than doing nothing.
+TEST(Textures, ClosestOnTheSkyWarns) {
+  clear_recorded_warnings();
+  const std::string sky = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/envmaps/venice_sunset_1k.hdr";
+  parse_scene_json(R"({ "relief": 1, "textures": { "sky": { "file": ")" + sky + R"(", "interpolation": "closest" } },
+                        "environment": { "texture": "sky" } })",
+                   "t.json");
+  const std::vector<std::string> warnings = recorded_warnings();
+  EXPECT_NE(std::find(warnings.begin(), warnings.end(),
+                      "t.json: environment.texture: texture 'sky' is given 'interpolation' 'closest', which the sky does not use "
+                      "(it is read bilinearly)"),
+            warnings.end());
+  clear_recorded_warnings();
+}
+
 // `interpolation: closest` reads the texel a UV falls in, through the TextureSystem and from the
 // decoded image alike; linear blends the four nearest.
 TEST(Textures, ClosestInterpolationReadsOneTexel) {
