@@ -1754,7 +1754,7 @@ std::string first_texture_of(const tinygltf::Material& material) {
 }
 
 // A textured material on a primitive without the UV set its textures read has nothing to map them
-// with: they rendered as a blurred average of the image, without a word.
+// with: every point read the texel(s) at UV (0, 0), without a word.
 void warn_texture_without_uvs(import_context& ctx, const tinygltf::Primitive& primitive, const polygon_mesh& mesh,
                               const std::string& where) {
   if (ctx.warned_no_uvs || !mesh.uvs.empty() || ctx.options.material_override >= 0 || primitive.material < 0) return;
@@ -1766,7 +1766,7 @@ void warn_texture_without_uvs(import_context& ctx, const tinygltf::Primitive& pr
             where + " has no TEXCOORD_" + std::to_string(primitive_uv_set(ctx, primitive)) + ", but its material " +
                 material_where +
                 (material.name.empty() ? "" : " (\"" + material.name + "\")") + " has textures (" + material_where + "." +
-                texture + "): without UVs they cannot be mapped, and render as a blurred average (first such primitive)");
+                texture + "): without UVs they cannot be mapped, and every point reads them at UV (0, 0) (first such primitive)");
 }
 
 void import_mesh_instance(import_context& ctx, int node_index, const mat4& node_placement) {

@@ -936,7 +936,7 @@ TEST_F(GltfLoaderTest, WithoutDefaultSceneSceneZeroIsImported) {
   EXPECT_EQ(none.objects.size(), 3u);
 }
 
-// A textured material on a primitive without UVs rendered a blurred average of its texture, silently.
+// A textured material on a primitive without UVs read its texture at UV (0, 0) everywhere, silently.
 TEST_F(GltfLoaderTest, TextureWithoutUvsWarns) {
   fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
   quad_buffer buffer;
@@ -949,6 +949,7 @@ TEST_F(GltfLoaderTest, TextureWithoutUvsWarns) {
   EXPECT_TRUE(any_warning_contains(
       "no_uvs.gltf: meshes[0].primitives[0] has no TEXCOORD_0, but its material materials[0] (\"paint\") has textures "
       "(materials[0].pbrMetallicRoughness.baseColorTexture)"));
+  EXPECT_TRUE(any_warning_contains("every point reads them at UV (0, 0)"));  // not a blurred average: a corner's texels
   EXPECT_EQ(recorded_warnings().size(), 1u);  // once, though two nodes show it
   clear_recorded_warnings();
   scene_data with_uvs;
