@@ -10,11 +10,14 @@ camera_model make_camera_model(const camera_data& camera, int width, int height)
   m.forward = glm::normalize(camera.to - camera.from);
   m.right = glm::normalize(glm::cross(m.forward, camera.up));
   m.up = glm::cross(m.right, m.forward);
+  m.projection = camera.projection;
   m.tan_half_yfov = std::tan(glm::radians(camera.yfov) * 0.5f);
+  m.half_height = camera.ortho_height * 0.5f;
   m.width = width;
   m.height = height;
   m.aspect = float(width) / float(height);
-  m.lens_radius = camera.aperture * 0.5f;
+  // Orthographic cameras are pinholes here (the scene loader warns of an aperture).
+  m.lens_radius = camera.projection == camera_projection::orthographic ? 0 : camera.aperture * 0.5f;
   m.focus_distance = camera.focus_distance > 0 ? camera.focus_distance : glm::length(camera.to - camera.from);
   m.near_clip = camera.near_clip;
   return m;

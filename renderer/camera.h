@@ -1,5 +1,6 @@
-// The perspective camera (pinhole or thin lens, with a near clip plane) and its rays, and the film size
-// a camera's shape gives. Pixel (0, 0) is the top-left corner.
+// The camera (perspective: pinhole or thin lens; or orthographic; both with a near clip plane), its
+// rays, its projection of world points onto the film (one place, for the dicer and the render), and
+// the film size a camera's shape gives. Pixel (0, 0) is the top-left corner.
 #pragma once
 
 #include "scene.h"
@@ -17,7 +18,9 @@ struct ray_data {
 
 struct camera_model {
   vec3 position, forward, right, up;  // right-handed: forward = -z of the camera frame
-  float tan_half_yfov = 0;
+  camera_projection projection = camera_projection::perspective;
+  float tan_half_yfov = 0;  // perspective
+  float half_height = 0;    // orthographic: half the film's vertical extent in world units
   float aspect = 1;
   float lens_radius = 0;
   float focus_distance = 1;
@@ -41,17 +44,44 @@ inline vec3 camera_space(const camera_model& c, vec3 p) {
   return {glm::dot(d, c.right), glm::dot(d, c.up), glm::dot(d, c.forward)};
 }
 
-// Where a camera-space point in front of the camera (q.z > 0) lies on the film, in pixels from its
-// top-left corner; past the film's edges when it is out of the frame.
+// Where a camera-space point in front of the camera (q.z > 0) lies on the screen: [-1, 1] across the
+// film, x right, y up; past +-1 when it is out of the frame. Perspective divides by depth;
+// orthographic does not.
+inline glm::vec2 screen_position(const camera_model& c, vec3 q) {
+  if (c.projection == camera_projection::orthographic) return {q.x / (c.half_height * c.aspect), q.y / c.half_height};
+  return {q.x / (q.z * c.tan_half_yfov * c.aspect), q.y / (q.z * c.tan_half_yfov)};
+}
+
+// The same point on the film, in pixels from its top-left corner.
 inline glm::vec2 film_position(const camera_model& c, vec3 q) {
-  const float sx = q.x / (q.z * c.tan_half_yfov * c.aspect), sy = q.y / (q.z * c.tan_half_yfov);
-  return {(sx + 1) * 0.5f * c.width, (1 - sy) * 0.5f * c.height};
+  const glm::vec2 s = screen_position(c, q);
+  return {(s.x + 1) * 0.5f * c.width, (1 - s.y) * 0.5f * c.height};
+}
+
+// Pixels per world unit of a length facing the camera `distance` away: shrinking with distance under
+// perspective, the same everywhere under orthographic.
+inline float pixels_per_unit(const camera_model& c, float distance) {
+  if (c.projection == camera_projection::orthographic) return c.height / (2 * c.half_height);
+  return c.height / (2 * distance * c.tan_half_yfov);
+}
+
+// Half the width and height of what the camera sees at camera-space depth z, in world units, times
+// `margin`: the sides of the view volume, a frustum under perspective and a box under orthographic.
+inline glm::vec2 view_half_extent(const camera_model& c, float z, float margin = 1) {
+  if (c.projection == camera_projection::orthographic) return glm::vec2(c.aspect, 1) * (margin * c.half_height);
+  const float sy = margin * c.tan_half_yfov;
+  return glm::vec2(sy * c.aspect, sy) * z;
 }
 
 // A ray through film position (x, y) in pixels (continuous: pixel centres at i + 0.5), lens
 // position `lens` in [0, 1)^2. Inline: once per sample, and a returned ray_data read back from
 // memory in other widths than it was written stalled the tile loop.
 inline ray_data generate_camera_ray(const camera_model& c, glm::vec2 film, glm::vec2 lens) {
+  if (c.projection == camera_projection::orthographic) {
+    // Parallel rays along the view, from the plane through the camera's position (then the near clip).
+    const float sx = (2 * film.x / c.width - 1) * c.half_height * c.aspect, sy = (1 - 2 * film.y / c.height) * c.half_height;
+    return {c.position + sx * c.right + sy * c.up + c.forward * c.near_clip, c.forward};
+  }
   // Film position to [-1, 1] screen coordinates, y up.
   float sx = (2 * film.x / c.width - 1) * c.tan_half_yfov * c.aspect;
   float sy = (1 - 2 * film.y / c.height) * c.tan_half_yfov;

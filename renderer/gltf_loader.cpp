@@ -264,34 +264,46 @@ void check_node_transforms(const std::string& path, const nlohmann::json& gltf) 
   }
 }
 
-// tinygltf takes a perspective camera's numbers as given, and reads an aspectRatio of 0 as absent.
-// The spec: 0 < yfov < pi, znear > 0, and aspectRatio > 0 where it is given.
+// tinygltf takes a camera's numbers as given, and reads an aspectRatio of 0 as absent. The spec:
+// perspective 0 < yfov < pi, znear > 0, and aspectRatio > 0 where it is given; orthographic xmag and
+// ymag not 0, znear >= 0; zfar > znear for both.
 void check_cameras(const std::string& path, const nlohmann::json& gltf) {
   auto cameras = gltf.find("cameras");
   if (cameras == gltf.end() || !cameras->is_array()) return;
   for (size_t i = 0; i < cameras->size(); ++i) {
     const nlohmann::json& camera = (*cameras)[i];
-    if (!camera.is_object() || !(camera.contains("type") && camera["type"] == "perspective") || !camera.contains("perspective") ||
-        !camera["perspective"].is_object())
-      continue;  // an orthographic camera's unused perspective block is not read
-    const nlohmann::json& perspective = camera["perspective"];
-    const std::string where = indexed("cameras", i) + ".perspective";
-    // tinygltf's message for a missing yfov names an OrthographicCamera: said here as the spec says it.
-    for (const char* required : {"yfov", "znear"})
-      if (!perspective.contains(required))
-        throw scene_error(path, where, std::string("missing '") + required + "', which a perspective camera requires");
-    auto check = [&](const char* key, double above, double below, const std::string& rule) {
-      if (!perspective.contains(key)) return;
-      const nlohmann::json& value = perspective[key];
-      if (!value.is_number() || !(value.get<double>() > above && value.get<double>() < below))
+    if (!camera.is_object() || !camera.contains("type")) continue;
+    const bool perspective = camera["type"] == "perspective";
+    if (!perspective && camera["type"] != "orthographic") continue;
+    const char* type = perspective ? "perspective" : "orthographic";
+    if (!camera.contains(type) || !camera[type].is_object()) continue;  // the other type's block is not read
+    const nlohmann::json& block = camera[type];
+    const std::string where = indexed("cameras", i) + "." + type;
+    // tinygltf's messages for missing keys name its own types (OrthographicCamera): said here as the spec says it.
+    const std::vector<const char*> required =
+        perspective ? std::vector<const char*>{"yfov", "znear"} : std::vector<const char*>{"xmag", "ymag", "znear", "zfar"};
+    const std::string requires_it = std::string("', which ") + (perspective ? "a perspective" : "an orthographic") + " camera requires";
+    for (const char* key : required)
+      if (!block.contains(key)) throw scene_error(path, where, std::string("missing '") + key + requires_it);
+    auto check = [&](const char* key, auto&& valid, const std::string& rule) {
+      if (!block.contains(key)) return;
+      const nlohmann::json& value = block[key];
+      if (!value.is_number() || !valid(value.get<double>()))
         throw scene_error(path, where + "." + key, "value " + shortened(value.dump()) + " is not " + rule + ", as glTF requires");
     };
     const double infinity = std::numeric_limits<double>::infinity();
-    check("yfov", 0, glm::pi<double>(), "between 0 and pi (radians)");
-    check("znear", 0, infinity, "above 0");
-    check("aspectRatio", 0, infinity, "above 0");
-    const double znear = perspective.value("znear", 0.0);
-    check("zfar", znear, infinity, "above znear (" + number_text(znear) + ")");
+    auto between = [](double above, double below) { return [=](double v) { return v > above && v < below; }; };
+    if (perspective) {
+      check("yfov", between(0, glm::pi<double>()), "between 0 and pi (radians)");
+      check("znear", between(0, infinity), "above 0");
+      check("aspectRatio", between(0, infinity), "above 0");
+    } else {
+      for (const char* key : {"xmag", "ymag"})
+        check(key, [](double v) { return v != 0 && std::isfinite(v); }, "a finite number other than 0");
+      check("znear", [](double v) { return v >= 0 && std::isfinite(v); }, "0 or above");
+    }
+    const double znear = block.value("znear", 0.0);
+    check("zfar", between(znear, infinity), "above znear (" + number_text(znear) + ")");
   }
 }
 
@@ -1824,32 +1836,48 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
   if (size_t(node.camera) >= ctx.model.cameras.size())
     fail(ctx, where, "camera " + std::to_string(node.camera) + " does not exist");
   const tinygltf::Camera& camera = ctx.model.cameras[size_t(node.camera)];
-  if (camera.type != "perspective") {
-    // Relief's camera is perspective only: its dicing rates and ray cones assume one.
-    warn(ctx, where + ": " + camera.type + " cameras are not supported; skipped (a later perspective camera, else a "
+  const bool orthographic = camera.type == "orthographic";
+  if (camera.type != "perspective" && !orthographic) {
+    warn(ctx, where + ": " + camera.type + " cameras are not supported; skipped (a later camera, else a "
                                           "default one framing the model, is used)");
     return;
   }
-  double yfov = camera.perspective.yfov;  // radians, in (0, pi): check_cameras
   std::optional<vec3> y = world_axis(world, 1), z = world_axis(world, 2);
   if (!y || !z) {
     warn(ctx, where + ": the camera's transform is degenerate; skipped");
     return;
   }
+  const std::string camera_where = indexed("cameras", size_t(node.camera)) + (orthographic ? ".orthographic" : ".perspective");
   camera_data data;
   data.from = vec3(world[3]);
   data.to = data.from - *z;  // glTF cameras look down their local -Z, with +Y up
   data.up = *y;
-  data.yfov = float(glm::degrees(yfov));
-  // In world units, as the axes above leave a camera node's scale out.
-  data.near_clip = to_float(ctx, camera.perspective.znear, indexed("cameras", size_t(node.camera)) + ".perspective.znear");
-  data.aspect_ratio = float(camera.perspective.aspectRatio);  // > 0 where given, else 0: check_cameras
+  // The aspect ratio (width / height) the camera was made for: an orthographic camera's half extents
+  // give it; a perspective camera's may (absent: the viewport's).
+  double aspect = 0;
+  if (orthographic) {
+    // xmag and ymag are half extents, in world units as the axes above leave a camera node's scale out;
+    // not 0 (check_cameras); a negative one (which the spec advises against) is taken by its size.
+    const double xmag = std::abs(camera.orthographic.xmag), ymag = std::abs(camera.orthographic.ymag);
+    if (camera.orthographic.xmag < 0 || camera.orthographic.ymag < 0)
+      warn(ctx, camera_where + ": a negative xmag or ymag is taken by its size (the view is not mirrored)");
+    data.projection = camera_projection::orthographic;
+    data.ortho_height = to_float(ctx, 2 * ymag, camera_where + ".ymag");
+    if (!(data.ortho_height >= 1e-9f))  // camera.ortho_height's floor: a pixel's width stays a float
+      fail(ctx, camera_where + ".ymag",
+           "value " + number_text(ymag) + " is too small: Relief's orthographic height is at least 1e-9");
+    data.near_clip = to_float(ctx, camera.orthographic.znear, camera_where + ".znear");
+    aspect = xmag / ymag;
+  } else {
+    data.yfov = float(glm::degrees(camera.perspective.yfov));  // radians, in (0, pi): check_cameras
+    data.near_clip = to_float(ctx, camera.perspective.znear, camera_where + ".znear");
+    aspect = camera.perspective.aspectRatio;  // > 0 where given, else 0: check_cameras
+  }
+  data.aspect_ratio = float(aspect);
   ctx.scene.camera = data;
 
-  // The camera's aspectRatio (width / height; absent: the viewport's) shapes a film still at its default
-  // size: the default height, and the width that gives the ratio. A size set after loading (--width and
-  // --height) wins.
-  const double aspect = camera.perspective.aspectRatio;  // > 0 where given: check_cameras
+  // The camera's aspect ratio shapes a film still at its default size: the default height, and the
+  // width that gives the ratio. A size set after loading (--width and --height) wins.
   const film_settings defaults;
   film_settings& film = ctx.scene.film;
   if (!(aspect > 0) || film.width != defaults.width || film.height != defaults.height) return;
@@ -1860,7 +1888,7 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
   film.width = int(width);
   film.height = int(height);
   if (std::abs(width / height / aspect - 1) > 0.01)
-    warn(ctx, indexed("cameras", size_t(node.camera)) + ".perspective.aspectRatio: " + number_text(aspect) +
+    warn(ctx, camera_where + (orthographic ? ": xmag / ymag " : ".aspectRatio: ") + number_text(aspect) +
                   " cannot be met within " + std::to_string(int(largest)) + " pixels a side; the film is " +
                   std::to_string(film.width) + "x" + std::to_string(film.height));
 }

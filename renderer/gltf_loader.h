@@ -2,11 +2,11 @@
 // with UVs, normals and tangents (morphed by their default weights), metallic-roughness materials and
 // their textures (with their samplers' wrap modes and nearest or linear filters), the default scene's
 // node hierarchy as object transforms, skinned meshes in the pose their joints' node transforms give,
-// the first perspective camera (with its znear) and KHR_lights_punctual lights. A
+// the first camera, perspective or orthographic (with its znear), and KHR_lights_punctual lights. A
 // mesh imported as a subdivision cage has its vertices welded by position (glTF splits them at UV and
 // normal seams), its UVs and normals kept per corner. Extensions listed in extensionsUsed that Relief
 // does not read are named in one warning. Each primitive carries the one UV set its material's
-// textures read. Not imported: animation, points and lines, occlusion, orthographic cameras.
+// textures read. Not imported: animation, points and lines, occlusion.
 #pragma once
 
 #include "scene.h"

@@ -134,11 +134,12 @@ vec3 detailed_shading_normal(const render_scene& rs, const surface_point& sp, co
 }
 
 vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sampler& sampler, const render_options& options,
-                float pixel_spread, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit) {
+                pixel_cone pixel, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit) {
   const int max_bounces = options.max_bounces;
   // Camera rays start on the near clip plane: the cone is already that wide there.
   const float near_distance = rs.camera.near_clip > 0 ? rs.camera.near_clip / glm::dot(camera_ray.direction, rs.camera.forward) : 0;
-  float cone_width = pixel_spread * near_distance, cone_spread = pixel_spread;
+  float cone_width = pixel.width + pixel.spread * near_distance, cone_spread = pixel.spread;
+  const bool filtered = pixel.width > 0 || pixel.spread > 0;
   vec3 radiance(0), throughput(1);
   vec3 origin = camera_ray.origin, direction = camera_ray.direction;
   float previous_pdf = 0;      // solid-angle pdf of the BSDF sample that made this ray (inf: no MIS)
@@ -168,8 +169,8 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     if (depth > max_bounces && !is_emissive(material) && !has_cutout(material)) break;
     surface_point sp = make_surface_point(rs, hit, origin, direction);
     float width = cone_width + cone_spread * hit.t;
-    shading_uv at{sp.uv, pixel_spread > 0 ? footprint_at(sp, direction, width) : texture_footprint{}, sp.color};
-    if (pixel_spread > 0 && options.stochastic_textures) at.footprint.level_sample = sampler.next_texture_1d();
+    shading_uv at{sp.uv, filtered ? footprint_at(sp, direction, width) : texture_footprint{}, sp.color};
+    if (filtered && options.stochastic_textures) at.footprint.level_sample = sampler.next_texture_1d();
     // Cut-outs: the transparent part lets the ray through, without counting a bounce.
     if (has_cutout(material) && crossings < 64) {
       float opacity = eval_opacity(material, rs.textures, at);
@@ -305,11 +306,14 @@ film render_image(const render_scene& rs, const render_options& options, render_
   int tiles_x = (camera.width + tile_size - 1) / tile_size;
   int tiles_y = (camera.height + tile_size - 1) / tile_size;
   int tile_count = tiles_x * tiles_y;
-  // The angle one pixel subtends, narrowed with more samples as pbrt-v4 does (the samples already
-  // average over the pixel): max(1/8, 1/sqrt(spp)).
-  float pixel_spread = options.texture_filtering
-                           ? 2 * camera.tan_half_yfov / camera.height * std::max(0.125f, 1 / std::sqrt(float(options.spp)))
-                           : 0;
+  // The angle one pixel subtends (orthographic: its width), narrowed with more samples as pbrt-v4 does
+  // (the samples already average over the pixel): max(1/8, 1/sqrt(spp)).
+  const float narrowing = std::max(0.125f, 1 / std::sqrt(float(options.spp)));
+  pixel_cone pixel;
+  if (options.texture_filtering && camera.projection == camera_projection::orthographic)
+    pixel.width = 2 * camera.half_height / camera.height * narrowing;
+  else if (options.texture_filtering)
+    pixel.spread = 2 * camera.tan_half_yfov / camera.height * narrowing;
   std::atomic<uint64_t> camera_rays{0}, bounce_rays{0}, shadow_rays{0}, nonfinite{0};
   std::mutex record_mutex;
   // Tiles outside the region are not part of this render: the progress, and `tiles`, count the ones inside it.
@@ -379,7 +383,7 @@ film render_image(const render_scene& rs, const render_options& options, render_
                 first_hits[size_t(k)] = rs.embree->intersect(origins[size_t(k)], directions[size_t(k)], 0, infinity);
           }
           first_hit aov;
-          vec3 L = trace_path(rs, rays[size_t(lane)], samplers[size_t(lane)], options, pixel_spread, aov, tile_rays,
+          vec3 L = trace_path(rs, rays[size_t(lane)], samplers[size_t(lane)], options, pixel, aov, tile_rays,
                               &first_hits[size_t(lane)]);
           // A NaN or an infinity (a poisoned material, say) drops the whole sample, its AOVs with
           // it: the albedo AOV is that very colour.

@@ -75,11 +75,17 @@ struct first_hit {
   vec3 geometric_normal = {0, 0, 0};
   float displacement = 0;
 };
-// `pixel_spread` is the camera ray cone's spread angle (radians per unit distance) that sizes texture
-// footprints; 0 turns filtering off. `camera_hit`: the camera ray's hit, when the caller traced it
-// already (with other camera rays in a packet).
+// The camera ray cone that sizes texture footprints: a perspective camera's spreads (the angle a pixel
+// subtends, radians per unit distance) from zero width at the camera; an orthographic camera's keeps
+// a pixel's width and does not spread. Both 0 turn filtering off.
+struct pixel_cone {
+  float width = 0;
+  float spread = 0;
+};
+// `camera_hit`: the camera ray's hit, when the caller traced it already (with other camera rays in a
+// packet).
 vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sampler& sampler, const render_options& options,
-                float pixel_spread, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit = nullptr);
+                pixel_cone pixel, first_hit& aov, ray_counts& rays, const ray_hit* camera_hit = nullptr);
 
 // The shading normal at a hit after the material's bump or normal map (unit, on the side of
 // sp.shading_normal); sp.shading_normal itself when the object's detail is neither.

@@ -35,6 +35,7 @@ enum class triangle_subdivision { catmark, smooth };
 enum class uv_interpolation { none, corners_only, corners_plus1, corners_plus2, boundaries, all };
 enum class light_type { point, spot, directional, rect, sphere };
 enum class pixel_filter { box };
+enum class camera_projection { perspective, orthographic };
 
 template <> struct enum_table<sample_pattern> {
   static constexpr enum_name<sample_pattern> entries[] = {{sample_pattern::sobol, "sobol"},
@@ -108,6 +109,10 @@ template <> struct enum_table<light_type> {
                                                       {light_type::rect, "rect"},
                                                       {light_type::sphere, "sphere"}};
 };
+template <> struct enum_table<camera_projection> {
+  static constexpr enum_name<camera_projection> entries[] = {{camera_projection::perspective, "perspective"},
+                                                             {camera_projection::orthographic, "orthographic"}};
+};
 template <> struct enum_table<pixel_filter> {
   static constexpr enum_name<pixel_filter> entries[] = {{pixel_filter::box, "box"}};
 };
@@ -131,15 +136,21 @@ struct camera_data {
   vec3 from = {0, 1.5f, 4};
   vec3 to = {0, 0.5f, 0};
   vec3 up = {0, 1, 0};
-  float yfov = 35;           // degrees, full vertical field of view
-  float aperture = 0;        // lens diameter; 0 = pinhole
+  float yfov = 35;           // degrees, full vertical field of view (perspective)
+  float aperture = 0;        // lens diameter; 0 = pinhole (perspective)
   float focus_distance = 0;  // 0 = distance from `from` to `to`
   // Extension: camera rays see nothing nearer than this, measured along the view direction (glTF's
   // znear, Blender's clip start); 0 sees everything.
   float near_clip = 0;
-  // The width / height the camera was made for (glTF's aspectRatio), which shapes a film given only
-  // its width or only its height; 0: none. The film's own size decides the render.
+  // The width / height the camera was made for (glTF's aspectRatio, or an orthographic camera's
+  // xmag / ymag), which shapes a film given only its width or only its height; 0: none. The film's
+  // own size decides the render.
   float aspect_ratio = 0;
+  // Orthographic: parallel rays along the view, as Blender's, pbrt's and Mitsuba's orthographic
+  // cameras; it uses ortho_height, not yfov, aperture or focus_distance. (Last: tests list the fields
+  // above in order.)
+  camera_projection projection = camera_projection::perspective;
+  float ortho_height = 2;  // the film's full vertical extent in world units (orthographic)
 };
 
 struct film_settings {

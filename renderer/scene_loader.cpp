@@ -156,16 +156,33 @@ void require_mesh_file(const json_reader& r, const std::string& file, const std:
 }
 
 camera_data read_camera(const json_reader& r, const json& j) {
-  r.check_keys(j, "camera", {"from", "to", "up", "yfov", "aperture", "focus_distance", "near_clip"});
+  r.check_keys(j, "camera",
+               {"from", "to", "up", "projection", "yfov", "ortho_height", "aperture", "focus_distance", "near_clip"});
   camera_data c;
   if (j.contains("from")) c.from = r.vector<3>(j["from"], "camera.from");
   if (j.contains("to")) c.to = r.vector<3>(j["to"], "camera.to");
   if (j.contains("up")) c.up = r.vector<3>(j["up"], "camera.up");
+  if (j.contains("projection")) c.projection = r.enumeration<camera_projection>(j["projection"], "camera.projection");
   if (j.contains("yfov")) c.yfov = r.number_in(j["yfov"], "camera.yfov", 1e-3, 179);
+  if (j.contains("ortho_height")) {
+    if (!(r.number(j["ortho_height"], "camera.ortho_height") > 0))
+      r.fail("camera.ortho_height", "value " + j["ortho_height"].dump() + " is not above 0 (the film's height in world units)");
+    c.ortho_height = r.number_in(j["ortho_height"], "camera.ortho_height", 1e-9, 1e9);  // a pixel's width stays a float
+  }
   if (j.contains("aperture")) c.aperture = r.number_in(j["aperture"], "camera.aperture", 0, 1e6);
   if (j.contains("focus_distance"))
     c.focus_distance = r.number_in(j["focus_distance"], "camera.focus_distance", 0, 1e9);
   if (j.contains("near_clip")) c.near_clip = r.number_in(j["near_clip"], "camera.near_clip", 0, 1e9);
+  // Keys the projection does not use are said, not refused: a camera switched to orthographic (as in
+  // Blender, whose lens settings stay) still renders, as a pinhole.
+  if (c.projection == camera_projection::orthographic) {
+    if (j.contains("yfov")) r.warn("camera.yfov", "not used by an orthographic camera (ortho_height sets its extent)");
+    if (c.aperture > 0)
+      r.warn("camera.aperture", "not used: an orthographic camera is a pinhole here (no depth of field)");
+    if (j.contains("focus_distance")) r.warn("camera.focus_distance", "not used: an orthographic camera has no lens");
+  } else if (j.contains("ortho_height")) {
+    r.warn("camera.ortho_height", "used only with \"projection\": \"orthographic\"");
+  }
   if (glm::length(c.to - c.from) <= 0) r.fail("camera", "'from' and 'to' are the same point");
   if (!std::isfinite(glm::length(c.to - c.from)))
     r.fail("camera", "'from' and 'to' are too far apart: their distance overflows a float");

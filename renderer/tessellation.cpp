@@ -87,8 +87,8 @@ float projected_length_px(const camera_model& camera, const vec3* points, int co
       continue;
     }
     raster[i] = film_position(camera, q);
-    const float sx = q.x / (q.z * camera.tan_half_yfov * camera.aspect), sy = q.y / (q.z * camera.tan_half_yfov);
-    if (std::abs(sx) <= 1.05f && std::abs(sy) <= 1.05f) any_on_screen = true;
+    const glm::vec2 screen = screen_position(camera, q);
+    if (std::abs(screen.x) <= 1.05f && std::abs(screen.y) <= 1.05f) any_on_screen = true;
   }
   if (on_screen) *on_screen = all_in_front && any_on_screen;
   if (all_in_front && any_on_screen) {
@@ -99,22 +99,23 @@ float projected_length_px(const camera_model& camera, const vec3* points, int co
   // Off screen or behind the camera: the length it would have on screen at its distance, coarsened.
   float world = 0;
   for (int i = 1; i < count; ++i) world += glm::length(points[i] - points[i - 1]);
-  float pixels_per_unit = camera.height / (2 * std::max(min_distance, near) * camera.tan_half_yfov);
-  return world * pixels_per_unit / offscreen_scale;
+  return world * pixels_per_unit(camera, std::max(min_distance, near)) / offscreen_scale;
 }
 
 namespace {
 
 // How many pixels the segment a-b would take were it all as dense on screen as its densest visible
 // point: the segment clipped to the view (1.05x the frame, in front of the camera), and the density of
-// its projection at the clipped ends, where it is highest (along a line it grows towards the camera).
+// its projection at the clipped ends, where it is highest (along a line it grows towards the camera;
+// under orthographic it is the same all along).
 // A segment out of view takes its length at its distance, coarsened by `offscreen_scale`, as
 // projected_length_px's. For the uniform dicing of a face's interior, which must be fine enough where
 // it is densest.
 float densest_length_px(const camera_model& camera, vec3 a, vec3 b, float offscreen_scale, bool& in_view) {
   const vec3 ca = camera_space(camera, a), cb = camera_space(camera, b);
-  const float sx = 1.05f * camera.tan_half_yfov * camera.aspect, sy = 1.05f * camera.tan_half_yfov;
-  // Liang-Barsky against z >= near and |x| <= sx z, |y| <= sy z: each plane as f(p) >= 0, linear in t.
+  // The view's half extents at each end: linear in z, so the planes below stay linear along the segment.
+  const glm::vec2 ea = view_half_extent(camera, ca.z, 1.05f), eb = view_half_extent(camera, cb.z, 1.05f);
+  // Liang-Barsky against z >= near and |x| <= e.x, |y| <= e.y: each plane as f(p) >= 0, linear in t.
   const float near = 1e-3f * std::max(glm::length(ca), glm::length(cb));
   float t0 = 0, t1 = 1;
   auto clip = [&](float fa, float fb) {
@@ -123,9 +124,8 @@ float densest_length_px(const camera_model& camera, vec3 a, vec3 b, float offscr
     else if (fb < 0) t1 = std::min(t1, fa / (fa - fb));
     return t0 < t1;
   };
-  const bool visible = clip(ca.z - near, cb.z - near) && clip(sx * ca.z - ca.x, sx * cb.z - cb.x) &&
-                       clip(sx * ca.z + ca.x, sx * cb.z + cb.x) && clip(sy * ca.z - ca.y, sy * cb.z - cb.y) &&
-                       clip(sy * ca.z + ca.y, sy * cb.z + cb.y);
+  const bool visible = clip(ca.z - near, cb.z - near) && clip(ea.x - ca.x, eb.x - cb.x) && clip(ea.x + ca.x, eb.x + cb.x) &&
+                       clip(ea.y - ca.y, eb.y - cb.y) && clip(ea.y + ca.y, eb.y + cb.y);
   if (!visible || !(t1 - t0 > 1e-6f)) {
     const vec3 segment[2] = {a, b};
     return projected_length_px(camera, segment, 2, offscreen_scale);

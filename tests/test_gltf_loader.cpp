@@ -1771,22 +1771,73 @@ TEST_F(GltfLoaderTest, TexturesOnTexcoord1ReadTexcoord1) {
 
 // Relief's camera is perspective only (its dicing and ray cones assume one): an orthographic camera is
 // skipped with a warning that says what is used instead, and a perspective camera after it is used.
-TEST_F(GltfLoaderTest, OrthographicCamerasAreSkippedForTheNextPerspectiveOne) {
+// Orthographic cameras were skipped for a later perspective one (Relief's camera was perspective only).
+// Now they are imported: ymag (a half extent) gives ortho_height 2 ymag, znear the near clip, and
+// xmag / ymag the shape of a default film, as a perspective camera's aspectRatio does.
+TEST_F(GltfLoaderTest, OrthographicCamerasAreImported) {
   quad_buffer buffer;
-  const std::string cameras = R"("cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}},
+  const std::string cameras = R"("cameras": [{"type": "orthographic", "orthographic": {"xmag": 2, "ymag": 1, "znear": 0.5, "zfar": 10}},
                                             {"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}],)";
+  const std::string path = write("ortho_then_perspective.gltf",
+                                 quad_gltf(buffer, 4, strip_mesh,
+                                           cameras + R"("nodes": [{"mesh": 0}, {"camera": 0, "translation": [0.5, 0.5, 3]},
+                                                                  {"camera": 1, "translation": [0, 0, 7]}])"));
   scene_data scene;
-  import_gltf(write("ortho_then_perspective.gltf",
-                    quad_gltf(buffer, 4, strip_mesh,
-                              cameras + R"("nodes": [{"mesh": 0}, {"camera": 0}, {"camera": 1, "translation": [0, 0, 7]}])")),
-              scene, {});
+  import_gltf(path, scene, {});
   ASSERT_TRUE(scene.camera.has_value());
-  expect_near(scene.camera->from, {0, 0, 7});
-  EXPECT_TRUE(any_warning_contains("ortho_then_perspective.gltf: nodes[1].camera: orthographic cameras are not supported; skipped "
-                                   "(a later perspective camera, else a default one framing the model, is used)"));
-  scene_data alone;
-  import_gltf(write("ortho.gltf", quad_gltf(buffer, 4, strip_mesh, cameras + R"("nodes": [{"mesh": 0}, {"camera": 0}])")), alone, {});
-  EXPECT_FALSE(alone.camera.has_value());  // load_scene then frames the model with a default camera
+  expect_near(scene.camera->from, {0.5f, 0.5f, 3});
+  EXPECT_EQ(scene.camera->projection, camera_projection::orthographic);
+  EXPECT_FLOAT_EQ(scene.camera->ortho_height, 2);
+  EXPECT_FLOAT_EQ(scene.camera->near_clip, 0.5f);
+  EXPECT_FLOAT_EQ(scene.camera->aspect_ratio, 2);
+  EXPECT_EQ(scene.film.width, 960);
+  EXPECT_EQ(scene.film.height, 480);
+  EXPECT_FALSE(any_warning_contains("orthographic"));
+  const film_size size = requested_film_size(scene, 0, 100);
+  EXPECT_EQ(size.width, 200);
+
+  // Its rays: parallel, along the camera's -Z, from the near plane, spanning 2 xmag by 2 ymag.
+  scene_data loaded = load_scene(path);
+  auto rs = prepare_render_scene(loaded, 32, 16);
+  const camera_model& camera = rs->camera;
+  const ray_data corner = generate_camera_ray(camera, {0, 0}, {0.5f, 0.5f}), centre = generate_camera_ray(camera, {16, 8}, {0.5f, 0.5f});
+  expect_near(corner.direction, {0, 0, -1});
+  expect_near(centre.direction, {0, 0, -1});
+  expect_near(corner.origin, {-1.5f, 1.5f, 2.5f});
+  expect_near(centre.origin, {0.5f, 0.5f, 2.5f});
+  const ray_hit hit = rs->embree->intersect(centre.origin, centre.direction, 0, std::numeric_limits<float>::infinity());
+  ASSERT_GE(hit.object, 0);
+  EXPECT_NEAR(hit.t, 2.5f, 1e-5f);
+
+  // The spec's rules: xmag and ymag not 0, znear not negative, zfar above znear, all four given.
+  auto with_orthographic = [&](const std::string& name, const std::string& orthographic) {
+    return write(name, quad_gltf(buffer, 4, strip_mesh, R"("cameras": [{"type": "orthographic", "orthographic": )" + orthographic +
+                                                            R"(}], "nodes": [{"mesh": 0}, {"camera": 0}])"));
+  };
+  struct bad_camera {
+    const char* orthographic;
+    const char* message;
+  };
+  for (const bad_camera& bad :
+       {bad_camera{R"({"ymag": 1, "znear": 0.1, "zfar": 10})", "cameras[0].orthographic: missing 'xmag', which an orthographic camera requires"},
+        bad_camera{R"({"xmag": 1, "ymag": 1, "znear": 0.1})", "cameras[0].orthographic: missing 'zfar', which an orthographic camera requires"},
+        bad_camera{R"({"xmag": 0, "ymag": 1, "znear": 0.1, "zfar": 10})",
+                   "cameras[0].orthographic.xmag: value 0 is not a finite number other than 0, as glTF requires"},
+        bad_camera{R"({"xmag": 1, "ymag": "tall", "znear": 0.1, "zfar": 10})",
+                   "cameras[0].orthographic.ymag: value \"tall\" is not a finite number other than 0"},
+        bad_camera{R"({"xmag": 1, "ymag": 1, "znear": -1, "zfar": 10})", "cameras[0].orthographic.znear: value -1 is not 0 or above"},
+        bad_camera{R"({"xmag": 1, "ymag": 1e-12, "znear": 0, "zfar": 10})", "cameras[0].orthographic.ymag: value 1e-12 is too small"},
+        bad_camera{R"({"xmag": 1, "ymag": 1, "znear": 2, "zfar": 1})", "cameras[0].orthographic.zfar: value 1 is not above znear (2)"}}) {
+    const std::string message = import_error(with_orthographic("bad_ortho.gltf", bad.orthographic));
+    EXPECT_NE(message.find(bad.message), std::string::npos) << message;
+  }
+  // A negative magnification (which the spec advises against) is taken by its size, and said.
+  scene_data negative;
+  import_gltf(with_orthographic("negative.gltf", R"({"xmag": -1, "ymag": -0.5, "znear": 0, "zfar": 10})"), negative, {});
+  ASSERT_TRUE(negative.camera.has_value());
+  EXPECT_FLOAT_EQ(negative.camera->ortho_height, 1);
+  EXPECT_FLOAT_EQ(negative.camera->aspect_ratio, 2);
+  EXPECT_TRUE(any_warning_contains("negative.gltf: cameras[0].orthographic: a negative xmag or ymag is taken by its size"));
 }
 
 }  // namespace

@@ -58,6 +58,10 @@ polygon_mesh ground_quad(float size) {
   return m;
 }
 
+void expect_near(vec3 a, vec3 b, float tolerance = 1e-5f) {
+  EXPECT_LE(glm::length(a - b), tolerance) << "(" << a.x << ", " << a.y << ", " << a.z << ") vs (" << b.x << ", " << b.y << ", " << b.z << ")";
+}
+
 material_data diffuse(vec3 color) {
   material_data m;
   m.type = material_type::diffuse;
@@ -117,6 +121,37 @@ TEST(Camera, RaysStartOnTheNearClipPlane) {
   } catch (const scene_error& e) {
     EXPECT_NE(std::string(e.what()).find("camera.near_clip"), std::string::npos) << e.what();
   }
+}
+
+// An orthographic camera's rays are parallel, along the view, and start on the plane through the
+// camera's position (then the near clip), spread over ortho_height (and the film's aspect across it);
+// the aperture is not used.
+TEST(Camera, OrthographicRaysAreParallelAndSpanTheFilm) {
+  camera_data c;
+  c.from = {0, 0, 5};
+  c.to = {0, 0, 0};
+  c.projection = camera_projection::orthographic;
+  c.ortho_height = 3;
+  c.aperture = 0.5f;
+  const camera_model m = make_camera_model(c, 200, 100);
+  const ray_data centre = generate_camera_ray(m, {100, 50}, {0.3f, 0.7f});
+  const ray_data top_left = generate_camera_ray(m, {0, 0}, {0.9f, 0.1f}), bottom_right = generate_camera_ray(m, {200, 100}, {0.5f, 0.5f});
+  for (const ray_data& r : {centre, top_left, bottom_right}) EXPECT_EQ(r.direction, vec3(0, 0, -1));
+  expect_near(centre.origin, {0, 0, 5});
+  expect_near(top_left.origin, {-3, 1.5f, 5});  // half the height 1.5, half the width 2 x 1.5
+  expect_near(bottom_right.origin, {3, -1.5f, 5});
+  // One pixel is ortho_height / height wide at every distance.
+  const ray_data next = generate_camera_ray(m, {101, 50}, {0, 0});
+  EXPECT_NEAR(glm::length(next.origin - centre.origin), 3.0f / 100, 1e-6f);
+  c.near_clip = 1.5f;
+  const ray_data clipped = generate_camera_ray(make_camera_model(c, 200, 100), {0, 0}, {0, 0});
+  expect_near(clipped.origin, {-3, 1.5f, 3.5f});
+  // The projection the dicer uses agrees with the rays: a point on a ray lands where the ray left the film.
+  const glm::vec2 film = film_position(m, camera_space(m, top_left.origin + 40.0f * top_left.direction));
+  EXPECT_NEAR(film.x, 0, 1e-4f);
+  EXPECT_NEAR(film.y, 0, 1e-4f);
+  EXPECT_FLOAT_EQ(pixels_per_unit(m, 1), 100 / 3.0f);
+  EXPECT_FLOAT_EQ(pixels_per_unit(m, 1000), 100 / 3.0f);
 }
 
 double mean_color(const film& f) {
@@ -220,6 +255,120 @@ TEST(Render, NearClipHidesNearGeometryAndKeepsDepthFromTheCamera) {
     const float expected = near_clip > 1 ? 3 : 1;  // the floor, or the cover
     EXPECT_NEAR(f.depth[4 * 8 + 4], expected, 1e-3) << "near_clip " << near_clip;
   }
+}
+
+// An orthographic camera sees a plane facing it at one size from any distance: a square of side 1
+// under ortho_height 4 on a 64 x 64 film covers 16 x 16 pixels, from 2 or from 200 above it, its depth
+// is the camera's height all over, and its texture is filtered over a pixel's width (the camera's ray
+// cone does not spread), so a checkerboard of 2-pixel squares is as sharp from 100 times farther
+// (a perspective camera's cone, as wide as the square there, blurred it to grey).
+TEST(Render, OrthographicCameraSeesAPlaneAtOneSizeFromAnyDistance) {
+  auto checker = std::make_shared<texture_image>();
+  checker->width = checker->height = 8;
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x) checker->texels.push_back(glm::vec4(glm::vec3((x + y) % 2 ? 1.0f : 0.0f), 1));
+  const int size = 64;
+  auto render = [&](float height, bool textured, float near_clip = 0) {
+    scene_data s;
+    polygon_mesh square = ground_quad(0.5f);
+    square.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    square.face_uvs = {0, 1, 2, 3};
+    s.meshes.push_back(square);
+    texture_data t;
+    t.image = checker;
+    t.colorspace = texture_colorspace::linear;
+    t.interpolation = texture_interpolation::closest;  // texels of 2 whole pixels: each pixel 0 or 1 where the MIP level is 0
+    s.textures.push_back(t);
+    material_data m = diffuse(vec3(1));
+    if (textured) m.base_color.texture = 0;
+    s.materials.push_back(m);
+    object_data o;
+    o.mesh = 0;
+    o.material = 0;
+    o.world_from_object = glm::translate(mat4(1), vec3(0.25f, 0, 0.25f));  // off the axis: pixel edges at 28 and 44
+    s.objects.push_back(o);
+    camera_data c;
+    c.from = {0, height, 0};
+    c.to = {0, 0, 0};
+    c.up = {0, 0, -1};
+    c.projection = camera_projection::orthographic;
+    c.ortho_height = 4;
+    c.near_clip = near_clip;
+    s.camera = c;
+    prepare_textures(s);  // MIP-mapped, as a loaded scene's: the footprint picks the level
+    auto rs = prepare_render_scene(s, size, size);
+    render_options options;
+    options.spp = 4;
+    options.max_bounces = 0;
+    options.quiet = true;
+    render_stats stats;
+    return render_image(*rs, options, stats);
+  };
+  for (float height : {2.0f, 200.0f}) {
+    const film f = render(height, false);
+    double coverage = 0;  // the albedo is 1 on the square: its mean over a pixel is the share covered
+    for (const vec3& a : f.albedo) coverage += a.x;
+    EXPECT_NEAR(coverage, 256, 0.5) << "from " << height;
+    int hit = 0;
+    for (float z : f.depth)
+      if (z < 1e9f) {
+        EXPECT_NEAR(z, height, 1e-5f * height);
+        ++hit;
+      }
+    EXPECT_GE(hit, 256);
+    EXPECT_LE(hit, 256 + 64);  // pixels on the square's edges, by a sample on the edge
+    std::printf("orthographic from %g: the square covers %.2f pixels\n", height, coverage);
+  }
+  // The near clip cuts what is nearer along the view, and the depth is still from the camera.
+  EXPECT_NEAR(render(2, false, 1.5f).depth[size_t(36 * size + 36)], 2, 1e-5f);
+  EXPECT_EQ(render(2, false, 2.5f).depth[size_t(36 * size + 36)], background_depth);
+  const film near = render(2, true), far = render(200, true);
+  double squared = 0, contrast = 0;
+  int inside = 0;
+  for (int y = 30; y < 42; ++y)
+    for (int x = 30; x < 42; ++x) {
+      const size_t i = size_t(y * size + x);
+      squared += double(near.albedo[i].x - far.albedo[i].x) * (near.albedo[i].x - far.albedo[i].x);
+      contrast += std::abs(far.albedo[i].x - 0.5), ++inside;
+    }
+  const double rmse = std::sqrt(squared / inside), mean_contrast = contrast / inside;
+  std::printf("orthographic checkerboard from 2 and from 200: RMSE %.2g, mean |albedo - 0.5| %.3f from 200\n", rmse, mean_contrast);
+  EXPECT_LT(rmse, 0.02);
+  EXPECT_GT(mean_contrast, 0.45);  // sharp: a footprint as wide as the square would blur it all to 0.5
+}
+
+// Embree's subdivision grids take the dicer's edge rates, so under an orthographic camera they do not
+// depend on how far along the view the object is, and double when ortho_height halves.
+TEST(Render, EmbreeEdgeLevelsUnderAnOrthographicCamera) {
+  auto levels = [](float distance, float ortho_height) {
+    scene_data s;
+    s.meshes.push_back(unit_cube());
+    s.materials.push_back(diffuse(vec3(0.5f)));
+    object_data o;
+    o.mesh = 0;
+    o.material = 0;
+    o.subdivision.scheme = subdivision_scheme::catmull_clark;
+    // Turned to show three faces to a camera on the z axis, whose moves then change no x or y in its frame.
+    o.world_from_object = glm::rotate(glm::rotate(mat4(1), 0.5f, vec3(1, 0, 0)), 0.7f, vec3(0, 1, 0));
+    s.objects.push_back(o);
+    s.render.subdivision = subdivision_backend::embree;
+    camera_data c;
+    c.from = {0, 0, distance};
+    c.to = {0, 0, 0};
+    c.projection = camera_projection::orthographic;
+    c.ortho_height = ortho_height;
+    s.camera = c;
+    auto rs = prepare_render_scene(s, 64, 64);
+    EXPECT_TRUE(rs->objects[0].embree_subdivision);
+    return rs->objects[0].embree_cage.levels;
+  };
+  const std::vector<float> near = levels(3, 2), far = levels(30, 2), zoomed = levels(3, 1);
+  EXPECT_EQ(near, far);
+  double sum_near = 0, sum_zoomed = 0;
+  for (size_t i = 0; i < near.size(); ++i) sum_near += near[i], sum_zoomed += zoomed[i];
+  std::printf("Embree edge levels under orthographic: mean %.2f from 3 and from 30, %.2f at half the ortho_height\n",
+              sum_near / near.size(), sum_zoomed / near.size());
+  EXPECT_NEAR(sum_zoomed / sum_near, 2, 0.3);
 }
 
 // A Lambert plane (albedo rho) seen from straight above through a narrow camera, lit by `light`

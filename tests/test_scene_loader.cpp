@@ -7,6 +7,7 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -724,6 +725,47 @@ TEST(SceneLoader, TheShippedScenesLoad) {
     scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/" + name);
     EXPECT_FALSE(s.objects.empty()) << name;
   }
+}
+
+// camera.projection "orthographic" with its ortho_height (the film's full height in world units): bad
+// values name the file and key; keys the projection does not use warn and are not refused (a camera
+// switched to orthographic, as in Blender, keeps its lens settings and renders as a pinhole).
+TEST(SceneLoader, OrthographicCameras) {
+  scene_data s = parse_scene_json(R"({ "relief": 1, "camera": { "projection": "orthographic", "ortho_height": 3.5 } })", "o.json");
+  ASSERT_TRUE(s.camera.has_value());
+  EXPECT_EQ(s.camera->projection, camera_projection::orthographic);
+  EXPECT_FLOAT_EQ(s.camera->ortho_height, 3.5f);
+  EXPECT_EQ(parse_scene_json(R"({ "relief": 1, "camera": {} })", "p.json").camera->projection, camera_projection::perspective);
+  EXPECT_NE(error_of(R"({ "relief": 1, "camera": { "projection": "ortho" } })", "bad.json")
+                .find("bad.json: camera.projection: unknown value 'ortho' (expected perspective|orthographic)"),
+            std::string::npos);
+  for (const char* height : {"0", "-2", "1e-50", "2000000000.0"}) {
+    const std::string e = error_of(std::string(R"({ "relief": 1, "camera": { "projection": "orthographic", "ortho_height": )") + height + " } }",
+                                   "h.json");
+    EXPECT_NE(e.find("h.json: camera.ortho_height: value " + std::string(height)), std::string::npos) << e;
+  }
+  EXPECT_NE(error_of(R"({ "relief": 1, "camera": { "projection": "orthographic", "ortho_height": 0 } })", "h.json")
+                .find("h.json: camera.ortho_height: value 0 is not above 0 (the film's height in world units)"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({ "relief": 1, "camera": { "ortho_height": "tall" } })", "h.json").find("h.json: camera.ortho_height: expected a number"),
+            std::string::npos);
+
+  const std::pair<const char*, const char*> unused[] = {
+      {R"("projection": "orthographic", "aperture": 0.2)",
+       "c.json: camera.aperture: not used: an orthographic camera is a pinhole here (no depth of field)"},
+      {R"("projection": "orthographic", "yfov": 20)", "c.json: camera.yfov: not used by an orthographic camera (ortho_height sets its extent)"},
+      {R"("projection": "orthographic", "focus_distance": 3)", "c.json: camera.focus_distance: not used: an orthographic camera has no lens"},
+      {R"("ortho_height": 3)", "c.json: camera.ortho_height: used only with \"projection\": \"orthographic\""}};
+  for (const auto& [camera, message] : unused) {
+    clear_recorded_warnings();
+    parse_scene_json(R"({ "relief": 1, "camera": { )" + std::string(camera) + " } }", "c.json");
+    const std::vector<std::string> warnings = recorded_warnings();
+    EXPECT_NE(std::find(warnings.begin(), warnings.end(), message), warnings.end()) << camera;
+  }
+  clear_recorded_warnings();
+  parse_scene_json(R"({ "relief": 1, "camera": { "projection": "orthographic", "aperture": 0, "near_clip": 1 } })", "c.json");
+  for (const std::string& w : recorded_warnings()) EXPECT_EQ(w.find("camera"), std::string::npos) << w;
+  clear_recorded_warnings();
 }
 
 }  // namespace

@@ -372,6 +372,48 @@ TEST(Tessellation, ScreenSpaceDicing) {
   EXPECT_NEAR(farther, 0.25, 0.05);
 }
 
+// Under an orthographic camera a length's size on screen does not depend on its distance: the cube
+// moved along the view is diced into the same triangles, at the requested edge length on screen;
+// halving ortho_height doubles every rate (4x the triangles).
+TEST(Tessellation, OrthographicDicingFollowsOrthoHeightNotDistance) {
+  dicing_case c;
+  c.settings.max_level = 10;
+  auto ortho_at = [](float distance, float ortho_height) {
+    camera_data d;
+    d.from = {0, 0, distance};
+    d.to = {0, 0, 0};
+    d.projection = camera_projection::orthographic;
+    d.ortho_height = ortho_height;
+    return make_camera_model(d, 320, 240);
+  };
+  auto dice = [&](const camera_model& camera, tessellation_stats& stats) {
+    dicing_settings d;
+    d.dicing_rate = 1;
+    return tessellate_subdivision(c.cage, c.settings, d, {&camera, mat4(1)}, "cube", &stats);
+  };
+  const camera_model near = ortho_at(3.5f, 4), far = ortho_at(70, 4), zoomed = ortho_at(3.5f, 2);
+  tessellation_stats near_stats, far_stats, zoomed_stats;
+  const triangle_mesh near_mesh = dice(near, near_stats), far_mesh = dice(far, far_stats), zoomed_mesh = dice(zoomed, zoomed_stats);
+  const float med = median(on_screen_edge_lengths(near_mesh, near));
+  std::printf("orthographic: %zu triangles from 3.5, %zu from 70 (rates %d..%d), %zu at half the ortho_height; median edge %.2f px\n",
+              near_mesh.triangles.size(), far_mesh.triangles.size(), far_stats.min_rate, far_stats.max_rate,
+              zoomed_mesh.triangles.size(), med);
+  EXPECT_EQ(near_mesh.triangles.size(), far_mesh.triangles.size());
+  EXPECT_EQ(near_stats.min_rate, far_stats.min_rate);
+  EXPECT_EQ(near_stats.max_rate, far_stats.max_rate);
+  EXPECT_GE(med, 0.5f);
+  EXPECT_LE(med, 1.5f);
+  EXPECT_NEAR(double(zoomed_mesh.triangles.size()) / near_mesh.triangles.size(), 4, 0.6);
+  // Projected lengths: a unit facing the camera is height / ortho_height pixels at any distance, and
+  // off screen (at a point beyond the frame) the same, coarsened.
+  const vec3 unit[2] = {{0, 0, 0}, {1, 0, 0}}, beyond[2] = {{50, 0, 0}, {51, 0, 0}};
+  EXPECT_NEAR(projected_length_px(near, unit, 2, 4), 60, 1e-3f);
+  EXPECT_NEAR(projected_length_px(far, unit, 2, 4), 60, 1e-3f);
+  bool on_screen = true;
+  EXPECT_NEAR(projected_length_px(far, beyond, 2, 4, &on_screen), 15, 1e-3f);
+  EXPECT_FALSE(on_screen);
+}
+
 TEST(Tessellation, DisplacementLookupsAreFilteredOverTheirOwnMicroQuad) {
   // A 16 x 1 quad seen face-on is diced into about square micro-quads: many columns along u, few rows
   // along v. The height lookup's footprint is one micro-quad: as long on the surface as it is wide.
