@@ -165,16 +165,6 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
   r.height = sa.height;
   r.channels = sa.nchannels;
 
-  // compare() reports error when any value exceeds failthresh, so pass
-  // thresholds nothing exceeds; per-pixel counts are computed below anyway
-  // (idiff-style mode counts pixels, compare() counts channel values).
-  const float never = std::numeric_limits<float>::max();
-  IBA::CompareResults cmp = IBA::compare(a, b, never, never);
-  if (a.has_error() || b.has_error())
-    throw image_error("comparing '" + path_a + "' with '" + path_b + "': " + a.geterror() + b.geterror());
-  r.rmse = cmp.rms_error;
-  r.max_abs = cmp.maxerror;
-
   IBA::PixelStats stats_a = IBA::computePixelStats(a);
   IBA::PixelStats stats_b = IBA::computePixelStats(b);
   r.mean_a = finite_mean(stats_a);
@@ -198,14 +188,21 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
     for (float f : flip_map) sum += f;
     r.flip = npixels ? sum / double(npixels) : 0;
   }
-  double relmse_sum = 0;
+  // Every error figure is over the values finite in both images: a NaN or an Inf fails on its own
+  // (counted above), and left in, it read as no difference in one figure and infinite in the next.
+  double relmse_sum = 0, squared_sum = 0;
+  size_t finite_values = 0;
   for (size_t p = 0; p < npixels; ++p) {
     double pixel_error = 0;
     for (size_t c = 0; c < nc; ++c) {
       double va = pa[p * nc + c], vb = pb[p * nc + c];
+      if (!std::isfinite(va) || !std::isfinite(vb)) continue;
+      ++finite_values;
       double d = va - vb;
       double rel = d * d / (vb * vb + relmse_epsilon);
       relmse_sum += rel;
+      squared_sum += d * d;
+      r.max_abs = std::max(r.max_abs, std::fabs(d));
       double e = options.metric == diff_metric::relmse ? rel : std::fabs(d);
       pixel_error = std::max(pixel_error, e);
     }
@@ -216,7 +213,8 @@ diff_result diff_images(const std::string& path_a, const std::string& path_b,
       if (options.warn >= 0 && pixel_error > options.warn) ++r.pixels_over_warn;
     }
   }
-  r.relmse = npixels ? relmse_sum / double(npixels * nc) : 0;
+  r.relmse = finite_values ? relmse_sum / double(finite_values) : 0;
+  r.rmse = finite_values ? std::sqrt(squared_sum / double(finite_values)) : 0;
   r.metric_value = options.metric == diff_metric::relmse ? r.relmse : options.metric == diff_metric::flip ? r.flip : r.rmse;
 
   // Every check is made and said, whichever fails first: a hardfail or a NaN used to leave the
@@ -278,7 +276,7 @@ std::string format_diff_report(const diff_result& r, const diff_options& o) {
   s << "\n";
   s << "  mean a " << r.mean_a << "  mean b " << r.mean_b << "\n";
   if (r.nonfinite_a + r.nonfinite_b > 0)
-    s << "  NaN/Inf values: " << r.nonfinite_a << " in a, " << r.nonfinite_b << " in b (counts as fail)\n";
+    s << "  NaN/Inf values: " << r.nonfinite_a << " in a, " << r.nonfinite_b << " in b (counts as fail; the figures above leave them out)\n";
   if (o.hardfail >= 0) s << "  largest pixel error " << r.max_pixel_error << ", hard fail > " << o.hardfail << "\n";
   if (o.failpercent >= 0) {
     if (o.fail >= 0)

@@ -30,6 +30,7 @@ enum class diff_verdict { pass, warn, fail };
 
 struct diff_result {
   int width = 0, height = 0, channels = 0;
+  // The error figures are over the values finite in both images (NaN/Inf ones are counted below).
   double rmse = 0;          // sqrt(mean over pixels and compared channels of (a-b)^2)
   double relmse = 0;        // mean over pixels and channels of (a-b)^2 / (b^2 + 1e-2), b = reference
   double max_abs = 0;       // largest |a-b|

@@ -292,6 +292,37 @@ TEST_F(ImageDiffTest, HardfailAndNanStillCountPixelsOver) {
   EXPECT_NE(report.find("verdict: FAIL (1 NaN/Inf value(s) in a; 50% of pixels over fail 0.1, allowed 10%)"), std::string::npos) << report;
 }
 
+// A NaN and an Inf at one place give the same figures, all over the finite values: the NaN read as
+// no difference in the largest pixel error and the counts, the Inf as an infinite one, and
+// "max |a-b|" was infinite for both.
+TEST_F(ImageDiffTest, NanAndInfLeaveTheSameFiniteFigures) {
+  std::string b = rgb("b.exr", ramp);
+  auto with = [&](const std::string& name, float bad) {
+    return rgb(name, [bad](int x, int y, int c) { return x == 6 && y == 2 && c == 0 ? bad : ramp(x, y, c) + (x < 4 ? 0.3f : 0.0f); });
+  };
+  std::string nan = with("nan.exr", std::numeric_limits<float>::quiet_NaN());
+  std::string inf = with("inf.exr", std::numeric_limits<float>::infinity());
+  diff_options o;
+  o.fail = 0.1;
+  o.failpercent = 10;
+  o.hardfail = 1;
+  relief::diff_result rn = diff_images(nan, b, o), ri = diff_images(inf, b, o);
+  for (const relief::diff_result* r : {&rn, &ri}) {
+    EXPECT_EQ(r->verdict, diff_verdict::fail);
+    EXPECT_EQ(r->nonfinite_a, 1);
+    EXPECT_EQ(r->pixels_over_fail, 32);
+    EXPECT_NEAR(r->max_abs, 0.3, 1e-6);
+    EXPECT_NEAR(r->max_pixel_error, 0.3, 1e-6);
+    // 96 of the 191 finite values differ by 0.3.
+    EXPECT_NEAR(r->rmse, std::sqrt(96 * 0.09 / 191), 1e-6);
+    EXPECT_TRUE(std::isfinite(r->relmse));
+    ASSERT_EQ(r->reasons.size(), 2u);  // the NaN/Inf and the pixels over; no hard fail
+  }
+  EXPECT_EQ(rn.relmse, ri.relmse);
+  std::string report = relief::format_diff_report(ri, o);
+  EXPECT_NE(report.find("max |a-b| 0.3"), std::string::npos) << report;
+}
+
 TEST_F(ImageDiffTest, FlipThroughDiff) {
   // Identical images: 0 everywhere. A changed region: mean FLIP grows with the change, and the FLIP
   // map written by --out is the error, largest where the images differ.
