@@ -18,14 +18,23 @@ static vec2 half_texel_steps(const texture_binding& t) {
   return {per_u > 0 ? 0.5f / per_u : fallback.x, per_v > 0 ? 0.5f / per_v : fallback.y};
 }
 
+// The least central-difference step for `t`. A `closest` texture is piecewise constant, its slope all
+// at the texel edges: half a texel each side reached an edge from everywhere and smeared each step
+// over its texel. Its floor is a sliver of a texel, so the edges show as lines as wide as the
+// footprint (a pixel, as Cycles' Bump node shows them) and the treads stay flat.
+static vec2 bump_step_floor(const texture_binding& t) {
+  const float closest_sliver = 1.0f / 32;
+  return t.interpolation == texture_interpolation::closest ? closest_sliver * half_texel_steps(t) : half_texel_steps(t);
+}
+
 vec3 bump_normal(const material_data& m, const std::vector<texture_binding>& textures, const bump_input& in) {
   if (m.height.texture < 0 || glm::length(glm::cross(in.dpdu, in.dpdv)) <= 0) return in.n;
   const texture_binding& texture = textures[m.height.texture];
   // Steps: half the footprint's extent along u and v, at least half a texel of the finest texture
   // the displacement reads (a textured scale or midlevel may be finer than the height).
-  vec2 texel = half_texel_steps(texture);
+  vec2 texel = bump_step_floor(texture);
   for (const float_param* p : {&m.height.scale, &m.height.midlevel})
-    if (p->texture >= 0) texel = glm::min(texel, half_texel_steps(textures[size_t(p->texture)]));
+    if (p->texture >= 0) texel = glm::min(texel, bump_step_floor(textures[size_t(p->texture)]));
   const float texel_u = texel.x, texel_v = texel.y;
   float du = std::max(0.5f * (std::abs(in.footprint.duv_dx.x) + std::abs(in.footprint.duv_dy.x)), texel_u);
   float dv = std::max(0.5f * (std::abs(in.footprint.duv_dx.y) + std::abs(in.footprint.duv_dy.y)), texel_v);

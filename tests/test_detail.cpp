@@ -548,6 +548,40 @@ TEST(Detail, ClosestHeightMapsDisplaceIntoStepsWithWalls) {
   EXPECT_GT(sideways, 0.5f) << "the step's walls face along the plane (x)";
 }
 
+// Bumped, a `closest` height map's steps are lines at the texel edges, as wide as the footprint, and
+// its treads are flat: with half-texel steps each side, every point reached an edge and the whole
+// texel was sloped (a blurred, bilinear-looking relief).
+TEST(Detail, ClosestHeightMapsBumpIntoEdgeLinesAndFlatTreads) {
+  texture_image image;
+  image.width = 4;
+  image.height = 1;
+  image.texels = {glm::vec4(0, 0, 0, 1), glm::vec4(1, 1, 1, 1), glm::vec4(0, 0, 0, 1), glm::vec4(1, 1, 1, 1)};
+  std::vector<texture_binding> textures(1);
+  textures[0].image = &image;
+  textures[0].width = 4;
+  textures[0].height = 1;
+  textures[0].interpolation = texture_interpolation::closest;
+  const material_data m = sine_material(0, 0.05f);
+  bump_input in;
+  in.n = {0, 1, 0};
+  in.dpdu = {1, 0, 0};
+  in.dpdv = {0, 0, -1};
+  const float pixel = 1e-3f;  // a footprint of a thousandth of the plane, 1/250 of a texel
+  in.footprint.duv_dx = {pixel, 0};
+  in.footprint.duv_dy = {0, pixel};
+  int tilted_treads = 0;
+  for (float u = 0.01f; u < 1; u += 0.0173f) {
+    const float to_edge = std::abs(u * 4 - std::round(u * 4)) / 4;  // in u
+    if (to_edge < 4 * pixel) continue;
+    in.uv = {u, 0.5f};
+    if (bump_normal(m, textures, in) != in.n) ++tilted_treads;
+  }
+  EXPECT_EQ(tilted_treads, 0) << "points a footprint away from every texel edge stay flat";
+  in.uv = {0.25f - 0.2f * pixel, 0.5f};  // on the edge from 0 up to 1, rising along u
+  const vec3 edge = bump_normal(m, textures, in);
+  EXPECT_LT(edge.x, -0.5f) << "the step's edge tilts the normal against the rise";
+}
+
 TEST(Detail, DisplacementChangesTheSilhouetteAndBumpDoesNot) {
   // A Catmull-Clark blob with the sine height, seen against the sky.
   auto coverage = [](detail_mode mode) {
