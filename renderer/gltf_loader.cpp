@@ -220,24 +220,36 @@ void check_unsigned(const std::string& path, const nlohmann::json& value, const 
                           " is not a non-negative integer, as glTF requires here");
 }
 
-void check_unsigned_members(const std::string& path, const nlohmann::json& value, const std::string& where) {
+// A texCoord written as a whole float (1.0) is the integer, as JSON Schema's "integer" and the scene
+// file (read_json_integer) take it; tinygltf read it as absent, set 0. Such values are written back
+// as integers for tinygltf (past 2^30 no primitive has the set: check_unsigned's values are capped
+// there too, in import_texture).
+const std::set<std::string> whole_float_members = {"texCoord"};
+
+// Returns whether a member was written back (whole_float_members), so that tinygltf must read `value`.
+bool check_unsigned_members(const std::string& path, nlohmann::json& value, const std::string& where) {
+  bool rewritten = false;
   if (value.is_array()) {
-    for (size_t i = 0; i < value.size(); ++i) check_unsigned_members(path, value[i], indexed(where, i));
-    return;
+    for (size_t i = 0; i < value.size(); ++i) rewritten |= check_unsigned_members(path, value[i], indexed(where, i));
+    return rewritten;
   }
-  if (!value.is_object()) return;
-  for (const auto& [key, member] : value.items()) {
+  if (!value.is_object()) return false;
+  for (auto&& [key, member] : value.items()) {
     const std::string at = where.empty() ? key : where + "." + key;
     if (key == "extras") continue;  // the application's own data
     if (key == "extensions" && member.is_object()) {
-      for (const auto& [name, extension] : member.items())  // others are ignored, so not checked
-        if (supported_extensions.count(name)) check_unsigned_members(path, extension, at + "." + name);
+      for (auto&& [name, extension] : member.items())  // others are ignored, so not checked
+        if (supported_extensions.count(name)) rewritten |= check_unsigned_members(path, extension, at + "." + name);
+    } else if (whole_float_members.count(key) && member.is_number_float() &&
+               read_json_integer(member, 0, std::numeric_limits<long long>::max()).fault == json_integer_fault::none) {
+      member = (unsigned long long)std::min(member.get<double>(), double(1 << 30));
+      rewritten = true;
     } else if (unsigned_members.count(key) && !member.is_structured()) {  // an animation channel's target is an object
       check_unsigned(path, member, at);
     } else if (unsigned_lists.count(key) && member.is_array()) {
       for (size_t i = 0; i < member.size(); ++i)
         if (member[i].is_number()) check_unsigned(path, member[i], indexed(at, i));
-        else check_unsigned_members(path, member[i], indexed(at, i));
+        else rewritten |= check_unsigned_members(path, member[i], indexed(at, i));
     } else if (key == "attributes" && member.is_object()) {
       for (const auto& [semantic, accessor] : member.items()) check_unsigned(path, accessor, at + "." + semantic);
     } else if (key == "targets" && member.is_array()) {  // morph targets: attribute name -> accessor
@@ -246,9 +258,10 @@ void check_unsigned_members(const std::string& path, const nlohmann::json& value
           for (const auto& [semantic, accessor] : member[i].items())
             check_unsigned(path, accessor, indexed(at, i) + "." + semantic);
     } else {
-      check_unsigned_members(path, member, at);
+      rewritten |= check_unsigned_members(path, member, at);
     }
   }
+  return rewritten;
 }
 
 // The spec allows a node a matrix or translation/rotation/scale, not both; tinygltf then reads the
@@ -551,8 +564,9 @@ tinygltf::Model load_model(const std::string& path, undecoded_images& undecoded)
   // Checks of what tinygltf would misread; a file that is not JSON is left to its message.
   nlohmann::json gltf = nlohmann::json::parse(json, json + json_size, nullptr, false);
   std::vector<longer_buffer> longer;
+  bool rewritten = false;  // members tinygltf would misread, written as it reads them
   if (!gltf.is_discarded()) {
-    check_unsigned_members(path, gltf, "");
+    rewritten = check_unsigned_members(path, gltf, "");
     check_node_transforms(path, gltf);
     check_cameras(path, gltf);
     check_samplers(path, gltf);
@@ -560,7 +574,7 @@ tinygltf::Model load_model(const std::string& path, undecoded_images& undecoded)
     longer = check_buffer_resources(path, gltf, glb);
   }
   // tinygltf wants byteLength to be what the resource holds: it is told so, and the data cut after.
-  if (!longer.empty()) {
+  if (!longer.empty() || rewritten) {
     for (const longer_buffer& buffer : longer) gltf["buffers"][buffer.index]["byteLength"] = buffer.holds;
     std::string changed = gltf.dump();
     if (glb) {

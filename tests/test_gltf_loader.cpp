@@ -1769,6 +1769,40 @@ TEST_F(GltfLoaderTest, TexturesOnTexcoord1ReadTexcoord1) {
                                    "textures (materials[0].pbrMetallicRoughness.baseColorTexture)"));
 }
 
+// "texCoord": 1.0 was refused ("not a non-negative integer") where a scene file takes 64.0 as 64; and
+// tinygltf alone would read it as absent, set 0. Now a whole float is the integer, in a core textureInfo
+// and in KHR_texture_transform; 1.5 and negative numbers are still refused, naming the key.
+TEST_F(GltfLoaderTest, WholeFloatTexCoordIsAnInteger) {
+  fs::copy_file(assets + "BoxTextured/CesiumLogoFlat.png", dir_ / "logo.png");
+  const std::string both = R"({"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 3})";
+  for (const char* material : {R"({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1.0}}})",
+                               R"({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1e0}}, "normalTexture": {"index": 0, "texCoord": 1}})",
+                               R"({"emissiveTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"texCoord": 1.0}}}})"}) {
+    scene_data scene;
+    import_gltf(write("whole.gltf", two_uv_sets_gltf(material, both)), scene, {});
+    EXPECT_FLOAT_EQ(scene.meshes.at(0).uvs.at(1).x, 1.5f) << material << ": TEXCOORD_1 is read";
+    EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings()[0];
+  }
+  scene_data zero;
+  import_gltf(write("zero.gltf", two_uv_sets_gltf(R"({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 0.0}}})", both)),
+              zero, {});
+  EXPECT_FLOAT_EQ(zero.meshes.at(0).uvs.at(1).x, 1.0f);
+  struct bad_set {
+    const char* material;
+    const char* message;
+  };
+  for (const bad_set& bad :
+       {bad_set{R"({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1.5}}})",
+                "materials[0].pbrMetallicRoughness.baseColorTexture.texCoord: value 1.5 is not a non-negative integer"},
+        bad_set{R"({"normalTexture": {"index": 0, "texCoord": -1.0}})", "materials[0].normalTexture.texCoord: value -1.0 is not a non-negative integer"},
+        bad_set{R"({"normalTexture": {"index": 0, "texCoord": -1}})", "materials[0].normalTexture.texCoord: value -1 is not a non-negative integer"},
+        bad_set{R"({"emissiveTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"texCoord": 0.5}}}})",
+                "materials[0].emissiveTexture.extensions.KHR_texture_transform.texCoord: value 0.5 is not a non-negative integer"}}) {
+    const std::string message = import_error(write("bad_set.gltf", two_uv_sets_gltf(bad.material, both)));
+    EXPECT_NE(message.find(bad.message), std::string::npos) << message;
+  }
+}
+
 // Relief's camera is perspective only (its dicing and ray cones assume one): an orthographic camera is
 // skipped with a warning that says what is used instead, and a perspective camera after it is used.
 // Orthographic cameras were skipped for a later perspective one (Relief's camera was perspective only).
