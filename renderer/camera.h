@@ -1,5 +1,5 @@
-// The camera (perspective: pinhole or thin lens; or orthographic; both with a near clip plane), its
-// rays, its projection of world points onto the film (one place, for the dicer and the render), and
+// The camera (perspective: pinhole or thin lens; or orthographic; both with near and far clip planes),
+// its rays, its projection of world points onto the film (one place, for the dicer and the render), and
 // the film size a camera's shape gives. Pixel (0, 0) is the top-left corner.
 #pragma once
 
@@ -8,6 +8,7 @@
 #include <glm/gtc/constants.hpp>
 
 #include <cmath>
+#include <limits>
 
 namespace relief {
 
@@ -25,17 +26,27 @@ struct camera_model {
   float lens_radius = 0;
   float focus_distance = 1;
   float near_clip = 0;  // along `forward`: camera rays start on this plane
+  float far_clip = 0;   // along `forward`: camera rays see nothing past this plane; 0: no far clip
   int width = 1, height = 1;
 };
 
 camera_model make_camera_model(const camera_data& camera, int width, int height);
 
-// The film's size with a width and a height asked for (--width, --height; 0: not asked) over the
-// scene's. With one side asked for, a camera made for a shape (camera_data::aspect_ratio, a glTF
-// camera's) gives the other, within [1, 2^15], as it gave both when neither was.
 struct film_size {
   int width = 0, height = 0;
+  bool clamped = false;  // a side the camera's shape gave was held within [1, max_film_side]: not that shape
 };
+
+// The default film shaped by a camera made for `aspect` (width / height, > 0): the default height and
+// the width that gives the shape; past max_film_side a side, the largest (or smallest) film of that
+// shape, and where no film of [1, max_film_side] sides has it, `clamped`. (A glTF camera's film.)
+film_size default_film_for_aspect(double aspect);
+
+// The film's size with a width and a height asked for (--width, --height; 0: not asked) over the
+// scene's. With one side asked for, a camera made for a shape (camera_data::aspect_ratio, a glTF
+// camera's) gives the other, within [1, max_film_side], as it gave both when neither was. A film that
+// could not keep the camera's shape within those bounds is warned of, naming what was asked and the
+// size used.
 film_size requested_film_size(const scene_data& scene, int width, int height);
 
 // A world point in the camera's frame: x right, y up, z along the view (in front: z > 0).
@@ -71,6 +82,13 @@ inline glm::vec2 view_half_extent(const camera_model& c, float z, float margin =
   if (c.projection == camera_projection::orthographic) return glm::vec2(c.aspect, 1) * (margin * c.half_height);
   const float sy = margin * c.tan_half_yfov;
   return glm::vec2(sy * c.aspect, sy) * z;
+}
+
+// How far along a camera ray, from its origin (on the near plane), the far clip plane lies: hits past
+// it are not seen. Infinity without a far clip.
+inline float camera_ray_far_distance(const camera_model& c, const ray_data& ray) {
+  if (!(c.far_clip > 0)) return std::numeric_limits<float>::infinity();
+  return (c.far_clip - c.near_clip) / glm::dot(ray.direction, c.forward);
 }
 
 // A ray through film position (x, y) in pixels (continuous: pixel centres at i + 0.5), lens

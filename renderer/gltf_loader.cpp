@@ -1,5 +1,6 @@
 #include "gltf_loader.h"
 
+#include "camera.h"
 #include "log.h"
 #include "obj_loader.h"
 #include "read_file.h"
@@ -1869,6 +1870,8 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
   // The aspect ratio (width / height) the camera was made for: an orthographic camera's half extents
   // give it; a perspective camera's may (absent: the viewport's).
   double aspect = 0;
+  double znear = 0;
+  std::optional<double> zfar;  // required of orthographic cameras (check_cameras), optional of perspective ones
   if (orthographic) {
     // xmag and ymag are half extents, in world units as the axes above leave a camera node's scale out;
     // not 0 (check_cameras); a negative one (which the spec advises against) is taken by its size.
@@ -1880,31 +1883,42 @@ void import_camera(import_context& ctx, int node_index, const mat4& world) {
     if (!(data.ortho_height >= 1e-9f))  // camera.ortho_height's floor: a pixel's width stays a float
       fail(ctx, camera_where + ".ymag",
            "value " + number_text(ymag) + " is too small: Relief's orthographic height is at least 1e-9");
-    data.near_clip = to_float(ctx, camera.orthographic.znear, camera_where + ".znear");
+    znear = camera.orthographic.znear;
+    zfar = camera.orthographic.zfar;
     aspect = xmag / ymag;
+    data.aspect_ratio_source = camera_where + " xmag / ymag";
   } else {
     data.yfov = float(glm::degrees(camera.perspective.yfov));  // radians, in (0, pi): check_cameras
-    data.near_clip = to_float(ctx, camera.perspective.znear, camera_where + ".znear");
+    znear = camera.perspective.znear;
+    if (camera.perspective.zfar > 0) zfar = camera.perspective.zfar;  // tinygltf's 0: absent (infinite)
     aspect = camera.perspective.aspectRatio;  // > 0 where given, else 0: check_cameras
+    data.aspect_ratio_source = camera_where + ".aspectRatio";
+  }
+  // The clip planes, as Blender's importer sets clip start and end: znear in [0, max_near_clip] as
+  // camera.near_clip, zfar (> znear: check_cameras) still above it as floats.
+  if (znear > max_near_clip)
+    fail(ctx, camera_where + ".znear",
+         "value " + number_text(znear) + " is above " + number_text(max_near_clip) +
+             ", the farthest near clip Relief takes (as camera.near_clip)");
+  data.near_clip = to_float(ctx, znear, camera_where + ".znear");
+  if (zfar) {
+    data.far_clip = to_float(ctx, *zfar, camera_where + ".zfar");
+    if (!(data.far_clip > data.near_clip))
+      fail(ctx, camera_where + ".zfar",
+           "value " + number_text(*zfar) + " is not above znear (" + number_text(znear) + ") as a 32-bit float");
   }
   data.aspect_ratio = float(aspect);
   ctx.scene.camera = data;
 
-  // The camera's aspect ratio shapes a film still at its default size: the default height, and the
-  // width that gives the ratio. A size set after loading (--width and --height) wins.
+  // The camera's aspect ratio shapes a film still at its default size. A size set after loading
+  // (--width and --height) wins; where the shape cannot be met, requested_film_size says so, once the
+  // size is final.
   const film_settings defaults;
   film_settings& film = ctx.scene.film;
   if (!(aspect > 0) || film.width != defaults.width || film.height != defaults.height) return;
-  constexpr double largest = 1 << 15;  // the largest film side --width and a scene file's film take
-  double width = std::round(defaults.height * aspect), height = defaults.height;
-  if (width > largest) width = largest, height = std::max(1.0, std::round(largest / aspect));
-  if (width < 1) width = 1, height = std::min(largest, std::round(1 / aspect));
-  film.width = int(width);
-  film.height = int(height);
-  if (std::abs(width / height / aspect - 1) > 0.01)
-    warn(ctx, camera_where + (orthographic ? ": xmag / ymag " : ".aspectRatio: ") + number_text(aspect) +
-                  " cannot be met within " + std::to_string(int(largest)) + " pixels a side; the film is " +
-                  std::to_string(film.width) + "x" + std::to_string(film.height));
+  const film_size shaped = default_film_for_aspect(aspect);
+  film.width = shaped.width;
+  film.height = shaped.height;
 }
 
 void import_light(import_context& ctx, int node_index, const mat4& world) {

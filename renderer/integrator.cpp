@@ -138,6 +138,8 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
   const int max_bounces = options.max_bounces;
   // Camera rays start on the near clip plane: the cone is already that wide there.
   const float near_distance = rs.camera.near_clip > 0 ? rs.camera.near_clip / glm::dot(camera_ray.direction, rs.camera.forward) : 0;
+  // And see nothing past the far clip plane (Cycles' clip end): a hit there is a miss, through cut-outs too.
+  const float far_distance = camera_ray_far_distance(rs.camera, camera_ray);
   float cone_width = pixel.width + pixel.spread * near_distance, cone_spread = pixel.spread;
   const bool filtered = pixel.width > 0 || pixel.spread > 0;
   vec3 radiance(0), throughput(1);
@@ -151,7 +153,9 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     bool camera = depth == 0;
     ray_hit hit = camera_hit ? *camera_hit : rs.embree->intersect(origin, direction, 0, infinity);
     camera_hit = nullptr;  // only the first ray was traced by the caller
-    rays.trace(origin, direction, infinity, camera && crossings == 0 ? ray_kind::camera : ray_kind::bounce, false);
+    if (camera && hit.object >= 0 && crossed + hit.t > far_distance) hit = ray_hit{};
+    rays.trace(origin, direction, camera ? far_distance - crossed : infinity,
+               camera && crossings == 0 ? ray_kind::camera : ray_kind::bounce, false);
     // Rect and sphere lights are not in the Embree scene and are invisible to camera rays, as in Cycles.
     if (!camera && rs.lights.has_area_lights)
       radiance += throughput * area_lights_along(rs, origin, direction, hit.object >= 0 ? hit.t : infinity, crossed, previous_pdf);

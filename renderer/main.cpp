@@ -82,8 +82,8 @@ struct scene_options {
 
   void add_to(CLI::App* app) {
     app->add_option("scene", scene, "Scene file (.json, .gltf, .glb, .obj)")->required();
-    app->add_option("--width", width, "Image width (overrides film.width)")->check(integer)->check(CLI::Range(1, 1 << 15));
-    app->add_option("--height", height, "Image height (overrides film.height)")->check(integer)->check(CLI::Range(1, 1 << 15));
+    app->add_option("--width", width, "Image width (overrides film.width)")->check(integer)->check(CLI::Range(1, max_film_side));
+    app->add_option("--height", height, "Image height (overrides film.height)")->check(integer)->check(CLI::Range(1, max_film_side));
     app->add_option("--dicing-rate", dicing_rate, "Target tessellated edge length in pixels (overrides render.dicing_rate)")
         ->check(CLI::Range(1e-3, 1e4))
         ->check(not_nan);
@@ -809,8 +809,8 @@ int main(int argc, char** argv) {
   compare_app->add_option("-o,--output", compare.output, "Output folder")->capture_default_str()->check(not_empty);
   compare_app->add_option("--modes", compare.modes, "Comma-separated detail modes")->capture_default_str();
   compare_app->add_option("--spp", compare.spp, "Samples per pixel (overrides render.spp)")->check(integer)->check(CLI::Range(1, 1 << 24));
-  compare_app->add_option("--width", compare.width, "Image width")->check(integer)->check(CLI::Range(1, 1 << 15));
-  compare_app->add_option("--height", compare.height, "Image height")->check(integer)->check(CLI::Range(1, 1 << 15));
+  compare_app->add_option("--width", compare.width, "Image width")->check(integer)->check(CLI::Range(1, max_film_side));
+  compare_app->add_option("--height", compare.height, "Image height")->check(integer)->check(CLI::Range(1, max_film_side));
   compare_app->add_option("--threads", compare.threads, "Worker threads per render")->check(integer)->check(CLI::Range(1, 4096));
   compare_app->add_option("--seed", compare.seed, "Random seed")->check(integer)->check(CLI::Range(0LL, 0x7fffffffLL));
   compare_app->add_option("--dicing-rate", compare.dicing_rate, "Target tessellated edge length in pixels")

@@ -151,13 +151,23 @@ struct camera_data {
   // above in order.)
   camera_projection projection = camera_projection::perspective;
   float ortho_height = 2;  // the film's full vertical extent in world units (orthographic)
+  // Extension: camera rays see nothing farther than this along the view direction, a plane (glTF's
+  // zfar, Blender's clip end): what lies past it is a miss, the background. 0: no far clip.
+  float far_clip = 0;
+  std::string aspect_ratio_source = {};  // where aspect_ratio came from, for messages: "cameras[0].perspective.aspectRatio"
 };
+
+// The farthest near clip a camera takes (camera.near_clip, a glTF camera's znear).
+constexpr float max_near_clip = 1e9f;
 
 struct film_settings {
   int width = 640;
   int height = 480;
   pixel_filter filter = pixel_filter::box;
 };
+
+// The largest film side: a scene file's film, --width and --height, and a side a camera's shape gives.
+constexpr int max_film_side = 1 << 15;
 
 struct render_settings {
   int spp = 64;

@@ -76,6 +76,17 @@ static nlohmann::json object_json(const scene_data& scene, const render_object& 
   return j;
 }
 
+// The camera's projection, its extent (yfov or ortho_height) and its clip planes: what decides what a
+// render sees besides the film. far_clip is null without one.
+static nlohmann::json camera_json(const camera_data& camera) {
+  nlohmann::json j = {{"projection", enum_to_name(camera.projection)}};
+  if (camera.projection == camera_projection::orthographic) j["ortho_height"] = camera.ortho_height;
+  else j["yfov"] = camera.yfov;
+  j["near_clip"] = camera.near_clip;
+  j["far_clip"] = camera.far_clip > 0 ? nlohmann::json(camera.far_clip) : nlohmann::json(nullptr);
+  return j;
+}
+
 std::string scene_info_json(const scene_data& scene, const render_scene& rs, double prepare_seconds, int max_level_override) {
   nlohmann::json objects = nlohmann::json::array();
   size_t vertices = 0, triangles = 0, bytes = 0;
@@ -88,6 +99,7 @@ std::string scene_info_json(const scene_data& scene, const render_scene& rs, dou
   }
   nlohmann::json j = {{"scene", scene.path},
                       {"film", {{"width", rs.camera.width}, {"height", rs.camera.height}}},
+                      {"camera", camera_json(scene.camera.value_or(camera_data{}))},
                       {"dicing_rate", scene.render.dicing_rate},
                       {"objects", objects},
                       {"totals", {{"vertices", vertices}, {"triangles", triangles},
@@ -101,6 +113,14 @@ std::string scene_info_text(const scene_data& scene, const render_scene& rs, dou
   std::ostringstream out;
   out << scene.path << ": " << rs.camera.width << "x" << rs.camera.height << ", dicing rate "
       << scene.render.dicing_rate << " px\n";
+  const auto& camera = j["camera"];
+  out << "  camera: " << camera["projection"].get<std::string>();
+  if (camera.contains("yfov")) out << ", yfov " << camera["yfov"].get<float>() << " degrees";
+  else out << ", ortho_height " << camera["ortho_height"].get<float>();
+  out << ", near clip " << camera["near_clip"].get<float>() << ", far clip ";
+  if (camera["far_clip"].is_null()) out << "none";
+  else out << camera["far_clip"].get<float>();
+  out << "\n";
   for (const auto& o : j["objects"]) {
     const auto& c = o["cage"];
     out << "  " << o["name"].get<std::string>() << " (" << o["scheme"].get<std::string>() << ")\n";

@@ -30,7 +30,6 @@ namespace fs = std::filesystem;
 namespace {
 
 // Limits past which a value is an error rather than a long wait (see README, "Limits").
-constexpr int max_film_size = 1 << 15;
 constexpr int max_subdivision_level = 12;
 
 std::string lowercase_extension(const std::string& path) {
@@ -157,7 +156,8 @@ void require_mesh_file(const json_reader& r, const std::string& file, const std:
 
 camera_data read_camera(const json_reader& r, const json& j) {
   r.check_keys(j, "camera",
-               {"from", "to", "up", "projection", "yfov", "ortho_height", "aperture", "focus_distance", "near_clip"});
+               {"from", "to", "up", "projection", "yfov", "ortho_height", "aperture", "focus_distance", "near_clip",
+                "far_clip"});
   camera_data c;
   if (j.contains("from")) c.from = r.vector<3>(j["from"], "camera.from");
   if (j.contains("to")) c.to = r.vector<3>(j["to"], "camera.to");
@@ -172,7 +172,14 @@ camera_data read_camera(const json_reader& r, const json& j) {
   if (j.contains("aperture")) c.aperture = r.number_in(j["aperture"], "camera.aperture", 0, 1e6);
   if (j.contains("focus_distance"))
     c.focus_distance = r.number_in(j["focus_distance"], "camera.focus_distance", 0, 1e9);
-  if (j.contains("near_clip")) c.near_clip = r.number_in(j["near_clip"], "camera.near_clip", 0, 1e9);
+  if (j.contains("near_clip")) c.near_clip = r.number_in(j["near_clip"], "camera.near_clip", 0, max_near_clip);
+  if (j.contains("far_clip")) {
+    // Absent is no far clip; given, a plane beyond the near one (0 is not "none" here: it would see nothing).
+    c.far_clip = float(r.number(j["far_clip"], "camera.far_clip"));
+    if (!(c.far_clip > c.near_clip))
+      r.fail("camera.far_clip", "value " + j["far_clip"].dump() + " is not above near_clip (" +
+                                    (j.contains("near_clip") ? j["near_clip"].dump() : "0") + "): camera rays would see nothing");
+  }
   // Keys the projection does not use are said, not refused: a camera switched to orthographic (as in
   // Blender, whose lens settings stay) still renders, as a pinhole.
   if (c.projection == camera_projection::orthographic) {
@@ -195,8 +202,8 @@ camera_data read_camera(const json_reader& r, const json& j) {
 film_settings read_film(const json_reader& r, const json& j) {
   r.check_keys(j, "film", {"width", "height", "filter"});
   film_settings f;
-  if (j.contains("width")) f.width = r.integer_in(j["width"], "film.width", 1, max_film_size);
-  if (j.contains("height")) f.height = r.integer_in(j["height"], "film.height", 1, max_film_size);
+  if (j.contains("width")) f.width = r.integer_in(j["width"], "film.width", 1, max_film_side);
+  if (j.contains("height")) f.height = r.integer_in(j["height"], "film.height", 1, max_film_side);
   if (j.contains("filter")) f.filter = r.enumeration<pixel_filter>(j["filter"], "film.filter");
   return f;
 }

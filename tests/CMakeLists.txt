@@ -207,6 +207,20 @@ relief_cli_test(width_not_an_integer 2 "--width: '1.5' is not an integer" info s
 # when neither is asked for (the other side came from the default film: 960x480).
 relief_cli_test(gltf_width_keeps_camera_aspect 0 "gltf_wide_camera.gltf: 960x540," info tests/scenes/gltf_wide_camera.gltf --width 960)
 relief_cli_test(gltf_height_keeps_camera_aspect 0 "gltf_wide_camera.gltf: 1920x1080," info tests/scenes/gltf_wide_camera.gltf --height 1080)
+# A side the camera's shape gives is held within [1, 32768], and said with the size used (a tiny
+# aspectRatio with --width 100 gave 100x32768 without a word, and the import's warning named a 1x32768 film).
+relief_cli_test(gltf_clamped_film_side_warns 0
+                "warning: .*gltf_thin_camera.gltf: cameras\\[0\\]\\.perspective\\.aspectRatio 1e-05 with --width 100 asks for a height of 1e\\+07 pixels, outside \\[1, 32768\\]; the film is 100x32768, not the camera's shape"
+                info tests/scenes/gltf_thin_camera.gltf --width 100)
+# info shows the camera's projection, its yfov or ortho_height, and its clip planes (a glTF camera's
+# znear and zfar; camera.near_clip and camera.far_clip).
+relief_cli_test(info_gltf_camera 0 "  camera: perspective, yfov 45\\.8366 degrees, near clip 0\\.1, far clip 100"
+                info tests/scenes/gltf_thin_camera.gltf --width 64 --height 64)
+relief_cli_test(info_orthographic_camera 0 "  camera: orthographic, ortho_height 3, near clip 0\\.5, far clip 4" info tests/scenes/far_clip.json)
+relief_cli_test(info_default_camera_clips 0 "  camera: perspective, yfov [0-9.]+ degrees, near clip 0, far clip none" info scenes/tests/materials.json)
+relief_cli_test(info_camera_json 0 "\"camera\": {[^}]*\"far_clip\": 4\\.0,[^}]*\"projection\": \"orthographic\"" info tests/scenes/far_clip.json --json)
+relief_cli_test(far_clip_below_near 1 "far_clip_below_near\\.json: camera\\.far_clip: value 1 is not above near_clip \\(2\\)"
+                render tests/bad_inputs/far_clip_below_near.json -o ${out}/far_clip_below_near.exr --quiet)
 # CLI11's ranges let NaN through; number options refuse it, and thresholds below 0.
 relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info scenes/tests/materials.json --dicing-rate nan)
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)

@@ -2,6 +2,8 @@
 
 #include "camera.h"
 #include "embree_scene.h"
+#include "film.h"
+#include "integrator.h"
 #include "log.h"
 #include "render_scene.h"
 #include "scene_loader.h"
@@ -1676,6 +1678,101 @@ TEST_F(GltfLoaderTest, CameraRaysStartAtZnear) {
     ASSERT_GE(hit.object, 0);
     EXPECT_NEAR((ray.origin + hit.t * ray.direction).z, 0, 1e-4f) << "the quad at z = 1 is nearer than znear";
   }
+}
+
+// A camera's zfar was checked (above znear) but never applied: a quad 2 in front of a camera with zfar
+// 1.5 was rendered. Now it is the far clip, as Blender's importer makes it the clip end: past it camera
+// rays miss and show the sky, exactly; without zfar (perspective's is optional) nothing is clipped.
+TEST_F(GltfLoaderTest, CameraZfarIsTheFarClip) {
+  quad_buffer buffer;
+  auto camera_file = [&](const std::string& name, const std::string& camera) {
+    return write(name, quad_gltf(buffer, 4, strip_mesh, R"("cameras": [)" + camera + R"(],
+        "nodes": [{"mesh": 0, "translation": [0, 0, 1]}, {"camera": 0, "translation": [0.5, 0.5, 3]}])"));
+  };
+  auto render = [&](const std::string& path) {
+    scene_data scene = load_scene(path);
+    auto rs = prepare_render_scene(scene, 8, 8);
+    render_options options;
+    options.spp = 2;
+    options.quiet = true;
+    render_stats stats;
+    return std::pair<scene_data, film>(scene, render_image(*rs, options, stats));
+  };
+  const std::string perspective = R"({"type": "perspective", "perspective": {"yfov": 0.3, "znear": 0.1)";
+  for (const std::string& camera : {perspective + R"(, "zfar": 1.5}})",
+                                    std::string(R"({"type": "orthographic", "orthographic": {"xmag": 0.4, "ymag": 0.4, "znear": 0.1, "zfar": 1.5}})")}) {
+    const auto [scene, clipped] = render(camera_file("near_far.gltf", camera));
+    EXPECT_FLOAT_EQ(scene.camera->far_clip, 1.5f) << camera;
+    EXPECT_FLOAT_EQ(scene.camera->near_clip, 0.1f) << camera;
+    for (size_t i = 0; i < clipped.color.size(); ++i) {
+      ASSERT_EQ(clipped.color[i], scene.environment.color) << camera << ": pixel " << i << " is not the sky";
+      ASSERT_EQ(clipped.depth[i], background_depth) << camera;
+    }
+  }
+  for (const std::string& camera : {perspective + R"(, "zfar": 2.5}})", perspective + "}}"}) {
+    const auto [scene, seen] = render(camera_file("far.gltf", camera));
+    EXPECT_NEAR(seen.depth[4 * 8 + 4], 2, 1e-4f) << camera << ": the quad is nearer than zfar";
+    EXPECT_NE(seen.color[4 * 8 + 4], scene.environment.color) << camera;
+  }
+  const auto [unclipped, ignored] = render(camera_file("no_zfar.gltf", perspective + "}}"));
+  EXPECT_EQ(unclipped.camera->far_clip, 0) << "no zfar: no far clip";
+
+  // znear is a near_clip: past camera.near_clip's largest, 1e9, it is refused as the scene file refuses
+  // it (a znear of 1e12 was taken); a zfar that is not above znear as a float is refused too.
+  std::string message = import_error(camera_file("far_znear.gltf", R"({"type": "perspective", "perspective": {"yfov": 0.3, "znear": 1e12}})"));
+  EXPECT_NE(message.find("cameras[0].perspective.znear: value 1e+12 is above 1e+09, the farthest near clip Relief takes"),
+            std::string::npos) << message;
+  message = import_error(camera_file("far_znear_ortho.gltf",
+                                     R"({"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 2e9, "zfar": 3e9}})"));
+  EXPECT_NE(message.find("cameras[0].orthographic.znear: value 2e+09 is above 1e+09"), std::string::npos) << message;
+  message = import_error(camera_file("close_zfar.gltf", perspective + R"(, "zfar": 0.100000001}})"));
+  EXPECT_NE(message.find("cameras[0].perspective.zfar: value 0.1 is not above znear (0.1) as a 32-bit float"), std::string::npos)
+      << message;
+}
+
+// A tiny aspectRatio with --width 100 gave a 100x32768 film without a word, and the warning said at
+// import ("the film is 1x32768") was wrong once --width or --height was given. Now the warning is said
+// where the size is final, naming the camera's key, what was asked and the size used.
+TEST_F(GltfLoaderTest, FilmSizeClampsAreWarnedOfWithTheFinalSize) {
+  quad_buffer buffer;
+  const std::string path = write("thin_camera.gltf", quad_gltf(buffer, 4, strip_mesh, R"(
+      "cameras": [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1, "aspectRatio": 1e-5}}],
+      "nodes": [{"mesh": 0}, {"camera": 0, "translation": [0, 0, 3]}])"));
+  const scene_data scene = load_scene(path);
+  EXPECT_EQ(scene.film.width, 1);
+  EXPECT_EQ(scene.film.height, 32768);
+  EXPECT_TRUE(recorded_warnings().empty()) << "said at import: " << recorded_warnings()[0];
+
+  film_size size = requested_film_size(scene, 100, 0);
+  EXPECT_EQ(size.width, 100);
+  EXPECT_EQ(size.height, 32768);
+  EXPECT_TRUE(size.clamped);
+  EXPECT_TRUE(any_warning_contains("thin_camera.gltf: cameras[0].perspective.aspectRatio 1e-05 with --width 100 asks for a height "
+                                   "of 1e+07 pixels, outside [1, 32768]; the film is 100x32768, not the camera's shape"))
+      << (recorded_warnings().empty() ? "no warning" : recorded_warnings()[0]);
+  clear_recorded_warnings();
+  size = requested_film_size(scene, 0, 0);  // neither asked for: the shaped film, and why it is not the shape
+  EXPECT_EQ(size.width, 1);
+  EXPECT_EQ(size.height, 32768);
+  EXPECT_TRUE(any_warning_contains("thin_camera.gltf: cameras[0].perspective.aspectRatio 1e-05 cannot be met within 32768 "
+                                   "pixels a side; the film is 1x32768"))
+      << (recorded_warnings().empty() ? "no warning" : recorded_warnings()[0]);
+  clear_recorded_warnings();
+  size = requested_film_size(scene, 100, 100);  // both asked for: no shape to keep, nothing to say
+  EXPECT_FALSE(size.clamped);
+  EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings()[0];
+  size = requested_film_size(scene, 0, 1);  // a width of 1e-5 pixels: held at 1
+  EXPECT_EQ(size.width, 1);
+  EXPECT_TRUE(any_warning_contains("with --height 1 asks for a width of 1e-05 pixels, outside [1, 32768]; the film is 1x1"))
+      << (recorded_warnings().empty() ? "no warning" : recorded_warnings()[0]);
+  clear_recorded_warnings();
+  scene_data wide = scene;  // an over-size request of an ordinary shape: clamped, and said
+  wide.camera->aspect_ratio = 2;
+  wide.camera->aspect_ratio_source = "cameras[0].orthographic xmag / ymag";
+  size = requested_film_size(wide, 0, 20000);
+  EXPECT_EQ(size.width, 32768);
+  EXPECT_TRUE(any_warning_contains("cameras[0].orthographic xmag / ymag 2 with --height 20000 asks for a width of 40000 pixels"))
+      << (recorded_warnings().empty() ? "no warning" : recorded_warnings()[0]);
 }
 
 // With --width or --height alone, the other side came from the default film (640 x 480), not from the

@@ -257,6 +257,87 @@ TEST(Render, NearClipHidesNearGeometryAndKeepsDepthFromTheCamera) {
   }
 }
 
+// camera.far_clip was not in the scene format, and a glTF camera's zfar was checked but never applied.
+// Now camera rays see nothing past the far plane, as Cycles' clip end: a floor 5 below the camera,
+// with far_clip 4, renders as the sky exactly (a miss: the background, no depth), pinhole, thin lens
+// or orthographic; with far_clip 6 it is seen, lit by bounce rays that the far clip does not stop.
+TEST(Render, FarClipShowsTheBackgroundPastThePlane) {
+  scene_data s;
+  s.meshes.push_back(ground_quad(10));
+  s.materials.push_back(diffuse(vec3(0.5f)));
+  object_data o;
+  o.mesh = 0;
+  o.material = 0;
+  s.objects.push_back(o);
+  const vec3 sky(0.25f, 0.5f, 0.75f);
+  s.environment.color = sky;
+  s.camera = camera_data{{0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 30};
+  s.camera->focus_distance = 5;
+  render_options options;
+  options.spp = 4;
+  options.max_bounces = 2;
+  options.quiet = true;
+  render_stats stats;
+  struct lens_case {
+    camera_projection projection;
+    float aperture;
+  };
+  for (const lens_case& lens : {lens_case{camera_projection::perspective, 0}, lens_case{camera_projection::perspective, 0.5f},
+                                lens_case{camera_projection::orthographic, 0}}) {
+    s.camera->projection = lens.projection;
+    s.camera->aperture = lens.aperture;
+    s.camera->near_clip = 1;  // rays start 1 along the view: the far plane is still 4 (or 6) from the camera
+    const std::string name = std::string(enum_to_name(lens.projection)) + " aperture " + std::to_string(lens.aperture);
+    s.camera->far_clip = 4;
+    auto clipped = prepare_render_scene(s, 8, 8);
+    film f = render_image(*clipped, options, stats);
+    for (size_t i = 0; i < f.color.size(); ++i) {
+      ASSERT_EQ(f.color[i], sky) << name << ", pixel " << i;
+      ASSERT_EQ(f.depth[i], background_depth) << name << ", pixel " << i;
+    }
+    s.camera->far_clip = 6;
+    auto seen = prepare_render_scene(s, 8, 8);
+    f = render_image(*seen, options, stats);
+    EXPECT_NEAR(f.depth[4 * 8 + 4], 5, 1e-3) << name;
+    EXPECT_NE(f.color[4 * 8 + 4], sky) << name;
+    EXPECT_GT(mean_color(f), 0.05) << name << ": the floor is lit by the sky through bounce rays";
+  }
+  // A far clip past everything renders what no far clip renders, bit for bit.
+  s.camera = camera_data{{0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 30};
+  const film none = render_image(*prepare_render_scene(s, 8, 8), options, stats);
+  s.camera->far_clip = 1e30f;
+  const film far = render_image(*prepare_render_scene(s, 8, 8), options, stats);
+  EXPECT_EQ(std::memcmp(none.color.data(), far.color.data(), none.color.size() * sizeof(vec3)), 0);
+  EXPECT_EQ(std::memcmp(none.depth.data(), far.depth.data(), none.depth.size() * sizeof(float)), 0);
+}
+
+// A scene file's camera.far_clip: a finite number above near_clip (absent: no far clip); anything else
+// fails naming the key.
+TEST(Camera, FarClipIsReadAndChecked) {
+  const camera_data c = parse_scene_json(R"({ "relief": 1, "camera": { "near_clip": 0.5, "far_clip": 6 } })", "far.json").camera.value();
+  EXPECT_FLOAT_EQ(c.far_clip, 6);
+  EXPECT_FLOAT_EQ(make_camera_model(c, 4, 4).far_clip, 6);
+  EXPECT_EQ(parse_scene_json(R"({ "relief": 1, "camera": { } })", "none.json").camera->far_clip, 0) << "absent: no far clip";
+  struct bad_far {
+    const char* camera;
+    const char* message;
+  };
+  for (const bad_far& bad : {bad_far{R"("far_clip": "far")", "camera.far_clip: expected a number"},
+                             bad_far{R"("far_clip": 0)", "camera.far_clip: value 0 is not above near_clip (0)"},
+                             bad_far{R"("far_clip": -3)", "camera.far_clip: value -3 is not above near_clip (0)"},
+                             bad_far{R"("near_clip": 2, "far_clip": 2)", "camera.far_clip: value 2 is not above near_clip (2)"},
+                             bad_far{R"("near_clip": 2, "far_clip": 1)", "camera.far_clip: value 1 is not above near_clip (2)"},
+                             bad_far{R"("far_clip": 1e39)", "camera.far_clip: value 1e+39 does not fit a 32-bit float"}}) {
+    try {
+      parse_scene_json(std::string(R"({ "relief": 1, "camera": { )") + bad.camera + " } }", "bad_far.json");
+      ADD_FAILURE() << bad.camera << " was taken";
+    } catch (const scene_error& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.message), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad_far.json"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // An orthographic camera sees a plane facing it at one size from any distance: a square of side 1
 // under ortho_height 4 on a 64 x 64 film covers 16 x 16 pixels, from 2 or from 200 above it, its depth
 // is the camera's height all over, and its texture is filtered over a pixel's width (the camera's ray
