@@ -151,8 +151,8 @@ std::vector<regress_case> read_suite(const std::string& suite) {
       check_keys(path, at, j["render"], {"width", "height", "detail", "subdivision", "dicing_rate", "max_bounces"});
       c.render = j["render"];
       // Kept as integers: 64.0 and 64 are one override (plan_updates compares them, messages show them).
-      if (c.render.contains("width")) c.render["width"] = r.integer_in(c.render["width"], at + ".width", 1, 1 << 15);
-      if (c.render.contains("height")) c.render["height"] = r.integer_in(c.render["height"], at + ".height", 1, 1 << 15);
+      if (c.render.contains("width")) c.render["width"] = r.integer_in(c.render["width"], at + ".width", 1, max_film_side);
+      if (c.render.contains("height")) c.render["height"] = r.integer_in(c.render["height"], at + ".height", 1, max_film_side);
       if (c.render.contains("max_bounces")) c.render["max_bounces"] = r.integer_in(c.render["max_bounces"], at + ".max_bounces", 0, 1024);
       if (c.render.contains("dicing_rate")) {
         const json& v = c.render["dicing_rate"];
