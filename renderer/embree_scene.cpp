@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -179,7 +180,7 @@ struct embree_scene::subdivision_record {
     return displace(face, interpolate(geometry, has_uv, face, u, v));
   }
   std::mutex error_mutex;
-  std::string error;  // the first exception a displacement callback caught
+  std::exception_ptr error;  // the first exception a displacement callback caught
 };
 
 embree_scene::~embree_scene() {
@@ -373,9 +374,9 @@ void embree_scene::add_subdivision_object(const embree_subdivision_cage& cage, c
           vec3 p = r->displaced_point(args->primID, args->u[i], args->v[i]);
           args->P_x[i] = p.x, args->P_y[i] = p.y, args->P_z[i] = p.z;
         }
-      } catch (const std::exception& e) {
+      } catch (...) {
         std::lock_guard<std::mutex> lock(r->error_mutex);
-        if (r->error.empty()) r->error = e.what();
+        if (!r->error) r->error = std::current_exception();
       }
     });
   }
@@ -408,7 +409,7 @@ void embree_scene::commit() {
   rtcCommitScene(scene_);
   check_device(device_);
   for (const auto& record : subdivisions_)
-    if (record && !record->error.empty()) throw std::runtime_error("displacement failed: " + record->error);
+    if (record && record->error) std::rethrow_exception(record->error);
 }
 
 // The object a hit belongs to: its instance's ID, or, for a triangle mesh in the top-level scene
@@ -430,7 +431,10 @@ static RTCRay make_ray(vec3 origin, vec3 direction, float tmin, float tmax) {
   return ray;
 }
 
+static bool traceable(vec3 origin, vec3 direction) { return within_embree_range(origin) && within_embree_range(direction); }
+
 ray_hit embree_scene::intersect(vec3 origin, vec3 direction, float tmin, float tmax) const {
+  if (!traceable(origin, direction)) return {};
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit query;
@@ -456,7 +460,7 @@ void embree_scene::intersect8(int count, const vec3* origins, const vec3* direct
   alignas(32) RTCRayHit8 query;
   alignas(32) int valid[8];
   for (int k = 0; k < 8; ++k) {
-    bool active = k < count;
+    bool active = k < count && traceable(origins[k], directions[k]);
     valid[k] = active ? -1 : 0;
     vec3 o = active ? origins[k] : vec3(0), d = active ? directions[k] : vec3(0, 0, 1);
     query.ray.org_x[k] = o.x, query.ray.org_y[k] = o.y, query.ray.org_z[k] = o.z;
@@ -480,6 +484,7 @@ void embree_scene::intersect8(int count, const vec3* origins, const vec3* direct
 }
 
 bool embree_scene::occluded(vec3 origin, vec3 direction, float tmin, float tmax) const {
+  if (!traceable(origin, direction)) return true;  // no light along a ray that cannot be traced
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray = make_ray(origin, direction, tmin, tmax);

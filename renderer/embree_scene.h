@@ -7,6 +7,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -20,6 +21,14 @@ struct ray_hit {
   float b1 = 0, b2 = 0;  // barycentrics of vertices 1 and 2; Embree's face (u, v) on subdivision objects
   vec3 ng = {0, 0, 0};   // Embree's geometric normal, unnormalised, object space (read on subdivision and curve objects)
 };
+
+// Embree rejects rays whose origin or direction has a coordinate past about 1.8e18 (its FLT_LARGE), or
+// not finite, and Debian's build aborts on them: ray origins are the camera and points on the
+// geometry, both kept within 1e18, and the queries below answer such a ray as a miss (occluded) themselves.
+inline bool within_embree_range(vec3 p) {
+  constexpr float limit = 1e18f;
+  return std::abs(p.x) <= limit && std::abs(p.y) <= limit && std::abs(p.z) <= limit;  // false for NaN
+}
 
 // A Catmull-Clark cage for Embree's own subdivision geometry (RTC_GEOMETRY_TYPE_SUBDIVISION).
 struct embree_subdivision_cage {
@@ -43,7 +52,7 @@ struct subdivision_point {
   bool has_uv = false;
 };
 // Displacement for Embree to apply at commit: the displaced position of a limit point. Called on
-// Embree's threads; it must not throw (errors are reported after the commit).
+// Embree's threads; what it throws is rethrown by commit (the first exception).
 using subdivision_displacement = std::function<vec3(unsigned face, const subdivision_point&)>;
 
 class embree_scene {

@@ -27,10 +27,15 @@ constexpr int tile_size = 16;
 constexpr int packet_size = 8;  // camera rays per rtcIntersect8
 constexpr int min_packet = 4;   // fewer go one by one: as a packet, 1-3 spp closeup renders took 2-4% longer
 
+// What ray margins near `p` are relative to: its coordinates (a float's spacing grows with them), and at
+// least the scene's floor (render_scene::ray_offset_floor).
+static float margin_scale(const render_scene& rs, vec3 p) {
+  return std::max({rs.ray_offset_floor, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+}
+
 // Moves a ray origin off the surface along the geometric normal, to the side the ray leaves by.
-static vec3 offset_origin(vec3 p, vec3 ng, vec3 direction) {
-  float scale = std::max({1.0f, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-  float eps = 1e-4f * scale;
+static vec3 offset_origin(const render_scene& rs, vec3 p, vec3 ng, vec3 direction) {
+  float eps = 1e-4f * margin_scale(rs, p);
   return p + ng * (glm::dot(direction, ng) > 0 ? eps : -eps);
 }
 
@@ -55,7 +60,7 @@ struct ray_origins {
   bool has_lifted = false;
   vec3 lifted{0};
   vec3 operator()(vec3 wi, bool lift) {
-    if (!lift) return offset_origin(sp.position, ng, wi);
+    if (!lift) return offset_origin(rs, sp.position, ng, wi);
     if (!has_lifted) lifted = lifted_origin(), has_lifted = true;
     return lifted;
   }
@@ -69,7 +74,7 @@ struct ray_origins {
       positions[k] = mesh.positions[tri[k]];
       normals[k] = side * glm::normalize(mesh.normals[tri[k]]);
     }
-    return offset_origin(hanika_shadow_origin(sp.position, sp.barycentric, positions, normals), ng, wo);
+    return offset_origin(rs, hanika_shadow_origin(sp.position, sp.barycentric, positions, normals), ng, wo);
   }
 };
 
@@ -92,7 +97,7 @@ static float shadow_transmittance(const render_scene& rs, vec3 origin, vec3 dire
     if (!has_cutout(m)) return 0;
     transmittance *= 1 - eval_opacity(m, rs.textures, shading_uv{sp.uv, {}, sp.color});
     if (transmittance <= 0) return 0;
-    origin = offset_origin(sp.position, sp.geometric_normal, direction);
+    origin = offset_origin(rs, sp.position, sp.geometric_normal, direction);
     if (bounded) {
       tmax = glm::dot(end - origin, direction);
       if (!(tmax > 0)) return transmittance;
@@ -179,7 +184,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
     if (has_cutout(material) && crossings < 64) {
       float opacity = eval_opacity(material, rs.textures, at);
       if (opacity < 1 && (opacity <= 0 || sampler.next_1d() >= opacity)) {
-        origin = offset_origin(sp.position, sp.geometric_normal, direction);
+        origin = offset_origin(rs, sp.position, sp.geometric_normal, direction);
         cone_width = width;
         crossed += hit.t;
         ++crossings;
@@ -258,8 +263,7 @@ vec3 trace_path(const render_scene& rs, const ray_data& camera_ray, pixel_sample
           vec3 to = target - shadow_origin;
           float length = glm::length(to);
           shadow_direction = to / length;
-          float scale = std::max({1.0f, std::abs(target.x), std::abs(target.y), std::abs(target.z)});
-          tmax = length - 2e-4f * scale;
+          tmax = length - 2e-4f * margin_scale(rs, target);
         }
         float visible = tmax > 0 ? shadow_transmittance(rs, shadow_origin, shadow_direction, tmax, rays) : 1.0f;
         if (visible > 0) {

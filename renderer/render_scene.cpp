@@ -4,7 +4,9 @@
 
 #include "log.h"
 #include "normal_bake.h"
+#include "sampling.h"
 #include "scene_error.h"
+#include "scene_loader.h"
 #include "tangents.h"
 #include "texture_loader.h"
 
@@ -19,13 +21,6 @@
 #include <map>
 
 namespace relief {
-
-// Embree rejects rays whose origin has a coordinate past about 1.8e18 (its FLT_LARGE; Debian's build
-// aborts on them): ray origins are the camera and points on the geometry, both kept within 1e18.
-static bool within_embree_range(vec3 p) {
-  constexpr float limit = 1e18f;
-  return std::abs(p.x) <= limit && std::abs(p.y) <= limit && std::abs(p.z) <= limit;
-}
 
 // The tessellator's bookkeeping (patch derivatives and coordinates, shared-point ids) is for tests and
 // tools; shading interpolates the rest. 36 bytes a vertex back before rendering.
@@ -533,22 +528,29 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
     }
     subdivision_displacement displace;
     if (ro.displace)
-      displace = [&ro](unsigned face, const subdivision_point& q) {
-        return ro.displace(embree_displacement_input(ro, face, q)).p;
+      displace = [&ro, &scene](unsigned face, const subdivision_point& q) {
+        const vec3 p = ro.displace(embree_displacement_input(ro, face, q)).p;
+        // As the tessellated objects' vertices are checked: Embree dropped the object past a float's
+        // range without a word, and rays from points past 1e18 aborted the render.
+        if (!within_embree_range(vec3(ro.world_from_object * vec4(p, 1))))
+          throw scene_error(scene.path, "object '" + ro.name + "'",
+                            "its displacement takes vertices more than 1e18 from the origin, beyond the coordinates "
+                            "Embree traces (or past a float's range)");
+        return p;
       };
     rs->embree->add_subdivision_object(ro.embree_cage, ro.world_from_object, displace);
   }
   rs->embree->commit();
   for (const auto& ro : rs->objects) rs->has_cutouts = rs->has_cutouts || has_cutout(rs->materials[ro.material]);
+  vec3 lo, hi;
+  scene_bounds(scene, lo, hi);
+  const float size = glm::length(hi - lo);
+  if (size > 0 && size < 1) rs->ray_offset_floor = size;
   rs->lights = build_light_table(*rs);
   return rs;
 }
 
-static vec3 unit_normal(vec3 dpdu, vec3 dpdv, vec3 fallback) {
-  vec3 n = glm::cross(dpdu, dpdv);
-  float length = glm::length(n);
-  return length > 0 && std::isfinite(length) ? n / length : fallback;
-}
+static vec3 unit_normal(vec3 dpdu, vec3 dpdv, vec3 fallback) { return unit_or(glm::cross(dpdu, dpdv), fallback); }
 
 displacement_input embree_displacement_input(const render_object& object, unsigned face, const subdivision_point& q) {
   vec3 n = unit_normal(q.dpdu, q.dpdv, vec3(0, 0, 1));
@@ -587,9 +589,7 @@ static surface_point embree_surface_point(const render_scene& rs, const ray_hit&
   const glm::mat3 linear(object.world_from_object);
   vec3 n_world = glm::normalize(object.normal_world_from_object * n);
   // Embree's normal of the micro-triangle hit, turned to the limit surface's side.
-  vec3 ng = object.normal_world_from_object * hit.ng;
-  float ng_length = glm::length(ng);
-  ng = ng_length > 0 && std::isfinite(ng_length) ? ng / ng_length : n_world;
+  const vec3 ng = unit_or(object.normal_world_from_object * hit.ng, n_world);
   sp.geometric_normal = glm::dot(ng, n_world) >= 0 ? ng : -ng;
   sp.shading_normal = n_world;
   vec3 dpdu_world = linear * dpdu, dpdv_world = linear * dpdv;
@@ -611,9 +611,7 @@ static surface_point embree_surface_point(const render_scene& rs, const ray_hit&
 static surface_point curve_surface_point(const render_scene& rs, const ray_hit& hit, vec3 origin, vec3 direction) {
   const render_object& object = rs.objects[hit.object];
   surface_point sp = hit_point(rs, hit, origin, direction);
-  vec3 ng = object.normal_world_from_object * hit.ng;
-  float length = glm::length(ng);
-  sp.geometric_normal = sp.shading_normal = length > 0 && std::isfinite(length) ? ng / length : -direction;
+  sp.geometric_normal = sp.shading_normal = unit_or(object.normal_world_from_object * hit.ng, -direction);
   glm::vec4 p, dp;
   rs.embree->evaluate_curve(hit.object, unsigned(hit.triangle), hit.b1, p, dp);
   const vec2 along = object.segment_along[size_t(hit.triangle)];
@@ -633,9 +631,7 @@ surface_point make_surface_point(const render_scene& rs, const ray_hit& hit, vec
   surface_point sp = hit_point(rs, hit, origin, direction);
   // Triangle meshes are in world space (move_mesh_to_world).
   vec3 p0 = mesh.positions[tri[0]], p1 = mesh.positions[tri[1]], p2 = mesh.positions[tri[2]];
-  vec3 ng = object.winding * glm::cross(p1 - p0, p2 - p0);
-  float length = glm::length(ng);
-  sp.geometric_normal = length > 0 ? ng / length : -direction;
+  sp.geometric_normal = unit_or(object.winding * glm::cross(p1 - p0, p2 - p0), -direction);
   sp.shading_normal = sp.geometric_normal;
   if (!mesh.normals.empty()) {
     vec3 ns = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;

@@ -81,6 +81,9 @@ struct render_scene {
   size_t triangle_count = 0;          // triangle meshes (tessellations included)
   size_t embree_grid_triangles = 0;   // estimated triangles in Embree's subdivision grids
   bool has_cutouts = false;  // some material is MASK or BLEND: shadow rays look through them
+  // The least size ray margins are taken relative to (integrator.cpp, margin_scale): 1, or the scene's
+  // size where that is smaller: margins of 1e-4 left a scene 1e-5 across without its shadows.
+  float ray_offset_floor = 1;
 };
 
 

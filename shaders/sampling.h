@@ -4,6 +4,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -11,6 +12,19 @@ namespace relief {
 
 constexpr float pi = 3.14159265358979323846f;
 constexpr float inv_pi = 1 / pi;
+
+// `v` at unit length, or `fallback` where it has none (zero or not finite). A vector whose squared
+// length leaves a float's range is scaled by its largest component first: a triangle's normal is the
+// cross product of its edges, 1e22 in a scene 1e11 across, whose square overflowed and whose normal
+// came out (0, 0, 0), shading the surface black.
+inline glm::vec3 unit_or(glm::vec3 v, glm::vec3 fallback) {
+  const float length = glm::length(v);
+  if (length > 0 && std::isfinite(length) && length >= 1e-18f) return v / length;
+  const float largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+  if (!(largest > 0) || !std::isfinite(largest)) return fallback;
+  v /= largest;
+  return v / glm::length(v);
+}
 
 // An orthonormal frame around `n` (Duff et al., "Building an Orthonormal Basis, Revisited", 2017).
 struct frame {

@@ -11,6 +11,7 @@
 #include "log.h"
 #include "obj_loader.h"
 #include "render_scene.h"
+#include "scene_error.h"
 #include "scene_loader.h"
 
 #include <gtest/gtest.h>
@@ -651,5 +652,47 @@ TEST(EmbreeSubdivision, DisplacedSeamsOfTrianglesAndNgonsMoveSharedPointsOnce) {
     EXPECT_LT(limit_gap, 1e-5);
     EXPECT_GT(moved, 0.01);  // the points really are displaced
     EXPECT_EQ(escaped, 0u);
+  }
+}
+
+// Embree asserts on rays it cannot trace (Debian's build aborts the process): a NaN direction from a
+// poisoned shading frame, or an origin past 1e18, reached rtcIntersect1 from a displacement of 1e15.
+// The queries answer them as a miss (intersect) and as blocked (occluded) instead.
+TEST(EmbreeSubdivision, UntraceableRaysMissInsteadOfAborting) {
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/displaced_seams.json");
+  prepare_options options;
+  options.backend = subdivision_backend::embree;
+  auto rs = prepare_render_scene(s, 16, 16, options);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const vec3 inside(0), towards(0, 0, 1);
+  ASSERT_GE(rs->embree->intersect(inside, towards, 0, inf).object, 0) << "an ordinary ray from inside hits the surface";
+  for (const auto& [origin, direction] : {std::pair<vec3, vec3>{inside, vec3(nan, 0, 1)}, {vec3(0, 0, inf), towards},
+                                          {vec3(2e18f, 0, 0), towards}, {inside, vec3(0, 0, 3e18f)}}) {
+    EXPECT_LT(rs->embree->intersect(origin, direction, 0, inf).object, 0);
+    EXPECT_TRUE(rs->embree->occluded(origin, direction, 0, inf));
+    vec3 origins[4] = {origin, inside, origin, inside}, directions[4] = {direction, towards, direction, towards};
+    ray_hit hits[4];
+    rs->embree->intersect8(4, origins, directions, inf, hits);
+    EXPECT_LT(hits[0].object, 0);
+    EXPECT_GE(hits[1].object, 0) << "the packet's other rays are traced";
+  }
+}
+
+// Embree applies displacement at commit: one that takes the surface past 1e18 (or a float's range)
+// made Embree drop the object without a word, or rays from it abort. It fails as the tessellated
+// objects' vertices do, naming the object.
+TEST(EmbreeSubdivision, DisplacementPastEmbreesRangeFailsNamingTheObject) {
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/displaced_seams.json");
+  for (material_data& m : s.materials)
+    if (m.height.texture >= 0) m.height.scale.factor = 1e30f;
+  prepare_options options;
+  options.backend = subdivision_backend::embree;
+  try {
+    prepare_render_scene(s, 16, 16, options);
+    ADD_FAILURE() << "no error";
+  } catch (const scene_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("object '" + s.objects[0].name + "'"), std::string::npos) << what;
+    EXPECT_NE(what.find("its displacement takes vertices more than 1e18 from the origin"), std::string::npos) << what;
   }
 }

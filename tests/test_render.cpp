@@ -1484,3 +1484,50 @@ TEST(Render, OutputPathsAreCheckedBeforeRendering) {
 }
 
 }  // namespace
+
+// A scene renders the same at any size: a box on a floor under a point light, scaled by 1e11 and by
+// 1e-6 (the camera and light with it, the intensity by the square). At 1e11 the floor's normal, the
+// cross product of 1e12-long edges, squared past a float's range and came out (0, 0, 0): the floor
+// went black (a mean 40% down). At 1e-6 rays left 1e-4 off the surface, 10 times the box's size, so
+// the floor lost the box's shadow.
+TEST(Render, AScaledSceneRendersTheSame) {
+  auto render_at = [](float scale) {
+    scene_data s;
+    s.meshes.push_back(ground_quad(10));
+    polygon_mesh box;
+    box.positions = {{-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, {-1, 2, -1}, {1, 2, -1}, {1, 2, 1}, {-1, 2, 1}};
+    box.face_sizes = {4, 4, 4, 4, 4, 4};
+    box.face_vertices = {0, 1, 2, 3, 7, 6, 5, 4, 0, 4, 5, 1, 1, 5, 6, 2, 2, 6, 7, 3, 3, 7, 4, 0};
+    s.meshes.push_back(box);
+    s.materials.push_back(diffuse(vec3(0.5f)));
+    for (int mesh : {0, 1}) {
+      object_data o;
+      o.mesh = mesh;
+      o.material = 0;
+      o.world_from_object = glm::scale(mat4(1), vec3(scale));
+      s.objects.push_back(o);
+    }
+    light_data light;
+    light.position = vec3(3, 6, 2) * scale;
+    light.intensity = vec3(40) * scale * scale;
+    s.lights.push_back(light);
+    s.camera = camera_data{vec3(0, 6, 12) * scale, {0, 0, 0}, {0, 1, 0}, 40};
+    render_options options;
+    options.spp = 4;
+    options.max_bounces = 1;
+    options.quiet = true;
+    render_stats stats;
+    return render_image(*prepare_render_scene(s, 32, 24), options, stats);
+  };
+  const film unit = render_at(1);
+  const double unit_mean = mean_color(unit);
+  ASSERT_GT(unit_mean, 0.05);
+  for (float scale : {1e11f, 1e-6f}) {
+    const film scaled = render_at(scale);
+    double worst = 0;
+    for (size_t i = 0; i < unit.color.size(); ++i) worst = std::max(worst, double(glm::length(scaled.color[i] - unit.color[i])));
+    std::printf("scale %g: mean %.6f (at 1: %.6f), largest pixel difference %.2e\n", scale, mean_color(scaled), unit_mean, worst);
+    EXPECT_NEAR(mean_color(scaled) / unit_mean, 1, 2e-3) << "scale " << scale;
+    EXPECT_LT(worst, 0.05) << "scale " << scale;
+  }
+}
