@@ -143,6 +143,40 @@ static std::string embree_differences(const polygon_mesh& cage, const std::map<s
     found.push_back("creases on boundary edges under boundary none (Embree drops the boundary faces; OpenSubdiv keeps them)");
   if (std::any_of(edges.begin(), edges.end(), [](const auto& e) { return e.second.faces > 2 || std::abs(e.second.direction) > 1; }))
     found.push_back("non-manifold edges or faces wound against their neighbours (the back ends' non-manifold rules differ)");
+  // corners-plus1 and plus2 also sharpen the UVs where three or more UV charts meet; Embree's
+  // PIN_CORNERS pins a chart's corners alone (a vertex with one face in its chart), as corners-only.
+  // They differ where a chart with more faces than one there turns a corner (its faces' UV angles at
+  // the vertex far from a straight 180 degrees), which the other rule rounds: a triangulated box's
+  // corners (0.014 in the mean albedo). Spot's junctions lie on nearly straight chart edges (2.5e-6).
+  if ((s.uv_interp == uv_interpolation::corners_plus1 || s.uv_interp == uv_interpolation::corners_plus2) &&
+      !cage.face_uvs.empty()) {
+    struct chart_corner {
+      int faces = 0;
+      float angle = 0;  // the sum of the chart's faces' UV angles at the vertex, radians
+    };
+    std::vector<std::map<int, chart_corner>> charts_at(cage.positions.size());
+    for (size_t f = 0, first = 0; f < cage.face_sizes.size(); first += size_t(cage.face_sizes[f]), ++f) {
+      const size_t n = size_t(cage.face_sizes[f]);
+      for (size_t k = 0; k < n; ++k) {
+        const int uv = cage.face_uvs[first + k];
+        const vec2 at = cage.uvs[size_t(uv)], next = cage.uvs[size_t(cage.face_uvs[first + (k + 1) % n])] - at,
+                   previous = cage.uvs[size_t(cage.face_uvs[first + (k + n - 1) % n])] - at;
+        chart_corner& c = charts_at[size_t(cage.face_vertices[first + k])][uv];
+        ++c.faces;
+        c.angle += std::abs(std::atan2(next.x * previous.y - next.y * previous.x, glm::dot(next, previous)));
+      }
+    }
+    const auto junctions = std::count_if(charts_at.begin(), charts_at.end(), [](const std::map<int, chart_corner>& charts) {
+      return charts.size() >= 3 && std::any_of(charts.begin(), charts.end(), [](const auto& c) {
+               return c.second.faces > 1 && std::abs(c.second.angle - pi) > glm::radians(30.0f);
+             });
+    });
+    if (junctions > 0)
+      found.push_back("uv_interpolation " + std::string(enum_to_name(s.uv_interp)) + " at " + std::to_string(junctions) + " of " +
+                      std::to_string(cage.positions.size()) +
+                      " vertices, where three or more UV charts meet at a chart's corner (Embree pins only corners with one "
+                      "face in their chart, as corners-only: the texture moves on the faces around them)");
+  }
   if (s.triangles == triangle_subdivision::smooth && std::count(cage.face_sizes.begin(), cage.face_sizes.end(), 3))
     found.push_back("triangle_subdivision smooth (Embree has only the Catmull-Clark rule for triangles)");
   std::string said;

@@ -696,3 +696,27 @@ TEST(EmbreeSubdivision, DisplacementPastEmbreesRangeFailsNamingTheObject) {
     EXPECT_NE(what.find("its displacement takes vertices more than 1e18 from the origin"), std::string::npos) << what;
   }
 }
+
+// corners-plus1 sharpens UVs where three or more charts meet; Embree's PIN_CORNERS, as corners-only,
+// pins only a chart's corners with one face: a triangulated box's corners (each chart two
+// triangles) move the texture (0.014 in the mean albedo) and say so; a quad cube's agree and do not.
+TEST(EmbreeSubdivision, UvJunctionsUnderCornersPlus1AreWarnedOf) {
+  auto warnings_for = [](const std::string& mesh, const std::string& uv_rule) {
+    scene_data s = parse_scene_json(R"({ "relief": 1, "objects": [ { "name": "box", "mesh": ")" + mesh +
+                                        R"(", "subdivision": { "scheme": "catmull-clark", "uv_interpolation": ")" + uv_rule + R"(" } } ] })",
+                                    std::string(RELIEF_SOURCE_DIR) + "/scenes/tests/uv_rule.json");
+    s.camera = default_camera_for(s);
+    clear_recorded_warnings();
+    prepare_options options;
+    options.backend = subdivision_backend::embree;
+    prepare_render_scene(s, 16, 16, options);
+    std::string all;
+    for (const std::string& w : recorded_warnings()) all += w + "\n";
+    return all;
+  };
+  const std::string box = "../assets/gltf/BoxTextured/BoxTextured.gltf";
+  EXPECT_NE(warnings_for(box, "corners-plus1").find("uv_interpolation corners-plus1 at 8 of 8 vertices"), std::string::npos)
+      << warnings_for(box, "corners-plus1");
+  EXPECT_EQ(warnings_for(box, "corners-only").find("uv_interpolation"), std::string::npos);
+  EXPECT_EQ(warnings_for("cube.obj", "corners-plus1").find("uv_interpolation"), std::string::npos);
+}
