@@ -43,10 +43,12 @@ static bool is_finite(vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) 
 
 static vec3 facing_ng(vec3 ng, vec3 wo) { return glm::dot(ng, wo) >= 0 ? ng : -ng; }
 
-// Whether rays leave this point from the smooth surface its vertex normals describe (Hanika 2021):
-// then directions below the flat facet but above the shading normal are traced, not rejected.
+// Whether rays leave this point from the smooth surface its vertex normals describe (Hanika 2021), or
+// on Embree's grids the limit surface itself: then directions below the flat facet but above the
+// shading normal are traced, not rejected.
 static bool lifts_rays(const render_scene& rs, const surface_point& sp, bool transmits, const render_options& options) {
-  return options.terminator_offset && !transmits && !rs.objects[sp.object].mesh.normals.empty();
+  const render_object& object = rs.objects[sp.object];
+  return options.terminator_offset && !transmits && (!object.mesh.normals.empty() || object.embree_subdivision);
 }
 
 // Where shadow and bounce rays start on smooth-shaded triangles: lifted to that smooth surface, so
@@ -66,6 +68,12 @@ struct ray_origins {
   }
   vec3 lifted_origin() const {
     const render_object& object = rs.objects[sp.object];
+    if (object.embree_subdivision) {
+      // The smooth surface is at hand: the limit point, where it lies off the facet on our side (as
+      // Hanika's construction only lifts), the way a finer tessellation would place the hit.
+      const vec3 up = glm::dot(sp.limit_position - sp.position, facing_ng(ng, wo)) > 0 ? sp.limit_position : sp.position;
+      return offset_origin(rs, up, ng, wo);
+    }
     const triangle_mesh& mesh = object.mesh;
     const glm::uvec3& tri = mesh.triangles[sp.triangle];
     float side = glm::dot(sp.geometric_normal, wo) >= 0 ? 1.0f : -1.0f;  // normals of the side we are on

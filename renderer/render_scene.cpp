@@ -612,15 +612,17 @@ static surface_point embree_surface_point(const render_scene& rs, const ray_hit&
   surface_point sp = hit_point(rs, hit, origin, direction);
   subdivision_point q = rs.embree->evaluate_subdivision(hit.object, unsigned(hit.triangle), hit.b1, hit.b2);
   displacement_input in = embree_displacement_input(object, unsigned(hit.triangle), q);
-  vec3 n = in.n, dpdu = q.dpdu, dpdv = q.dpdv;
+  vec3 n = in.n, dpdu = q.dpdu, dpdv = q.dpdv, limit = q.p;
   if (object.displace) {
     displacement_output moved = object.displace(in);
+    limit = moved.p;
     vec3 displaced = unit_normal(moved.dpdu, moved.dpdv, n);
     n = glm::dot(displaced, n) >= 0 ? displaced : -displaced;
     dpdu = moved.dpdu, dpdv = moved.dpdv;
     sp.displacement = moved.amount;
   }
   const glm::mat3 linear(object.world_from_object);
+  sp.limit_position = vec3(object.world_from_object * vec4(limit, 1));
   vec3 n_world = glm::normalize(object.normal_world_from_object * n);
   // Embree's normal of the micro-triangle hit, turned to the limit surface's side.
   const vec3 ng = unit_or(object.normal_world_from_object * hit.ng, n_world);

@@ -64,6 +64,9 @@ struct surface_point {
   vec3 dn_du = {0, 0, 0}, dn_dv = {0, 0, 0};  // the same for the interpolated vertex normal
   glm::vec4 tangent = {0, 0, 0, 0};           // interpolated vertex tangent (world xyz, w = sign); 0: none
   vec3 barycentric = {1, 0, 0};
+  // Embree subdivision objects: the (displaced) limit surface's point at the hit's (face, u, v), which the
+  // micro-triangle hit only approximates; rays leave from it as from Hanika's smooth surface.
+  vec3 limit_position = {0, 0, 0};
   float displacement = 0;                      // the `displacement` AOV
   int object = -1;
   int triangle = -1;

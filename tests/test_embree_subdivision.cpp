@@ -720,3 +720,40 @@ TEST(EmbreeSubdivision, UvJunctionsUnderCornersPlus1AreWarnedOf) {
   EXPECT_EQ(warnings_for(box, "corners-only").find("uv_interpolation"), std::string::npos);
   EXPECT_EQ(warnings_for("cube.obj", "corners-plus1").find("uv_interpolation"), std::string::npos);
 }
+
+// The terminator offset (Hanika 2021) on Embree's grids: rays leave from the limit surface itself, and
+// light below the micro-triangle's plane but above the shading normal is traced, as on OpenSubdiv's
+// triangles. It was never applied there: a bump-mapped Spot's lit side was 5.5% darker through Embree
+// (0.6225 against 0.6589 in the default scene), and --no-terminator-offset changed no bit.
+TEST(EmbreeSubdivision, TheTerminatorOffsetAppliesToEmbreesGrids) {
+  const int width = 128, height = 80;
+  auto lit_side = [&](const film& f) {  // the cow's flank in the sun, 32x40 pixels from (52, 14)
+    double sum = 0;
+    for (int y = 14; y < 54; ++y)
+      for (int x = 52; x < 84; ++x) sum += f.color[size_t(y) * width + x].x;
+    return sum / (32 * 40);
+  };
+  scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
+  s.render.detail = detail_mode::bump;
+  auto mean_with = [&](subdivision_backend backend, bool offset) {
+    prepare_options options;
+    options.dicing = scene_dicing_settings(s);
+    options.detail = s.render.detail;
+    options.backend = backend;
+    auto rs = prepare_render_scene(s, width, height, options);
+    render_options r;
+    r.spp = 16;
+    r.max_bounces = 1;
+    r.quiet = true;
+    r.terminator_offset = offset;
+    render_stats stats;
+    return lit_side(render_image(*rs, r, stats));
+  };
+  const double osd = mean_with(subdivision_backend::osd, true), osd_off = mean_with(subdivision_backend::osd, false);
+  const double embree = mean_with(subdivision_backend::embree, true), embree_off = mean_with(subdivision_backend::embree, false);
+  std::printf("bump-mapped cow, its lit flank: osd %.5f (without the offset %.5f), embree %.5f (without %.5f)\n", osd, osd_off, embree,
+              embree_off);
+  ASSERT_GT(osd - osd_off, 0.02 * osd) << "the offset brightens the bumps' grazing side";
+  EXPECT_GT(embree - embree_off, 0.5 * (osd - osd_off)) << "and does on Embree's grids";
+  EXPECT_LT(std::abs(embree - osd), 0.25 * (osd - osd_off));
+}
