@@ -147,7 +147,7 @@ static std::string embree_differences(const polygon_mesh& cage, const std::map<s
   // PIN_CORNERS pins a chart's corners alone (a vertex with one face in its chart), as corners-only.
   // They differ where a chart with more faces than one there turns a corner (its faces' UV angles at
   // the vertex far from a straight 180 degrees), which the other rule rounds: a triangulated box's
-  // corners (0.014 in the mean albedo). Spot's junctions lie on nearly straight chart edges (2.5e-6).
+  // corners (0.014 in the mean albedo).
   if ((s.uv_interp == uv_interpolation::corners_plus1 || s.uv_interp == uv_interpolation::corners_plus2) &&
       !cage.face_uvs.empty()) {
     struct chart_corner {
@@ -171,7 +171,9 @@ static std::string embree_differences(const polygon_mesh& cage, const std::map<s
                return c.second.faces > 1 && std::abs(c.second.angle - pi) > glm::radians(30.0f);
              });
     });
-    if (junctions > 0)
+    // Said where they are a share of the cage that shows: Spot's 12 of 2930 (0.4%) moved its albedo by
+    // 2.5e-6 (RMSE), a warning on every Embree render of the default scene for nothing to see.
+    if (junctions > 0 && double(junctions) >= 0.01 * double(cage.positions.size()))
       found.push_back("uv_interpolation " + std::string(enum_to_name(s.uv_interp)) + " at " + std::to_string(junctions) + " of " +
                       std::to_string(cage.positions.size()) +
                       " vertices, where three or more UV charts meet at a chart's corner (Embree pins only corners with one "

@@ -719,6 +719,9 @@ TEST(EmbreeSubdivision, UvJunctionsUnderCornersPlus1AreWarnedOf) {
       << warnings_for(box, "corners-plus1");
   EXPECT_EQ(warnings_for(box, "corners-only").find("uv_interpolation"), std::string::npos);
   EXPECT_EQ(warnings_for("cube.obj", "corners-plus1").find("uv_interpolation"), std::string::npos);
+  // Spot's 12 junctions of 2930 vertices (0.4%) move its albedo by 2.5e-6: not said.
+  EXPECT_EQ(warnings_for("../assets/subdiv/keenan_spot/spot_quadrangulated.obj", "corners-plus1").find("uv_interpolation"),
+            std::string::npos);
 }
 
 // The terminator offset (Hanika 2021) on Embree's grids: rays leave from the limit surface itself, and
