@@ -174,8 +174,9 @@ std::string file_texture_key(const std::string& path, texture_colorspace colorsp
 
 std::string mipmap_cache_path(const std::string& key) {
   // The suffix names the copy's form: copies from before their tiles were stored uncompressed (plain
-  // `.tx`), or before they ended in a record of their size and checksum (`.raw.tx`), are not read.
-  return (std::filesystem::path(texture_cache_folder()) / (key + ".raw.sized.tx")).string();
+  // `.tx`), before they ended in a record of their size and checksum (`.raw.tx`), or when that
+  // checksum read 4 KiB of every 64 KiB (`.raw.sized.tx`), are not read.
+  return (std::filesystem::path(texture_cache_folder()) / (key + ".raw.summed.tx")).string();
 }
 
 // A copy ends in a record of its length and a checksum, appended when it is made (TIFF readers find
@@ -184,28 +185,34 @@ std::string mipmap_cache_path(const std::string& key) {
 static const char* const copy_record_format = "relief-tx %020llu %16s\n";  // the hash has 16 hex digits
 constexpr size_t copy_record_size = 48;  // the format's length: 10 + 20 + 1 + 16 + 1
 
-// A checksum of the first `size` bytes that reads 4 KiB of every 64 KiB and the last 4 KiB: any
-// damage of 128 KiB or more is in it. The whole file cost 63-75 ms for the default scene's 17 MB
-// copy, which is read without it in 10 ms. "" on a read error.
-static std::string sampled_checksum(const std::string& path, uintmax_t size) {
-  constexpr uintmax_t stride = 64 << 10, sample = 4 << 10;
+// A checksum of the whole of the first `size` bytes: FNV-1a over 64-bit words in four lanes, which
+// run side by side (one lane is a chain of dependent multiplies), read in 1 MiB blocks. The default
+// scene's 17 MB copy, in the page cache: 2.1 ms (one lane: about 12 ms); the check it replaced read
+// 4 KiB of every 64 KiB in 0.9 ms and missed an overwrite between its samples. "" on a read error.
+static std::string copy_checksum(const std::string& path, uintmax_t size) {
+  constexpr uint64_t prime = 0x100000001b3ULL;
+  uint64_t lanes[4] = {0xcbf29ce484222325ULL, 1, 2, 3};
   std::ifstream file(path, std::ios::binary);
-  std::string bytes;
-  auto read = [&](uintmax_t at, uintmax_t count) {
-    const size_t was = bytes.size();
-    bytes.resize(was + size_t(count));
-    return bool(file.seekg(std::streamoff(at)).read(&bytes[was], std::streamsize(count)));
-  };
-  for (uintmax_t at = 0; at < size; at += stride)
-    if (!read(at, std::min(sample, size - at))) return "";
-  if (!read(size - std::min(sample, size), std::min(sample, size))) return "";
-  return stable_hash(bytes.data(), bytes.size());
+  std::vector<char> block(size_t(1) << 20);  // a multiple of the lanes' 32 bytes
+  for (uintmax_t done = 0; done < size;) {
+    const size_t count = size_t(std::min<uintmax_t>(block.size(), size - done));
+    if (!file.read(block.data(), std::streamsize(count))) return "";
+    size_t i = 0;
+    for (; i + 32 <= count; i += 32) {
+      uint64_t words[4];
+      std::memcpy(words, block.data() + i, 32);
+      for (int k = 0; k < 4; ++k) lanes[k] = (lanes[k] ^ words[k]) * prime;
+    }
+    for (; i < count; ++i) lanes[0] = (lanes[0] ^ uint64_t((unsigned char)block[i])) * prime;  // the file's last bytes
+    done += count;
+  }
+  return stable_hash(lanes, sizeof lanes);
 }
 
 static bool append_copy_record(const std::string& path) {
   std::error_code ec;
   const uintmax_t size = std::filesystem::file_size(path, ec);
-  const std::string hash = ec ? "" : sampled_checksum(path, size);
+  const std::string hash = ec ? "" : copy_checksum(path, size);
   if (hash.empty()) return false;
   char record[copy_record_size + 1];
   std::snprintf(record, sizeof record, copy_record_format, (unsigned long long)size, hash.c_str());
@@ -235,7 +242,7 @@ static std::string damage_to_copy_record(const std::string& path, uintmax_t size
   if (std::sscanf(record, "relief-tx %20llu %16s", &recorded, hash) != 2) return "it does not end in the record of its size (cut short?)";
   if (recorded != size - copy_record_size)
     return "it has " + std::to_string(size - copy_record_size) + " bytes of image, its record says " + std::to_string(recorded);
-  if (sampled_checksum(path, recorded) != hash) return "its bytes do not match their checksum";
+  if (copy_checksum(path, recorded) != hash) return "its bytes do not match their checksum";
   std::lock_guard<std::mutex> lock(mutex);
   if (!ec) checked[path] = {size, time};
   return "";

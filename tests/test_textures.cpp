@@ -149,8 +149,9 @@ TEST(Textures, DamagedCachedCopiesAreMadeAgain) {
   const std::string key = "damaged_" + stable_hash(image.texels.data(), image.texels.size() * 16);
   const std::string file = mipmap_cache_path(key);
   // Cut by a little, a copy lost its last MIP levels and still opened, with its other pixels; tiles
-  // overwritten changed texels.
-  for (const char* damage : {"cut short", "emptied", "a folder", "cut by 1000 bytes", "128 KiB zeroed"}) {
+  // overwritten changed texels. The checksum read 4 KiB of every 64 KiB: 4 bytes changed at 5000,
+  // between its first two samples, went unseen.
+  for (const char* damage : {"cut short", "emptied", "a folder", "cut by 1000 bytes", "128 KiB zeroed", "4 bytes at 5000 changed"}) {
     fs::remove_all(file);
     make_mipmap(image, key, "test");
     ASSERT_FALSE(find_cached_mipmap(key).file.empty());
@@ -164,6 +165,14 @@ TEST(Textures, DamagedCachedCopiesAreMadeAgain) {
       bytes.seekp(std::streamoff(fs::file_size(file) / 4));
       const std::string zeros(128 << 10, '\0');
       bytes.write(zeros.data(), std::streamsize(zeros.size()));
+    }
+    if (what == "4 bytes at 5000 changed") {
+      ASSERT_GT(fs::file_size(file), 65536u);  // the old check's second sample starts at 64 KiB
+      std::fstream bytes(file, std::ios::in | std::ios::out | std::ios::binary);
+      char four[4];
+      bytes.seekg(5000).read(four, 4);
+      for (char& c : four) c = char(~c);  // changed whatever they were
+      bytes.seekp(5000).write(four, 4);
     }
     clear_recorded_warnings();
     EXPECT_TRUE(find_cached_mipmap(key).file.empty()) << damage;
