@@ -28,6 +28,7 @@ constexpr double relmse_epsilon = 1e-2;
 
 ImageBuf read_image(const std::string& path) {
   if (path.empty()) throw image_error("an image path is empty");  // OpenImageIO reads "" as an empty image
+  require_not_a_folder(path);
   ImageBuf buf(path);
   // force=true reads everything now as float, so later errors are ours, not lazy I/O.
   if (!buf.read(0, 0, true, OIIO::TypeDesc::FLOAT) || buf.has_error()) {
@@ -113,6 +114,11 @@ void write_diff_image(const ImageBuf& diff, const std::string& path) {
 }
 
 }  // namespace
+
+void require_not_a_folder(const std::string& image_path) {
+  std::error_code ec;
+  if (fs::is_directory(image_path, ec)) throw image_error(image_path + ": is a folder, not an image file");
+}
 
 diff_result diff_images(const std::string& path_a, const std::string& path_b,
                         const diff_options& options) {

@@ -51,6 +51,10 @@ struct image_error : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Throws image_error when an image to read (diff's, merge's tiles) is a folder: OpenImageIO then
+// guessed the format from the name and said "Not a PNG file".
+void require_not_a_folder(const std::string& image_path);
+
 // Compares path_a against the reference path_b. Throws image_error on an
 // unreadable file, a missing channel, a resolution mismatch, an unwritable
 // out file, or FLIP without exactly three channels. With metric flip, per-pixel mode tests each

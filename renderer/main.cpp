@@ -546,6 +546,7 @@ int run_merge(const merge_command& cmd) {
   unsigned long long samples = 0, tiles_done = 0, tiles_of = 0;
   double render_seconds = 0, prepare_seconds = 0, peak_mib = 0;
   for (const std::string& path : cmd.tiles) {
+    require_not_a_folder(path);
     auto in = OIIO::ImageInput::open(path);
     if (!in) throw image_error(path + ": cannot read: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
@@ -678,6 +679,13 @@ int run_diff(const diff_command& cmd) {
   // A per-pixel share without the per-pixel threshold it counts against tested nothing: always PASS.
   if (cmd.failpercent >= 0 && cmd.fail < 0)
     throw image_error("--failpercent P counts the pixels whose error exceeds --fail T: give --fail too");
+  // A value over --warn and over --fail fails: a warn threshold above the fail threshold never warned.
+  if (cmd.warn >= 0 && cmd.fail >= 0 && cmd.warn > cmd.fail) {
+    std::ostringstream said;
+    said << "--warn " << cmd.warn << " is above --fail " << cmd.fail
+         << ": what exceeds the warn threshold fails first, so it could never warn; give --warn below --fail";
+    throw image_error(said.str());
+  }
   if (!cmd.out.empty()) {
     try {  // before reading: --out on A or B replaced an input with the difference, and a .png got EXR bytes
       check_output_path(cmd.out, {".exr"}, "--out writes the float image |A-B|: give it an .exr file");

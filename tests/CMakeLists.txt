@@ -226,6 +226,13 @@ relief_cli_test(nan_dicing_rate 2 "--dicing-rate: NaN is not a number here" info
 relief_cli_test(diff_nan_threshold 2 "--fail: must be 0 or more" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --fail nan)
 relief_cli_test(diff_failpercent_without_fail 2 "--failpercent P counts the pixels whose error exceeds --fail T: give --fail too"
                 diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --failpercent 5)
+# A warn threshold above the fail threshold could never warn (what exceeds it fails): refused.
+relief_cli_test(diff_warn_above_fail 2 "--warn 0\\.01 is above --fail 0\\.001: what exceeds the warn threshold fails first"
+                diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --warn 0.01 --fail 0.001)
+# An image that is a folder is named as one (OpenImageIO guessed from the name: "Not a PNG file").
+file(MAKE_DIRECTORY ${out}/folder.png)
+relief_cli_test(diff_of_a_folder 2 "folder\\.png: is a folder, not an image file" diff ${out}/folder.png reference_images/boundary_uv.exr)
+relief_cli_test(merge_of_a_folder 2 "folder\\.png: is a folder, not an image file" merge ${out}/folder.png -o ${out}/merge_of_a_folder.exr)
 relief_cli_test(diff_channel_twice 2 "--channels: R is given twice" diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --channels R,R)
 relief_cli_test(diff_downsample_past_the_image 2 "--downsample 1024 is larger than the images"
                 diff reference_images/boundary_uv.exr reference_images/boundary_uv.exr --downsample 1024)
