@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdarg>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -123,13 +124,6 @@ std::string format_count(double n) {
   return text;
 }
 
-std::string font_path() {
-  for (const char* candidate : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-                                "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf"})
-    if (fs::exists(candidate)) return candidate;
-  return {};
-}
-
 // Text on the sheet; without a font (fonts-dejavu-core) the sheet has no labels, and says so once.
 void draw_text(OIIO::ImageBuf& sheet, int x, int y, const std::string& text, int size, const std::string& font) {
   static bool warned = false;
@@ -145,22 +139,116 @@ std::vector<glm::vec3> rgb_of(const rendered& r) {
   return c;
 }
 
+// One line in the largest size from `size` down, in its words or else the shorter forms after them,
+// that fits `room` pixels from x: first every form at sizes down to 3/4 of `size`, then the shortest
+// form down to 8 px (the shortest at 8 px when nothing fits).
+sheet_label fit_label(const std::vector<std::string>& forms, int x, int baseline, int size, int room, int column,
+                      const std::string& font) {
+  sheet_label label{forms.back(), x, baseline, std::min(size, 8), x, x, column};
+  auto fits = [&](const std::string& text, int at_size) {
+    if (font.empty()) {  // nothing is drawn
+      label = sheet_label{text, x, baseline, at_size, x, x, column};
+      return true;
+    }
+    const OIIO::ROI box = OIIO::ImageBufAlgo::text_size(text, at_size, font);
+    if (!box.defined()) return false;
+    label = sheet_label{text, x, baseline, at_size, x + box.xbegin, x + box.xend, column};
+    return box.xbegin >= 0 && box.xend <= room;
+  };
+  const int clear = std::max(8, size * 3 / 4);
+  for (const std::string& text : forms)
+    for (int at_size = size; at_size >= clear; --at_size)
+      if (fits(text, at_size)) return label;
+  for (int at_size = clear - 1; at_size >= 8; --at_size)
+    if (fits(forms.back(), at_size)) return label;
+  fits(forms.back(), std::min(size, 8));
+  return label;
+}
+
+std::string printed(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string printed(const char* format, ...) {
+  char text[200];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof text, format, args);
+  va_end(args);
+  return text;
+}
+
+}  // namespace
+
+std::string sheet_font() {
+  for (const char* candidate : {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+                                "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf"})
+    if (fs::exists(candidate)) return candidate;
+  return {};
+}
+
+sheet_layout layout_sheet(int image_width, int image_height, int columns) {
+  sheet_layout l;
+  l.scale_down = std::max(1, (image_width + 399) / 400);  // columns at most 400 pixels wide
+  l.panel_width = image_width / l.scale_down, l.panel_height = image_height / l.scale_down;
+  l.columns = columns;
+  l.width = columns * l.panel_width + (columns + 1) * l.pad;
+  l.height = l.pad + l.label + l.panel_height + l.pad + l.panel_height + l.caption + l.bar;
+  return l;
+}
+
+std::vector<sheet_label> sheet_labels(const compare_report& report, const sheet_layout& layout, const std::string& font) {
+  std::vector<sheet_label> labels;
+  const int pad = layout.pad, cw = layout.panel_width, ch = layout.panel_height;
+  for (int c = 0; c < layout.columns && size_t(c) < report.modes.size(); ++c) {
+    const compare_mode_result& m = report.modes[size_t(c)];
+    const int x0 = layout.panel_x(c), y_error = pad + layout.label + ch + pad;
+    auto add = [&](const std::vector<std::string>& forms, int x, int baseline, int size) {
+      labels.push_back(fit_label(forms, x, baseline, size, layout.panel_x(c) + cw - x, c, font));
+    };
+    add({m.mode, m.mode.size() > 6 ? m.mode.substr(0, 4) + "." : m.mode}, x0, pad + 18, 18);
+    add({printed("render %.2f s, tessellation %.2f s", m.render_seconds, m.prepare_seconds),
+         printed("render %.2f s, tess. %.2f s", m.render_seconds, m.prepare_seconds)},
+        x0, pad + 38, 13);
+    add({printed("%s triangles, %.0f MiB peak", format_count(m.triangles).c_str(), m.peak_memory_mib),
+         printed("%s tris, %.0f MiB", format_count(m.triangles).c_str(), m.peak_memory_mib)},
+        x0, pad + 56, 13);
+    if (m.reference) {
+      add({m.mode == "displacement" ? "the reference (true geometry)" : "the reference", "the reference", "reference"}, x0 + 8,
+          y_error + ch / 2, 13);
+      if (report.has_noise_floor) {
+        add({printed("noise (seed + 1): FLIP %.4f, RMSE %.4f", report.noise_flip, report.noise_rmse),
+             printed("noise: FLIP %.4f, RMSE %.4f", report.noise_flip, report.noise_rmse)},
+            x0, y_error + ch + 18, 13);
+        add({printed("8x8 RMSE %.4f", report.noise_block_rmse)}, x0, y_error + ch + 36, 13);
+      }
+    } else {
+      add({printed("mean FLIP %.4f, RMSE %.4f", m.mean_flip, m.rmse), printed("FLIP %.4f, RMSE %.4f", m.mean_flip, m.rmse)}, x0,
+          y_error + ch + 18, 13);
+      add({printed("8x8 RMSE %.4f, coverage %.2f%%", m.block_rmse, 100 * m.coverage_changed),
+           printed("8x8 RMSE %.4f, cov. %.2f%%", m.block_rmse, 100 * m.coverage_changed)},
+          x0, y_error + ch + 36, 13);
+    }
+  }
+  const int bar_y = layout.height - layout.bar + 4;
+  labels.push_back(fit_label({printed("HDR-FLIP against %s (67 pixels per degree): 0 to 1", report.reference.c_str()),
+                              printed("HDR-FLIP vs %s: 0 to 1", report.reference.c_str())},
+                             pad, bar_y + 28, 13, layout.width - 2 * pad, -1, font));
+  return labels;
+}
+
+namespace {
+
 void write_sheet(const std::string& path, const std::vector<rendered>& images, const std::vector<std::vector<float>>& flip_maps,
                  const compare_report& report, size_t reference) {
-  const int w = images[0].width, h = images[0].height;
-  const int scale_down = std::max(1, (w + 399) / 400);  // columns at most 400 pixels wide
-  const int cw = w / scale_down, ch = h / scale_down;
-  const int pad = 8, label = 64, caption = 44, bar = 40;
-  const int columns = int(images.size());
-  const int sheet_w = columns * cw + (columns + 1) * pad, sheet_h = pad + label + ch + pad + ch + caption + bar;
+  const int w = images[0].width;
+  const sheet_layout layout = layout_sheet(w, images[0].height, int(images.size()));
+  const int scale_down = layout.scale_down, cw = layout.panel_width, ch = layout.panel_height, pad = layout.pad;
+  const int sheet_w = layout.width, sheet_h = layout.height;
   OIIO::ImageBuf sheet(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::FLOAT));
   OIIO::ImageBufAlgo::fill(sheet, {0.09f, 0.09f, 0.1f});
-  std::string font = font_path();
+  const std::string font = sheet_font();
 
-  for (int c = 0; c < columns; ++c) {
+  for (int c = 0; c < layout.columns; ++c) {
     const rendered& img = images[size_t(c)];
-    const compare_mode_result& m = report.modes[size_t(c)];
-    int x0 = pad + c * (cw + pad), y_render = pad + label, y_error = y_render + ch + pad;
+    int x0 = layout.panel_x(c), y_render = pad + layout.label, y_error = y_render + ch + pad;
     for (int y = 0; y < ch; ++y)
       for (int x = 0; x < cw; ++x) {
         // Box-filter the scale_down x scale_down block.
@@ -180,37 +268,15 @@ void write_sheet(const std::string& path, const std::vector<rendered>& images, c
         float f[3] = {fc.x, fc.y, fc.z};
         sheet.setpixel(x0 + x, y_error + y, f);
       }
-    char line[160];
-    draw_text(sheet, x0, pad + 18, m.mode, 18, font);
-    std::snprintf(line, sizeof line, "render %.2f s, tessellation %.2f s", m.render_seconds, m.prepare_seconds);
-    draw_text(sheet, x0, pad + 38, line, 13, font);
-    std::snprintf(line, sizeof line, "%s triangles, %.0f MiB peak", format_count(m.triangles).c_str(), m.peak_memory_mib);
-    draw_text(sheet, x0, pad + 56, line, 13, font);
-    if (m.reference) {
-      draw_text(sheet, x0 + 8, y_error + ch / 2, m.mode == "displacement" ? "the reference (true geometry)" : "the reference", 13, font);
-      if (report.has_noise_floor) {
-        std::snprintf(line, sizeof line, "noise (seed + 1): FLIP %.4f, RMSE %.4f", report.noise_flip, report.noise_rmse);
-        draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
-        std::snprintf(line, sizeof line, "8x8 RMSE %.4f", report.noise_block_rmse);
-        draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
-      }
-    } else {
-      std::snprintf(line, sizeof line, "mean FLIP %.4f, RMSE %.4f", m.mean_flip, m.rmse);
-      draw_text(sheet, x0, y_error + ch + 18, line, 13, font);
-      std::snprintf(line, sizeof line, "8x8 RMSE %.4f, coverage %.2f%%", m.block_rmse, 100 * m.coverage_changed);
-      draw_text(sheet, x0, y_error + ch + 36, line, 13, font);
-    }
   }
   // The colour scale.
-  int bar_y = sheet_h - bar + 4, bar_x = pad, bar_w = std::min(sheet_w - 2 * pad, 360);
+  int bar_y = sheet_h - layout.bar + 4, bar_x = pad, bar_w = std::min(sheet_w - 2 * pad, 360);
   for (int x = 0; x < bar_w; ++x) {
     glm::vec3 fc = flip_false_colour(x / float(bar_w - 1));
     float f[3] = {fc.x, fc.y, fc.z};
     for (int y = 0; y < 12; ++y) sheet.setpixel(bar_x + x, bar_y + y, f);
   }
-  char scale_label[160];
-  std::snprintf(scale_label, sizeof scale_label, "HDR-FLIP against %s (67 pixels per degree): 0 to 1", report.reference.c_str());
-  draw_text(sheet, bar_x, bar_y + 28, scale_label, 13, font);
+  for (const sheet_label& label : sheet_labels(report, layout, font)) draw_text(sheet, label.x, label.baseline, label.text, label.size, font);
 
   OIIO::ImageBuf out(OIIO::ImageSpec(sheet_w, sheet_h, 3, OIIO::TypeDesc::UINT8));
   OIIO::ImageBufAlgo::copy(out, sheet, OIIO::TypeDesc::UINT8);

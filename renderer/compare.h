@@ -45,6 +45,29 @@ struct compare_report {
   double noise_rmse = 0, noise_relative_error = 0, noise_block_rmse = 0, noise_flip = 0;
 };
 
+// Where the sheet puts one column per mode: each render and its error image as a panel of
+// panel_width x panel_height (the render scaled down to at most 400 pixels wide), under a label strip.
+struct sheet_layout {
+  static constexpr int pad = 8, label = 64, caption = 44, bar = 40;  // pixels: gaps, label strip, captions, scale
+  int scale_down = 1, panel_width = 0, panel_height = 0, columns = 0, width = 0, height = 0;
+  int panel_x(int column) const { return pad + column * (panel_width + pad); }
+};
+sheet_layout layout_sheet(int image_width, int image_height, int columns);
+
+// One line of the sheet's text: its words, where its baseline starts, its size in pixels, and the
+// pixels it covers across, [left, right); `column` is the panel it labels (-1: the colour scale's).
+struct sheet_label {
+  std::string text;
+  int x = 0, baseline = 0, size = 0;
+  int left = 0, right = 0;
+  int column = -1;
+};
+// The sheet's labels, each in the largest size and fullest words that fit its panel (at 160 pixels
+// wide the full lines at 13 px ran into the next panel's). `font`: sheet_font(), "" when none is
+// installed (then nothing is measured or drawn).
+std::vector<sheet_label> sheet_labels(const compare_report& report, const sheet_layout& layout, const std::string& font);
+std::string sheet_font();
+
 // Throws std::runtime_error when a render fails or an output cannot be written. Messages name the
 // files as they will be in output_dir (they are made in a staging folder there and moved in at the
 // end); a folder that run_compare made is removed again when it fails.

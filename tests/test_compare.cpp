@@ -101,6 +101,44 @@ TEST(Compare, AFailedRunLeavesTheFolderAsItWas) {
 }
 
 // `compare` warns when every mode would render alike: no object has detail that the modes realise.
+// At 160 pixels wide the sheet's labels, 13 px text of full words, ran into the next panel's and could
+// not be read: every label now lies within its own panel (so neighbours never overlap), and at 320
+// pixels the full words stay.
+TEST(Compare, SheetLabelsFitTheirPanels) {
+  const std::string font = sheet_font();
+  if (font.empty()) GTEST_SKIP() << "no font (fonts-dejavu-core): the sheet has no labels";
+  compare_report report;
+  report.reference = "displacement";
+  report.has_noise_floor = true;
+  report.noise_flip = 0.0123, report.noise_rmse = 0.0456, report.noise_block_rmse = 0.0078;
+  for (const char* mode : {"none", "bump", "normal", "displacement"}) {
+    compare_mode_result m;
+    m.mode = mode, m.reference = m.mode == "displacement";
+    m.render_seconds = 12.34, m.prepare_seconds = 10.56, m.triangles = 1.23e6, m.peak_memory_mib = 1234;
+    m.mean_flip = 0.1234, m.rmse = 0.0567, m.block_rmse = 0.0345, m.coverage_changed = 0.1234;
+    report.modes.push_back(m);
+  }
+  for (int width : {160, 320}) {
+    const sheet_layout layout = layout_sheet(width, width * 3 / 4, 4);
+    const std::vector<sheet_label> labels = sheet_labels(report, layout, font);
+    ASSERT_GE(labels.size(), 4u * 3 + 1);
+    for (const sheet_label& label : labels) {
+      const int left = label.column < 0 ? layout.pad : layout.panel_x(label.column);
+      const int right = label.column < 0 ? layout.width - layout.pad : left + layout.panel_width;
+      EXPECT_GE(label.left, left) << width << " px: '" << label.text << "' at " << label.size << " px";
+      EXPECT_LE(label.right, right) << width << " px: '" << label.text << "' at " << label.size << " px, in column " << label.column
+                                    << ", runs to " << label.right << " past the panel's edge at " << right;
+      EXPECT_GE(label.size, 8) << label.text;
+    }
+    if (width != 320) continue;
+    for (const sheet_label& label : labels) {
+      if (label.text.rfind("render", 0) == 0) {
+        EXPECT_NE(label.text.find("tessellation"), std::string::npos) << label.text;
+      }
+    }
+  }
+}
+
 TEST(Compare, ModesDifferOnlyWithDetailMaps) {
   scene_data scene;
   scene.objects.resize(1);  // no material: no detail
