@@ -692,7 +692,17 @@ light_data read_light(const json_reader& r, const json& j, const std::string& pa
       l.u = r.vector<3>(required("u"), path + ".u");
       l.v = r.vector<3>(required("v"), path + ".v");
       l.radiance = r.nonnegative_vector3(required("radiance"), path + ".radiance");
-      if (glm::length(glm::cross(l.u, l.v)) <= 0) r.fail(path, "rect light has zero area (u and v parallel)");
+      // The renderer takes the area and normal from cross(u, v) in floats. Perpendicular edges of 1e-12
+      // have a cross product of 1e-24 whose squared length underflows a float: too small, not parallel.
+      if (glm::length(glm::cross(l.u, l.v)) <= 0) {
+        if (l.u == vec3(0) || l.v == vec3(0)) r.fail(path, std::string("rect light has zero area (") + (l.u == vec3(0) ? "u" : "v") + " is zero)");
+        const double area = 4 * glm::length(glm::cross(glm::dvec3(l.u), glm::dvec3(l.v)));
+        if (area <= 0) r.fail(path, "rect light has zero area (u and v parallel)");
+        std::ostringstream said;
+        said << "rect light area " << area << " is too small for the renderer's 32-bit floats (its normal, cross(u, v), "
+             << "underflows to zero): make u and v longer";
+        r.fail(path, said.str());
+      }
       // As spheres' radii: past 1e9 its sampled points lose their precision, and at 1e10 it lit nothing.
       if (glm::length(l.u) > 1e9f || glm::length(l.v) > 1e9f) r.fail(path, "rect light edges u and v must be at most 1e9 long");
       if (std::abs(glm::dot(l.u, l.v)) > 1e-4f * glm::length(l.u) * glm::length(l.v))
@@ -799,6 +809,28 @@ void read_shape(const json_reader& r, const json& o, const std::string& op, obje
 const std::initializer_list<const char*> object_keys = {"name", "mesh", "material", "transform", "subdivision", "sphere", "torus",
                                                        "cylinder", "bezier_patches", "bspline_curves", "tessellation"};
 
+// A height, normal or vector displacement map on a mesh without UVs has nothing to map it with: every
+// point read the one texel at UV (0, 0), so displacement moved the whole object by one amount and bump
+// and normal maps changed nothing, without a word. (A glTF material of the file's own warns in the glTF
+// loader; the scene's own material given to a glTF mesh is checked here.)
+void warn_if_detail_maps_lack_uvs(const json_reader& r, const std::string& op, const object_data& object,
+                                  const scene_data& scene) {
+  if (object.shape != shape_type::mesh || object.material < 0 || size_t(object.material) >= scene.materials.size()) return;
+  const polygon_mesh& mesh = scene.meshes[size_t(object.mesh)];
+  if (!mesh.face_uvs.empty()) return;
+  const material_data& material = scene.materials[size_t(object.material)];
+  std::string maps;
+  for (const auto& [texture, name] : {std::pair{material.height.texture, "a height map"},
+                                      std::pair{material.normal_map.texture, "a normal map"},
+                                      std::pair{material.vector_displacement.texture, "a vector displacement map"}})
+    if (texture >= 0) maps += (maps.empty() ? "" : " and ") + std::string(name);
+  if (maps.empty()) return;
+  r.warn(op + ".mesh", "object '" + object.name + "': its material '" + material.name + "' has " + maps + ", but the mesh " +
+                           (mesh.source == r.file ? std::string("given inline") : mesh.source) +
+                           " has no UVs: the map reads UV (0, 0), one texel, everywhere (a displacement moves the whole object by "
+                           "one amount; bump and normal maps change nothing); give the mesh UVs (OBJ vt, or \"uvs\")");
+}
+
 // One entry of "objects", appended to scene.objects (a glTF file's meshes, an object each). The
 // objects reader and the animation check (a key's objects as they are at its frame) both read here.
 void read_object(const json_reader& r, const json& o, const std::string& op, size_t index,
@@ -854,7 +886,10 @@ void read_object(const json_reader& r, const json& o, const std::string& op, siz
         read_subdivision(r, subdivision, op + ".subdivision", no_cage, options.subdivision);
       }
       require_mesh_file(r, file, op + ".mesh");
+      const size_t first_imported = scene.objects.size();
       import_gltf(file, scene, options);
+      if (object.material >= 0)  // the file's own materials are the glTF loader's to check
+        for (size_t i = first_imported; i < scene.objects.size(); ++i) warn_if_detail_maps_lack_uvs(r, op, scene.objects[i], scene);
       return;
     }
     if (ext != ".obj") r.fail(op + ".mesh", "unsupported mesh file '" + file + "' (expected .obj, .gltf or .glb)");
@@ -874,6 +909,7 @@ void read_object(const json_reader& r, const json& o, const std::string& op, siz
   const polygon_mesh& mesh = scene.meshes[object.mesh];
   object.subdivision = settings_from_tags(mesh.tags);
   if (o.contains("subdivision")) read_subdivision(r, subdivision, op + ".subdivision", mesh, object.subdivision);
+  warn_if_detail_maps_lack_uvs(r, op, object, scene);
   scene.objects.push_back(std::move(object));
 }
 

@@ -7,6 +7,8 @@
 #include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 
+#include <algorithm>
+#include <map>
 #include <mutex>
 
 namespace relief {
@@ -53,6 +55,22 @@ static void collect_far_error(Far::ErrorType, const char* message) {
 }
 static void collect_far_warning(const char* message) {
   if (far_messages) far_messages->push_back(std::string("warning: ") + message);
+}
+
+// For each face, the first earlier face with the same vertices in the same cyclic order ([1,2,3,0]
+// repeats [0,1,2,3]), or -1. Such a pair shares every edge running the same way, which OpenSubdiv
+// tags as faces wound against each other, though neither is reversed.
+static std::vector<int> repeated_faces(const polygon_mesh& cage) {
+  std::vector<int> repeats(cage.face_sizes.size(), -1);
+  std::map<std::vector<int>, int> first_face;  // a face's vertices rotated to start at the smallest
+  size_t start = 0;
+  for (size_t f = 0; f < cage.face_sizes.size(); start += size_t(cage.face_sizes[f]), ++f) {
+    std::vector<int> key(cage.face_vertices.begin() + long(start), cage.face_vertices.begin() + long(start) + cage.face_sizes[f]);
+    std::rotate(key.begin(), std::min_element(key.begin(), key.end()), key.end());
+    auto [found, inserted] = first_face.emplace(std::move(key), int(f));
+    if (!inserted) repeats[f] = found->second;
+  }
+  return repeats;
 }
 
 std::unique_ptr<Far::TopologyRefiner> build_topology_refiner(const polygon_mesh& cage,
@@ -124,26 +142,36 @@ std::unique_ptr<Far::TopologyRefiner> build_topology_refiner(const polygon_mesh&
   // way (one face wound against its neighbours), and a vertex where separate fans of faces meet.
   // Each is subdivided as a crease: a reversed face changed the shape without a word.
   const Far::TopologyLevel& base = refiner->GetLevel(0);
+  const std::vector<int> repeats = repeated_faces(cage);
+  auto root = [&](int f) { return repeats[size_t(f)] >= 0 ? repeats[size_t(f)] : f; };
   int crowded = 0, reversed = 0, vertices = 0;
   std::vector<int> reversed_edges(size_t(base.GetNumFaces()), 0);  // the reversed face has most of them
   for (int e = 0; e < base.GetNumEdges(); ++e) {
     if (!base.IsEdgeNonManifold(e)) continue;
-    if (base.GetEdgeFaces(e).size() > 2) {
+    Far::ConstIndexArray faces = base.GetEdgeFaces(e);
+    if (faces.size() > 2) {
       ++crowded;
-    } else if (base.GetEdgeFaces(e).size() == 2) {
+    } else if (faces.size() == 2 && root(faces[0]) != root(faces[1])) {  // a repeated face is said below
       ++reversed;
-      for (int f : base.GetEdgeFaces(e)) ++reversed_edges[size_t(f)];
+      for (int f : faces) ++reversed_edges[size_t(f)];
     }
   }
   const long reversed_face = std::max_element(reversed_edges.begin(), reversed_edges.end()) - reversed_edges.begin();
   for (int v = 0; v < base.GetNumVertices(); ++v) vertices += base.IsVertexNonManifold(v) && base.GetVertexFaces(v).size() > 0;
   const std::string at = cage.source + ": " + where + ": ";
+  const long repeating = long(repeats.size()) - std::count(repeats.begin(), repeats.end(), -1);
+  if (repeating) {
+    const long first = std::find_if(repeats.begin(), repeats.end(), [](int r) { return r >= 0; }) - repeats.begin();
+    log_warning(at + std::to_string(repeating) + " face(s) repeat another face, with the same vertices in the same order (face " +
+                std::to_string(first) + " repeats face " + std::to_string(repeats[size_t(first)]) +
+                "): OpenSubdiv subdivides their edges as creases; remove the repeats");
+  }
   if (crowded)
     log_warning(at + std::to_string(crowded) + " non-manifold edge(s) (3 or more faces): OpenSubdiv's non-manifold rules treat them as creases");
   if (reversed)
     log_warning(at + std::to_string(reversed) + " edge(s) between faces wound against each other (face " + std::to_string(reversed_face) +
                 ", most likely, is reversed): OpenSubdiv subdivides them as creases; wind the cage's faces one way");
-  if (vertices && !crowded && !reversed)  // (those edges make their vertices non-manifold too)
+  if (vertices && !crowded && !reversed && !repeating)  // (those edges make their vertices non-manifold too)
     log_warning(at + std::to_string(vertices) + " non-manifold vertex(es) (separate fans of faces meet there): OpenSubdiv's "
                 "non-manifold rules apply there, and the Embree back end's differ");
   return std::unique_ptr<Far::TopologyRefiner>(refiner);

@@ -379,6 +379,51 @@ TEST(SceneLoader, RectLightEdgesMustBePerpendicular) {
   EXPECT_NE(e.find("lights[0]: rect light edges u and v must be perpendicular"), std::string::npos) << e;
 }
 
+// Perpendicular edges of 1e-12 make an area no float holds: "too small", not "parallel".
+TEST(SceneLoader, RectLightOfZeroAreaSaysWhy) {
+  auto rect = [](const std::string& u, const std::string& v) {
+    return error_of(R"({ "relief": 1, "lights": [ { "type": "rect", "center": [0, 1, 0], "u": )" + u + R"(, "v": )" + v +
+                    R"(, "radiance": [1, 1, 1] } ] })");
+  };
+  std::string e = rect("[1e-12, 0, 0]", "[0, 0, 1e-12]");
+  EXPECT_NE(e.find("lights[0]: rect light area 4e-24 is too small for the renderer's 32-bit floats"), std::string::npos) << e;
+  EXPECT_EQ(e.find("parallel"), std::string::npos) << e;
+  e = rect("[1, 0, 0]", "[2, 0, 0]");
+  EXPECT_NE(e.find("lights[0]: rect light has zero area (u and v parallel)"), std::string::npos) << e;
+  e = rect("[1, 0, 0]", "[0, 0, 0]");
+  EXPECT_NE(e.find("lights[0]: rect light has zero area (v is zero)"), std::string::npos) << e;
+}
+
+// A height or normal map on a mesh without UVs read one texel everywhere, without a word: a
+// displacement moved the whole object by one amount, bump and normal maps did nothing.
+TEST(SceneLoader, DetailMapsOnAMeshWithoutUVsWarn) {
+  const std::string height = std::string(RELIEF_SOURCE_DIR) + "/scenes/assets/textures/relief_cobblestone/cobblestone_height.png";
+  auto scene = [&](const std::string& material, const std::string& uvs) {
+    return R"({ "relief": 1, "textures": { "h": { "file": ")" + height + R"(" } }, "materials": { "stone": )" + material +
+           R"( }, "objects": [ { "name": "quad", "material": "stone", "mesh": { "positions": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]],
+           "faces": [[0,1,2,3]])" + uvs + " } } ] }";
+  };
+  const std::string no_uvs = "", uvs = R"(, "uvs": [[0,0],[1,0],[1,1],[0,1]])";
+  clear_recorded_warnings();
+  parse_scene_json(scene(R"({ "height": { "texture": "h" }, "detail": "displacement" })", no_uvs), "nouv.json");
+  auto warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "nouv.json: objects[0].mesh: object 'quad': its material 'stone' has a height map, but the mesh given inline "
+                         "has no UVs: the map reads UV (0, 0), one texel, everywhere (a displacement moves the whole object by one "
+                         "amount; bump and normal maps change nothing); give the mesh UVs (OBJ vt, or \"uvs\")");
+  clear_recorded_warnings();
+  parse_scene_json(scene(R"({ "normal_map": { "texture": "h" } })", no_uvs), "nouv.json");
+  warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("its material 'stone' has a normal map, but the mesh given inline has no UVs"), std::string::npos)
+      << warnings[0];
+  clear_recorded_warnings();
+  parse_scene_json(scene(R"({ "height": { "texture": "h" } })", uvs), "uv.json");
+  parse_scene_json(scene(R"({ "base_color": "h" })", no_uvs), "colour.json");  // a colour reads one texel too, but is no detail map
+  EXPECT_TRUE(recorded_warnings().empty()) << recorded_warnings()[0];
+  clear_recorded_warnings();
+}
+
 TEST(SceneLoader, MalformedJsonGivesLineAndColumn) {
   std::string e = error_of("{\n  \"relief\": 1,\n  \"film\": { \"width\": 64,, }\n}", "bad.json");
   EXPECT_NE(e.find("bad.json: line 3, column"), std::string::npos) << e;
@@ -498,7 +543,8 @@ TEST(SceneLoader, DefaultColourSpaceFollowsTheUseAndTheFile) {
     "materials": { "m": { "base_color": "colour", "roughness": "rough", "normal_map": { "texture": "normals" },
                           "height": { "texture": "height" }, "emission": "float_colour", "detail": "normal" },
                    "n": { "base_color": "both", "metallic": "both", "normal_map": { "texture": "told" } } },
-    "objects": [ { "material": "m", )" + cube_inline + R"( } ],
+    "objects": [ { "material": "m", "mesh": { "positions": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]], "faces": [[0,1,2,3]],
+                                              "uvs": [[0,0],[1,0],[1,1],[0,1]] } } ],
     "animation": { "keys": [ { "frame": 1, "materials": { "m": { "metallic": "keyed" } } } ] } })";
   clear_recorded_warnings();
   scene_data s = load_scene((dir / "scene.json").string());

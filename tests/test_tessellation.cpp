@@ -831,6 +831,35 @@ TEST(Tessellation, LoopNeedsTriangles) {
   }
 }
 
+// A face given twice shares every edge with its repeat, running the same way, as a reversed face
+// does with its neighbours: it was named as "wound against each other (face 0 ... is reversed)".
+TEST(Tessellation, ARepeatedFaceIsNamedAsARepeat) {
+  polygon_mesh quads;
+  quads.source = "dup.json";
+  quads.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  quads.face_sizes = {4, 4};
+  quads.face_vertices = {0, 1, 2, 3, 2, 3, 0, 1};  // the second starts at another corner: the same face
+  subdivision_settings s = settings_for(quads, subdivision_scheme::catmull_clark);
+  clear_recorded_warnings();
+  build_topology_refiner(quads, s, "o");
+  std::vector<std::string> warnings = recorded_warnings();
+  std::string said;
+  for (const std::string& w : warnings) said += w + "\n";
+  ASSERT_EQ(warnings.size(), 1u) << said;
+  EXPECT_EQ(warnings[0], "dup.json: object 'o': 1 face(s) repeat another face, with the same vertices in the same order (face 1 "
+                         "repeats face 0): OpenSubdiv subdivides their edges as creases; remove the repeats");
+  // Wound the other way, the second face is reversed, not a repeat: said as before.
+  polygon_mesh cube = load_obj(shapes + "catmark_cube.obj");
+  std::reverse(cube.face_vertices.begin(), cube.face_vertices.begin() + cube.face_sizes[0]);
+  clear_recorded_warnings();
+  build_topology_refiner(cube, settings_for(cube, subdivision_scheme::catmull_clark), "cube");
+  warnings = recorded_warnings();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("4 edge(s) between faces wound against each other (face 0, most likely, is reversed)"), std::string::npos)
+      << warnings[0];
+  clear_recorded_warnings();
+}
+
 TEST(Tessellation, SameBitsForAnyThreadCount) {
   polygon_mesh cage = load_obj(shapes + "catmark_pawn.obj");
   subdivision_settings s = settings_for(cage, subdivision_scheme::catmull_clark);
