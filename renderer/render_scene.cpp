@@ -92,7 +92,7 @@ static std::vector<cage_vertex> cage_vertices(const polygon_mesh& cage, const st
 
 // Why an object cannot go to Embree's subdivision geometry, or empty when it can.
 static std::string embree_refusal(const polygon_mesh& cage, const std::map<std::pair<int, int>, cage_edge>& edges,
-                                  const subdivision_settings& s, const material_data& m) {
+                                  const subdivision_settings& s, const material_data& m, const mat4& world_from_object) {
   if (s.scheme != subdivision_scheme::catmull_clark)
     return std::string("Embree's subdivision geometry is Catmull-Clark only, this object is ") + enum_to_name(s.scheme);
   if (s.method == subdivision_method::lecture) return "the lecture's method is its own tessellation";
@@ -103,6 +103,14 @@ static std::string embree_refusal(const polygon_mesh& cage, const std::map<std::
   for (const cage_vertex& v : cage_vertices(cage, edges)) most = std::max(most, v.edges);
   if (most > embree_max_valence)
     return "Embree drops the faces around a vertex of more than 64 edges, it has one of " + std::to_string(most);
+  // Measured: a unit cube scaled 1e12 renders as OpenSubdiv's does; scaled 1e13, Embree's grids are
+  // never hit and the object vanishes without a word (OpenSubdiv's triangles render it).
+  constexpr float embree_largest_coordinate = 1e12f;
+  for (vec3 p : cage.positions) {
+    const vec3 w = vec3(world_from_object * vec4(p, 1));
+    if (std::max({std::abs(w.x), std::abs(w.y), std::abs(w.z)}) > embree_largest_coordinate)
+      return "Embree's subdivision geometry misses surfaces more than 1e12 from the origin (nothing is hit), it reaches that far";
+  }
   return {};
 }
 
@@ -396,7 +404,7 @@ std::unique_ptr<render_scene> prepare_render_scene(const scene_data& scene, int 
                         options.backend == subdivision_backend::embree;
     if (wants_embree) {
       const std::map<std::pair<int, int>, cage_edge> edges = cage_edges(*cage);
-      std::string refusal = embree_refusal(*cage, edges, subdivision, material);
+      std::string refusal = embree_refusal(*cage, edges, subdivision, material, object.world_from_object);
       if (refusal.empty()) ro.embree_subdivision = true;
       else log_warning("object '" + object.name + "': " + refusal + "; it is tessellated by OpenSubdiv instead");
       if (std::string differences = refusal.empty() ? embree_differences(*cage, edges, subdivision) : ""; !differences.empty())

@@ -14,6 +14,7 @@
 #include "scene_error.h"
 #include "scene_loader.h"
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -759,4 +760,23 @@ TEST(EmbreeSubdivision, TheTerminatorOffsetAppliesToEmbreesGrids) {
   ASSERT_GT(osd - osd_off, 0.02 * osd) << "the offset brightens the bumps' grazing side";
   EXPECT_GT(embree - embree_off, 0.5 * (osd - osd_off)) << "and does on Embree's grids";
   EXPECT_LT(std::abs(embree - osd), 0.25 * (osd - osd_off));
+}
+
+// Embree's grids are never hit on a surface 1e13 from the origin (a unit cube scaled 1e13 vanished
+// without a word; at 1e12 it renders as OpenSubdiv's): such objects go to OpenSubdiv, saying why.
+TEST(EmbreeSubdivision, SurfacesPastItsReachGoToOpenSubdiv) {
+  for (float scale : {1e12f, 1e13f}) {
+    scene_data s = shape_scene("cube.obj");
+    s.objects[0].world_from_object = glm::scale(mat4(1), vec3(scale));
+    s.camera = default_camera_for(s);
+    clear_recorded_warnings();
+    const film f = render_with(s, subdivision_backend::embree, 1, 2, 32, 32);
+    const bool far = scale > 1e12f;
+    std::vector<std::string> warnings = recorded_warnings();
+    EXPECT_EQ(warnings.size(), far ? 1u : 0u) << scale;
+    if (far) EXPECT_NE(warnings[0].find("misses surfaces more than 1e12 from the origin"), std::string::npos) << warnings[0];
+    size_t covered = 0;
+    for (const vec3& n : f.normal) covered += glm::length(n) > 0.5f;  // depths this far are past background_depth
+    EXPECT_GT(covered, f.normal.size() / 8) << "the cube is seen at scale " << scale;
+  }
 }
