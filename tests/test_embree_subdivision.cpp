@@ -126,7 +126,8 @@ TEST(EmbreeSubdivision, LimitSurfaceAgreesWithOpenSubdivOnTheRegressionShapes) {
 
 namespace {
 
-film render_with(const scene_data& s, subdivision_backend backend, uint32_t seed, int spp, int width, int height) {
+film render_with(const scene_data& s, subdivision_backend backend, uint32_t seed, int spp, int width, int height,
+                 bool terminator_offset = true) {
   prepare_options options;
   options.dicing = scene_dicing_settings(s);
   options.detail = s.render.detail;
@@ -137,6 +138,7 @@ film render_with(const scene_data& s, subdivision_backend backend, uint32_t seed
   r.seed = seed;
   r.max_bounces = 3;
   r.quiet = true;
+  r.terminator_offset = terminator_offset;
   render_stats stats;
   return render_image(*rs, r, stats);
 }
@@ -740,18 +742,7 @@ TEST(EmbreeSubdivision, TheTerminatorOffsetAppliesToEmbreesGrids) {
   scene_data s = load_scene(std::string(RELIEF_SOURCE_DIR) + "/scenes/default.json");
   s.render.detail = detail_mode::bump;
   auto mean_with = [&](subdivision_backend backend, bool offset) {
-    prepare_options options;
-    options.dicing = scene_dicing_settings(s);
-    options.detail = s.render.detail;
-    options.backend = backend;
-    auto rs = prepare_render_scene(s, width, height, options);
-    render_options r;
-    r.spp = 16;
-    r.max_bounces = 1;
-    r.quiet = true;
-    r.terminator_offset = offset;
-    render_stats stats;
-    return lit_side(render_image(*rs, r, stats));
+    return lit_side(render_with(s, backend, 1, 16, width, height, offset));
   };
   const double osd = mean_with(subdivision_backend::osd, true), osd_off = mean_with(subdivision_backend::osd, false);
   const double embree = mean_with(subdivision_backend::embree, true), embree_off = mean_with(subdivision_backend::embree, false);
