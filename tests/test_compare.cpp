@@ -106,7 +106,8 @@ TEST(Compare, AFailedRunLeavesTheFolderAsItWas) {
 // pixels the full words stay.
 TEST(Compare, SheetLabelsFitTheirPanels) {
   const std::string font = sheet_font();
-  if (font.empty()) GTEST_SKIP() << "no font (fonts-dejavu-core): the sheet has no labels";
+  // The set-up command installs it (scripts/install_deps.sh): without it the sheet has no labels.
+  ASSERT_FALSE(font.empty()) << "no font: install fonts-dejavu-core";
   compare_report report;
   report.reference = "displacement";
   report.has_noise_floor = true;
