@@ -1,9 +1,9 @@
 #include "camera.h"
 
 #include "log.h"
+#include "scene_error.h"
 
 #include <algorithm>
-#include <sstream>
 
 namespace relief {
 
@@ -28,12 +28,6 @@ camera_model make_camera_model(const camera_data& camera, int width, int height)
 }
 
 namespace {
-
-std::string number_text(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
-}
 
 // A warning about the film, naming the scene's file where there is one.
 void warn_of_film(const scene_data& scene, const std::string& message) {

@@ -88,13 +88,6 @@ struct import_context {
   throw scene_error(ctx.path, where, problem);
 }
 
-// A number as messages quote it ("1e+30").
-std::string number_text(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
-}
-
 // A number of the file as the float Relief keeps it.
 float to_float(const import_context& ctx, double value, const std::string& where) {
   if (!fits_float(value)) fail(ctx, where, "value " + number_text(value) + " does not fit a 32-bit float");

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -31,6 +32,13 @@ struct scene_error : std::runtime_error {
 // Scene numbers are kept as floats: a finite double past a float's range (1e39) would turn
 // infinite, which every loader reports as an error ("does not fit a 32-bit float").
 inline bool fits_float(double v) { return std::isfinite(v) && std::abs(v) <= double(std::numeric_limits<float>::max()); }
+
+// A number as messages quote it ("1e+30", "0.5"): the stream's shortest form.
+inline std::string number_text(double value) {
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
 
 // nlohmann::json's messages start "[json.exception.parse_error.101] "; users get the words after it.
 inline std::string json_message(const std::string& what) {
