@@ -765,7 +765,9 @@ TEST(EmbreeSubdivision, SurfacesPastItsReachGoToOpenSubdiv) {
     const bool far = scale > 1e12f;
     std::vector<std::string> warnings = recorded_warnings();
     EXPECT_EQ(warnings.size(), far ? 1u : 0u) << scale;
-    if (far) EXPECT_NE(warnings[0].find("misses surfaces more than 1e12 from the origin"), std::string::npos) << warnings[0];
+    if (far && !warnings.empty()) {
+      EXPECT_NE(warnings[0].find("misses surfaces more than 1e12 from the origin"), std::string::npos) << warnings[0];
+    }
     size_t covered = 0;
     for (const vec3& n : f.normal) covered += glm::length(n) > 0.5f;  // depths this far are past background_depth
     EXPECT_GT(covered, f.normal.size() / 8) << "the cube is seen at scale " << scale;
